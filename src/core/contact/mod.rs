@@ -1,0 +1,1 @@
+//! Contacts: support polygon, ZMP, contact wrench cone, force distribution (being written).

@@ -1,0 +1,1 @@
+//! The walking controller: plan handling, tracking and force distribution per tick (being written).

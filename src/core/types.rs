@@ -1,0 +1,217 @@
+//! Physical types shared by every part of the core.
+
+use serde::{Deserialize, Serialize};
+
+/// A 3-D vector in the world frame (z up) unless a doc says otherwise. Units as documented
+/// at each use.
+pub type Vec3 = nalgebra::Vector3<f64>;
+
+/// Standard gravity g [m/s²] (spec "Conventions").
+pub const GRAVITY: f64 = 9.81;
+
+/// The gravity vector **g** = (0, 0, −g) [m/s²] in the world frame.
+pub fn gravity_vector() -> Vec3 {
+    Vec3::new(0.0, 0.0, -GRAVITY)
+}
+
+/// Which foot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// The left foot.
+    Left,
+    /// The right foot.
+    Right,
+}
+
+impl Side {
+    /// The other foot.
+    pub fn opposite(self) -> Side {
+        match self {
+            Side::Left => Side::Right,
+            Side::Right => Side::Left,
+        }
+    }
+
+    /// Lower-case name, as in plan files and messages ("left" / "right").
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+}
+
+/// Pose of a foot sole on the ground: `position` is the sole centre in the world frame [m],
+/// `yaw` the heading of the foot's forward (toe) direction about world z [rad].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FootPose {
+    /// Sole centre, world frame [m].
+    pub position: Vec3,
+    /// Heading about world z [rad]; 0 means the toe points along world +x.
+    pub yaw: f64,
+}
+
+impl FootPose {
+    /// Unit vector of the foot's forward (heel → toe) direction in the world frame.
+    pub fn forward(&self) -> Vec3 {
+        Vec3::new(self.yaw.cos(), self.yaw.sin(), 0.0)
+    }
+
+    /// Unit vector of the foot's left direction in the world frame.
+    pub fn leftward(&self) -> Vec3 {
+        Vec3::new(-self.yaw.sin(), self.yaw.cos(), 0.0)
+    }
+}
+
+/// How one foot touches the ground.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FootContact {
+    /// In the air: carries no load.
+    Swing,
+    /// The whole sole rectangle is in contact.
+    Flat,
+    /// Line contact along the rear (heel) edge of the sole (heel-to-toe walking).
+    Heel,
+    /// Line contact along the front (toe) edge of the sole (heel-to-toe walking).
+    Toe,
+}
+
+impl FootContact {
+    /// True when the foot can carry load.
+    pub fn is_loaded(self) -> bool {
+        !matches!(self, FootContact::Swing)
+    }
+}
+
+/// Load transfer between the feet inside a double-support window.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LoadTransfer {
+    /// The trailing foot, which is being unloaded.
+    pub from: Side,
+    /// Progress through the window, 0 at its start and 1 at its end (dimensionless).
+    pub progress: f64,
+}
+
+/// The support phase at one instant: contact state of each foot and, in double support,
+/// the progress of the load transfer.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SupportPhase {
+    /// Contact state of the left foot.
+    pub left: FootContact,
+    /// Contact state of the right foot.
+    pub right: FootContact,
+    /// In a double-support window of the plan: which foot is unloaded and how far; `None` in
+    /// single support and while standing still.
+    pub transfer: Option<LoadTransfer>,
+}
+
+impl SupportPhase {
+    /// Contact state of one foot.
+    pub fn contact(&self, side: Side) -> FootContact {
+        match side {
+            Side::Left => self.left,
+            Side::Right => self.right,
+        }
+    }
+
+    /// True when both feet carry load.
+    pub fn is_double_support(&self) -> bool {
+        self.left.is_loaded() && self.right.is_loaded()
+    }
+}
+
+/// A wrench: `force` [N] and `torque` [N·m] about a reference point and in a frame that the
+/// owner of the value states (e.g. "about the sole centre, world-aligned axes").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Wrench {
+    /// Force [N].
+    pub force: Vec3,
+    /// Torque [N·m] about the stated reference point.
+    pub torque: Vec3,
+}
+
+impl Wrench {
+    /// The zero wrench.
+    pub fn zero() -> Wrench {
+        Wrench::default()
+    }
+
+    /// The same wrench expressed about another reference point: with r = old − new,
+    /// τ_new = τ_old + r × f.
+    pub fn moved_to(&self, old_point: &Vec3, new_point: &Vec3) -> Wrench {
+        Wrench {
+            force: self.force,
+            torque: self.torque + (old_point - new_point).cross(&self.force),
+        }
+    }
+}
+
+/// The desired walking state at one instant, sampled from a planned trajectory. All points in
+/// the world frame [m], velocities [m/s].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrajectorySample {
+    /// Time since the start of the plan [s].
+    pub time: f64,
+    /// Desired CoM position x_d [m].
+    pub com_position: Vec3,
+    /// Desired CoM velocity ẋ_d [m/s].
+    pub com_velocity: Vec3,
+    /// Desired DCM ξ_d [m].
+    pub dcm: Vec3,
+    /// Desired DCM velocity ξ̇_d [m/s].
+    pub dcm_velocity: Vec3,
+    /// Planned VRP r_vrp,d = ξ_d − b ξ̇_d (2.13) [m].
+    pub vrp: Vec3,
+    /// Which feet carry load, and the load transfer in double support.
+    pub phase: SupportPhase,
+    /// Index into the plan's footsteps of the current (or, in a transfer, the next) support.
+    pub footstep_index: usize,
+    /// Where the left foot stands (its current or last support pose).
+    pub left_foot: FootPose,
+    /// Where the right foot stands (its current or last support pose).
+    pub right_foot: FootPose,
+}
+
+impl TrajectorySample {
+    /// Pose of one foot.
+    pub fn foot(&self, side: Side) -> &FootPose {
+        match side {
+            Side::Left => &self.left_foot,
+            Side::Right => &self.right_foot,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrench_moved_to_keeps_moment_about_a_third_point() {
+        let w = Wrench {
+            force: Vec3::new(1.0, -2.0, 30.0),
+            torque: Vec3::new(0.5, 0.1, -0.2),
+        };
+        let a = Vec3::new(0.1, 0.2, 0.0);
+        let b = Vec3::new(-0.3, 0.05, 0.7);
+        let moved = w.moved_to(&a, &b);
+        let back = moved.moved_to(&b, &a);
+        assert!((back.torque - w.torque).norm() < 1e-12);
+        // Moment about the new point computed directly: τ_b = τ_a + (a − b) × f.
+        let direct = w.torque + (a - b).cross(&w.force);
+        assert!((moved.torque - direct).norm() < 1e-12);
+    }
+
+    #[test]
+    fn foot_axes_are_orthonormal_and_follow_yaw() {
+        let p = FootPose {
+            position: Vec3::zeros(),
+            yaw: std::f64::consts::FRAC_PI_2,
+        };
+        assert!((p.forward() - Vec3::new(0.0, 1.0, 0.0)).norm() < 1e-12);
+        assert!((p.leftward() - Vec3::new(-1.0, 0.0, 0.0)).norm() < 1e-12);
+        assert_eq!(Side::Left.opposite(), Side::Right);
+    }
+}

@@ -1,0 +1,1 @@
+//! PNG plots of planned and executed walks (being written).
