@@ -1,1 +1,3 @@
-fn main(){}
+//! `dcm_walking`: command-line tool (offline planning, gain analysis, demo walk).
+
+fn main() {}
