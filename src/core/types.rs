@@ -6,10 +6,10 @@ use serde::{Deserialize, Serialize};
 /// at each use.
 pub type Vec3 = nalgebra::Vector3<f64>;
 
-/// Standard gravity g [m/s²] (spec "Conventions").
+/// Standard gravity g \[m/s²\] (spec "Conventions").
 pub const GRAVITY: f64 = 9.81;
 
-/// The gravity vector **g** = (0, 0, −g) [m/s²] in the world frame.
+/// The gravity vector **g** = (0, 0, −g) \[m/s²\] in the world frame.
 pub fn gravity_vector() -> Vec3 {
     Vec3::new(0.0, 0.0, -GRAVITY)
 }
@@ -42,13 +42,13 @@ impl Side {
     }
 }
 
-/// Pose of a foot sole on the ground: `position` is the sole centre in the world frame [m],
-/// `yaw` the heading of the foot's forward (toe) direction about world z [rad].
+/// Pose of a foot sole on the ground: `position` is the sole centre in the world frame \[m\],
+/// `yaw` the heading of the foot's forward (toe) direction about world z \[rad\].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FootPose {
-    /// Sole centre, world frame [m].
+    /// Sole centre, world frame \[m\].
     pub position: Vec3,
-    /// Heading about world z [rad]; 0 means the toe points along world +x.
+    /// Heading about world z \[rad\]; 0 means the toe points along world +x.
     pub yaw: f64,
 }
 
@@ -122,13 +122,13 @@ impl SupportPhase {
     }
 }
 
-/// A wrench: `force` [N] and `torque` [N·m] about a reference point and in a frame that the
+/// A wrench: `force` \[N\] and `torque` \[N·m\] about a reference point and in a frame that the
 /// owner of the value states (e.g. "about the sole centre, world-aligned axes").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Wrench {
-    /// Force [N].
+    /// Force \[N\].
     pub force: Vec3,
-    /// Torque [N·m] about the stated reference point.
+    /// Torque \[N·m\] about the stated reference point.
     pub torque: Vec3,
 }
 
@@ -149,20 +149,20 @@ impl Wrench {
 }
 
 /// The desired walking state at one instant, sampled from a planned trajectory. All points in
-/// the world frame [m], velocities [m/s].
+/// the world frame \[m\], velocities \[m/s\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrajectorySample {
-    /// Time since the start of the plan [s].
+    /// Time since the start of the plan \[s\].
     pub time: f64,
-    /// Desired CoM position x_d [m].
+    /// Desired CoM position x_d \[m\].
     pub com_position: Vec3,
-    /// Desired CoM velocity ẋ_d [m/s].
+    /// Desired CoM velocity ẋ_d \[m/s\].
     pub com_velocity: Vec3,
-    /// Desired DCM ξ_d [m].
+    /// Desired DCM ξ_d \[m\].
     pub dcm: Vec3,
-    /// Desired DCM velocity ξ̇_d [m/s].
+    /// Desired DCM velocity ξ̇_d \[m/s\].
     pub dcm_velocity: Vec3,
-    /// Planned VRP r_vrp,d = ξ_d − b ξ̇_d (2.13) [m].
+    /// Planned VRP r_vrp,d = ξ_d − b ξ̇_d (2.13) \[m\].
     pub vrp: Vec3,
     /// Which feet carry load, and the load transfer in double support.
     pub phase: SupportPhase,
