@@ -8,8 +8,8 @@
 //! Everything is expressed in the frame of the *root link* (the one link that is no joint's
 //! child) at the nominal configuration. Forward kinematics follows the URDF convention: the
 //! pose of a child link is `T_parent · T_origin(xyz, rpy) · T_joint(q)`, with
-//! `R(rpy) = Rz(yaw) · Ry(pitch) · Rx(roll)`; a revolute or continuous joint rotates by `q` [rad]
-//! about its (normalised) axis, a prismatic joint translates by `q` [m] along it. Fixed,
+//! `R(rpy) = Rz(yaw) · Ry(pitch) · Rx(roll)`; a revolute or continuous joint rotates by `q` \[rad\]
+//! about its (normalised) axis, a prismatic joint translates by `q` \[m\] along it. Fixed,
 //! floating, planar and spherical joints contribute their origin only (they sit at their zero
 //! position and take no nominal value).
 //!
@@ -31,11 +31,11 @@ use super::types::{Side, Vec3};
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SoleConfig {
-    /// Sole length along the foot link's x axis (heel → toe) [m].
+    /// Sole length along the foot link's x axis (heel → toe) \[m\].
     pub length: f64,
-    /// Sole width along the foot link's y axis [m].
+    /// Sole width along the foot link's y axis \[m\].
     pub width: f64,
-    /// Sole centre in the foot link frame [m]; the same offset is used for both feet.
+    /// Sole centre in the foot link frame \[m\]; the same offset is used for both feet.
     pub offset: Vec3,
 }
 
@@ -48,8 +48,8 @@ pub struct RobotConfig {
     pub left_foot_link: String,
     /// Name of the right foot link in the URDF.
     pub right_foot_link: String,
-    /// Nominal position of movable joints by joint name: [rad] for revolute/continuous,
-    /// [m] for prismatic joints. Joints not named are at 0.
+    /// Nominal position of movable joints by joint name: \[rad\] for revolute/continuous,
+    /// \[m\] for prismatic joints. Joints not named are at 0.
     #[serde(default)]
     pub nominal_joint_positions: BTreeMap<String, f64>,
     /// The sole rectangle; `None` takes it from a box collision geometry of each foot link
@@ -62,13 +62,13 @@ pub struct RobotConfig {
 /// frame, and its rectangle (x: heel → toe, y: leftward, z: out of the sole, up).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SoleFrame {
-    /// Sole centre in the root-link frame [m].
+    /// Sole centre in the root-link frame \[m\].
     pub position: Vec3,
     /// Orientation of the sole frame in the root-link frame.
     pub rotation: Rotation3<f64>,
-    /// Sole length along the sole x axis [m].
+    /// Sole length along the sole x axis \[m\].
     pub length: f64,
-    /// Sole width along the sole y axis [m].
+    /// Sole width along the sole y axis \[m\].
     pub width: f64,
 }
 
@@ -108,7 +108,7 @@ pub enum RobotError {
     NonPositiveMass {
         /// The link.
         link: String,
-        /// The offending mass [kg].
+        /// The offending mass \[kg\].
         mass: f64,
     },
     /// A link that is moved by a joint has no `<inertial>` (see the module doc for the rule).
@@ -184,11 +184,11 @@ pub enum RobotError {
     OutsideLimits {
         /// The joint.
         joint: String,
-        /// The nominal position [rad] or [m].
+        /// The nominal position \[rad\] or \[m\].
         value: f64,
-        /// Lower limit [rad] or [m].
+        /// Lower limit \[rad\] or \[m\].
         lower: f64,
-        /// Upper limit [rad] or [m].
+        /// Upper limit \[rad\] or \[m\].
         upper: f64,
     },
     /// A movable joint has a zero axis.
@@ -202,13 +202,13 @@ pub enum RobotError {
     InvalidSole {
         /// "length" or "width".
         field: &'static str,
-        /// The offending value [m].
+        /// The offending value \[m\].
         value: f64,
     },
     /// The CoM is not above the soles at the nominal configuration.
     #[error("nominal CoM height above the soles must be positive, got {height} m")]
     ComNotAboveSoles {
-        /// The height [m].
+        /// The height \[m\].
         height: f64,
     },
 }
@@ -628,12 +628,12 @@ impl RobotModel {
         &self.root_link
     }
 
-    /// Total mass m [kg] (sum over links with an inertial).
+    /// Total mass m \[kg\] (sum over links with an inertial).
     pub fn mass(&self) -> f64 {
         self.mass
     }
 
-    /// Centre of mass [m] in the root-link frame at the nominal configuration.
+    /// Centre of mass \[m\] in the root-link frame at the nominal configuration.
     pub fn com(&self) -> Vec3 {
         self.com
     }
@@ -656,29 +656,29 @@ impl RobotModel {
         }
     }
 
-    /// Sole length [m] to plan with: the smaller of the two feet (conservative).
+    /// Sole length \[m\] to plan with: the smaller of the two feet (conservative).
     pub fn foot_length(&self) -> f64 {
         self.left_sole.length.min(self.right_sole.length)
     }
 
-    /// Sole width [m] to plan with: the smaller of the two feet (conservative).
+    /// Sole width \[m\] to plan with: the smaller of the two feet (conservative).
     pub fn foot_width(&self) -> f64 {
         self.left_sole.width.min(self.right_sole.width)
     }
 
-    /// Midpoint of the two sole centres [m], root-link frame.
+    /// Midpoint of the two sole centres \[m\], root-link frame.
     pub fn sole_midpoint(&self) -> Vec3 {
         0.5 * (self.left_sole.position + self.right_sole.position)
     }
 
-    /// Lateral distance between the sole centres [m], measured along the left sole's y axis
+    /// Lateral distance between the sole centres \[m\], measured along the left sole's y axis
     /// (the nominal step width).
     pub fn sole_separation(&self) -> f64 {
         let lateral = self.left_sole.rotation * Vec3::y();
         (self.left_sole.position - self.right_sole.position).dot(&lateral)
     }
 
-    /// Nominal CoM height above the soles [m]: the distance of the CoM from the midpoint of the
+    /// Nominal CoM height above the soles \[m\]: the distance of the CoM from the midpoint of the
     /// sole centres along the mean sole normal. With level soles this is the z difference in
     /// the root frame. A default for Δz_vrp (2.6), which the seed takes as the constant CoM
     /// height of a walk.
