@@ -107,37 +107,28 @@ fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
-    /// For a constant planned VRP the desired DCM obeys ξ̇_d = ω (ξ_d − r_vrp,d), and then
-    /// (2.17b) equals (2.17a).
+    /// For a constant planned VRP r_vrp,d the desired DCM obeys ξ̇_d = ω (ξ_d − r_vrp,d) (2.7),
+    /// and then (2.17b) equals (2.17a). For any desired state the law imposes ė = −k_ξ e on the
+    /// ideal plant m ẍ = F_c (with ξ̇ = ẋ + b ẍ), and the contact force points from the
+    /// commanded eCMP to the CoM (2.8).
     #[test]
-    fn constant_vrp_form_equals_general_form(
+    fn law_properties(
         mass in 10.0..150.0f64,
         vrp_height in 0.2..1.5f64,
         k_xi in 0.1..20.0f64,
-        x in vec3(2.0), v in vec3(2.0), xi_d in vec3(2.0), vrp_d in vec3(2.0),
+        x in vec3(2.0), v in vec3(2.0), xi_d in vec3(2.0), vrp_d in vec3(2.0), xi_d_dot in vec3(2.0),
     ) {
         let law = TrackingLaw::new(TrackingParams { mass, vrp_height, k_xi }).unwrap();
-        let xi_d_dot = (xi_d - vrp_d) * law.omega(); // (2.7)
-        let c = law.command(&x, &v, &xi_d, &xi_d_dot);
+        let planned_rate = (xi_d - vrp_d) * law.omega(); // (2.7)
+        let c = law.command(&x, &v, &xi_d, &planned_rate);
         let r = law.vrp_for_constant_planned_vrp(&c.dcm, &xi_d, &vrp_d);
         prop_assert!((c.vrp - r).norm() < 1e-12, "{:?} vs {:?}", c.vrp, r);
-    }
 
-    /// The law imposes ė = −k_ξ e on the ideal plant m ẍ = F_c: with ξ̇ = ẋ + b ẍ.
-    #[test]
-    fn imposes_the_error_dynamics(
-        mass in 10.0..150.0f64,
-        vrp_height in 0.2..1.5f64,
-        k_xi in 0.1..20.0f64,
-        x in vec3(2.0), v in vec3(2.0), xi_d in vec3(2.0), xi_d_dot in vec3(2.0),
-    ) {
-        let law = TrackingLaw::new(TrackingParams { mass, vrp_height, k_xi }).unwrap();
         let c = law.command(&x, &v, &xi_d, &xi_d_dot);
         let accel = c.total_force / mass;
         let dcm_rate = v + accel * law.b();
         let e_dot = dcm_rate - xi_d_dot;
         prop_assert!((e_dot + c.dcm_error * k_xi).norm() < 1e-9 * (1.0 + e_dot.norm()));
-        // The contact force points from the commanded eCMP to the CoM (2.8).
         let along = (x - c.ecmp) * (mass / (law.b() * law.b()));
         prop_assert!((c.contact_force - along).norm() < 1e-9 * (1.0 + along.norm()));
     }

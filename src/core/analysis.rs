@@ -4,7 +4,7 @@
 //!
 //! All results are per axis: the closed loop is the same 2×2 (or 3×3 with force lag) system on
 //! each of the world x, y and z axes, so every eigenvalue below has multiplicity three.
-//! b = √(Δz_vrp / g) [s], ω = 1/b [1/s], μ = m̂/m (dimensionless).
+//! b = √(Δz_vrp / g) \[s\], ω = 1/b [1/s], μ = m̂/m (dimensionless).
 //!
 //! # Plant and controller
 //!
@@ -88,14 +88,14 @@ use super::types::{gravity_vector, Vec3, GRAVITY};
 pub struct AnalysisParams {
     /// DCM feedback gain k_ξ [1/s]; finite and > 0.
     pub k_xi: f64,
-    /// VRP height Δz_vrp [m]; finite and > 0.
+    /// VRP height Δz_vrp \[m\]; finite and > 0.
     pub vrp_height: f64,
-    /// True robot mass m [kg]; finite and > 0.
+    /// True robot mass m \[kg\]; finite and > 0.
     pub mass: f64,
     /// Force-lag rate k_f [1/s] of (2.27) (time constant 1/k_f); `None` for no lag. Finite and
     /// > 0 when given.
     pub force_lag: Option<f64>,
-    /// Mass the controller uses, m̂ [kg]; `None` means m̂ = m. Finite and > 0 when given.
+    /// Mass the controller uses, m̂ \[kg\]; `None` means m̂ = m. Finite and > 0 when given.
     pub mass_estimate: Option<f64>,
 }
 
@@ -156,9 +156,9 @@ impl fmt::Display for Stability {
 /// Constant disturbances for [`GainAnalysis::static_error`]. World frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StaticDisturbance {
-    /// Unknown constant external force ΔF on the CoM [N].
+    /// Unknown constant external force ΔF on the CoM \[N\].
     pub external_force: Vec3,
-    /// CoM position estimate bias Δx = x̂ − x [m].
+    /// CoM position estimate bias Δx = x̂ − x \[m\].
     pub position_bias: Vec3,
     /// CoM velocity estimate bias Δẋ = x̂̇ − ẋ [m/s].
     pub velocity_bias: Vec3,
@@ -169,11 +169,11 @@ pub struct StaticDisturbance {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GainAnalysis {
     params: AnalysisParams,
-    /// b [s].
+    /// b \[s\].
     b: f64,
     /// ω [1/s].
     omega: f64,
-    /// m̂ [kg].
+    /// m̂ \[kg\].
     mass_estimate: f64,
 }
 
@@ -204,7 +204,7 @@ impl GainAnalysis {
         &self.params
     }
 
-    /// b = √(Δz_vrp / g) [s].
+    /// b = √(Δz_vrp / g) \[s\].
     pub fn b(&self) -> f64 {
         self.b
     }
@@ -214,7 +214,7 @@ impl GainAnalysis {
         self.omega
     }
 
-    /// The mass the controller uses, m̂ [kg] (m when no estimate was given).
+    /// The mass the controller uses, m̂ \[kg\] (m when no estimate was given).
     pub fn mass_estimate(&self) -> f64 {
         self.mass_estimate
     }
@@ -307,7 +307,7 @@ impl GainAnalysis {
         -1.0
     }
 
-    /// Static DCM error per unit CoM velocity bias, e_ξ,∞ / Δẋ = −(b + 1/k_ξ) [s] (an extension
+    /// Static DCM error per unit CoM velocity bias, e_ξ,∞ / Δẋ = −(b + 1/k_ξ) \[s\] (an extension
     /// of (2.24); module docs).
     pub fn static_error_per_velocity_bias(&self) -> f64 {
         -(self.b + 1.0 / self.params.k_xi)
@@ -320,12 +320,12 @@ impl GainAnalysis {
     }
 
     /// Static DCM error caused by the mass estimate error alone,
-    /// b (m − m̂) **g** / (m̂ k_ξ) [m], world frame (vertical only; module docs).
+    /// b (m − m̂) **g** / (m̂ k_ξ) \[m\], world frame (vertical only; module docs).
     pub fn mass_error_static_error(&self) -> Vec3 {
         gravity_vector() * ((self.params.mass - self.mass_estimate) * self.static_error_per_force())
     }
 
-    /// Total static DCM error e_ξ,∞ = ξ − ξ_d at rest [m], world frame, under the given constant
+    /// Total static DCM error e_ξ,∞ = ξ − ξ_d at rest \[m\], world frame, under the given constant
     /// disturbances plus the mass estimate error (superposition; the loop is linear). Meaningful
     /// only when [`GainAnalysis::stability`] is [`Stability::Stable`].
     pub fn static_error(&self, disturbance: &StaticDisturbance) -> Vec3 {
@@ -438,7 +438,8 @@ impl fmt::Display for GainAnalysis {
             "  external force (2.26):     {:.6e} m/N",
             self.static_error_per_force()
         )?;
-        let e = self.mass_error_static_error();
+        // Adding 0.0 turns −0.0 into 0.0 for printing.
+        let e = self.mass_error_static_error().add_scalar(0.0);
         write!(
             f,
             "  from the mass error:       [{:.6}, {:.6}, {:.6}] m",
@@ -476,6 +477,9 @@ pub fn quadratic_roots(a1: f64, a0: f64) -> [Complex<f64>; 2] {
 ///   t = −(u + v)/2 ± i (√3/2)(u − v);
 /// * D ≤ 0: three real roots, trigonometric form
 ///   t_k = 2√(−p/3) cos(⅓ arccos((3q/2p)√(−3/p)) − 2πk/3), k = 0, 1, 2.
+///
+/// Each root is then polished by at most three Newton steps on the cubic (kept only when they
+/// reduce the residual), which matters when the roots differ by orders of magnitude.
 pub fn cubic_roots(a2: f64, a1: f64, a0: f64) -> [Complex<f64>; 3] {
     let shift = a2 / 3.0;
     let p = a1 - a2 * shift;
@@ -505,8 +509,36 @@ pub fn cubic_roots(a2: f64, a1: f64, a0: f64) -> [Complex<f64>; 3] {
             Complex::new(r * (phi - 2.0 * third).cos() - shift, 0.0),
         ]
     };
+    for root in roots.iter_mut() {
+        *root = polish_cubic_root(a2, a1, a0, *root);
+    }
     sort_roots(&mut roots);
     roots
+}
+
+/// Up to three Newton steps on λ³ + a₂ λ² + a₁ λ + a₀ from `root`, each kept only if it reduces
+/// the residual. Restores the digits the closed form loses to cancellation when the roots are
+/// far apart (e.g. a fast force lag: one root near −k_f, two near −k_ξ and −ω).
+fn polish_cubic_root(a2: f64, a1: f64, a0: f64, root: Complex<f64>) -> Complex<f64> {
+    let value = |l: Complex<f64>| ((l + a2) * l + a1) * l + a0;
+    let slope = |l: Complex<f64>| (l * 3.0 + 2.0 * a2) * l + a1;
+    let mut best = root;
+    let mut residual = value(best).norm();
+    for _ in 0..3 {
+        let d = slope(best);
+        if residual == 0.0 || d.norm() == 0.0 {
+            break;
+        }
+        let next = best - value(best) / d;
+        let r = value(next).norm();
+        // Also stops on a NaN residual.
+        if r.partial_cmp(&residual) != Some(std::cmp::Ordering::Less) {
+            break;
+        }
+        best = next;
+        residual = r;
+    }
+    best
 }
 
 /// Sorts by decreasing real part, then decreasing imaginary part (no allocation).

@@ -20,56 +20,56 @@ use thiserror::Error;
 
 use super::types::{gravity_vector, Vec3, GRAVITY};
 
-/// Time tolerance [s] for matching step start times and delayed sample times.
+/// Time tolerance \[s\] for matching step start times and delayed sample times.
 const TIME_TOLERANCE: f64 = 1e-9;
 
-/// Largest delay ring buffer [samples] the constructor accepts (about 56 MB).
+/// Largest delay ring buffer \[samples\] the constructor accepts (about 56 MB).
 pub const MAX_DELAY_SAMPLES: usize = 1_000_000;
 
 /// A push: a constant force on the CoM over a time interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Push {
-    /// Force on the CoM [N], world frame.
+    /// Force on the CoM \[N\], world frame.
     pub force: Vec3,
-    /// Start time [s] on the plant's clock (which starts at 0).
+    /// Start time \[s\] on the plant's clock (which starts at 0).
     pub start: f64,
-    /// Duration [s], > 0. The push acts on [start, start + duration).
+    /// Duration \[s\], > 0. The push acts on [start, start + duration).
     pub duration: f64,
 }
 
 /// Parameters of the plant and its measurement, validated by [`ComPlant::new`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlantParams {
-    /// True robot mass m [kg]; > 0. A mass mismatch is this value differing from the
+    /// True robot mass m \[kg\]; > 0. A mass mismatch is this value differing from the
     /// controller's m̂.
     pub mass: f64,
     /// Contact-force lag rate k_f [1/s] of (2.27), Ḟ = −k_f (F − F_cmd); `None` applies the
     /// command at once. > 0 when given.
     pub force_lag: Option<f64>,
-    /// Constant unknown external force ΔF on the CoM [N], world frame (2.25).
+    /// Constant unknown external force ΔF on the CoM \[N\], world frame (2.25).
     pub external_force: Vec3,
     /// Pushes, applied in addition to `external_force` (they may overlap).
     pub pushes: Vec<Push>,
-    /// Constant CoM position measurement bias Δx [m], world frame (2.21).
+    /// Constant CoM position measurement bias Δx \[m\], world frame (2.21).
     pub position_bias: Vec3,
     /// Constant CoM velocity measurement bias Δẋ [m/s], world frame.
     pub velocity_bias: Vec3,
-    /// Standard deviation of the position noise per axis [m]; ≥ 0.
+    /// Standard deviation of the position noise per axis \[m\]; ≥ 0.
     pub noise_std_position: f64,
     /// Standard deviation of the velocity noise per axis [m/s]; ≥ 0.
     pub noise_std_velocity: f64,
     /// Seed of the noise generator.
     pub seed: u64,
-    /// Publication delay [s]; ≥ 0. The measurement at time t is the sample taken at t − delay.
+    /// Publication delay \[s\]; ≥ 0. The measurement at time t is the sample taken at t − delay.
     pub delay: f64,
-    /// Smallest step [s] [`ComPlant::step`] accepts; > 0. Sizes the delay buffer.
+    /// Smallest step \[s\] [`ComPlant::step`] accepts; > 0. Sizes the delay buffer.
     pub min_step: f64,
-    /// Largest step [s] [`ComPlant::step`] accepts; ≥ `min_step`.
+    /// Largest step \[s\] [`ComPlant::step`] accepts; ≥ `min_step`.
     pub max_step: f64,
 }
 
 impl PlantParams {
-    /// A plant of the given mass [kg] with no disturbances, no lag, no noise, no delay, and
+    /// A plant of the given mass \[kg\] with no disturbances, no lag, no noise, no delay, and
     /// steps from 1 µs to 0.1 s.
     pub fn ideal(mass: f64) -> PlantParams {
         PlantParams {
@@ -139,23 +139,23 @@ pub enum PlantError {
     InvalidPushForce {
         /// Index into [`PlantParams::pushes`].
         index: usize,
-        /// The offending force [N].
+        /// The offending force \[N\].
         value: Vec3,
     },
     /// `min_step` exceeds `max_step`.
     #[error("plant `min_step` ({min_step} s) exceeds `max_step` ({max_step} s)")]
     StepBounds {
-        /// The smallest step [s].
+        /// The smallest step \[s\].
         min_step: f64,
-        /// The largest step [s].
+        /// The largest step \[s\].
         max_step: f64,
     },
     /// The delay buffer would exceed [`MAX_DELAY_SAMPLES`].
     #[error("plant `delay` {delay} s over `min_step` {min_step} s needs {samples} buffered samples (max {MAX_DELAY_SAMPLES})")]
     DelayTooLong {
-        /// The delay [s].
+        /// The delay \[s\].
         delay: f64,
-        /// The smallest step [s].
+        /// The smallest step \[s\].
         min_step: f64,
         /// Samples the buffer would need.
         samples: f64,
@@ -163,19 +163,19 @@ pub enum PlantError {
     /// A step size outside [`PlantParams::min_step`, `PlantParams::max_step`].
     #[error("plant step `dt` = {dt} s is outside [{min_step}, {max_step}] s")]
     StepOutOfRange {
-        /// The offending step [s].
+        /// The offending step \[s\].
         dt: f64,
-        /// The smallest step [s].
+        /// The smallest step \[s\].
         min_step: f64,
-        /// The largest step [s].
+        /// The largest step \[s\].
         max_step: f64,
     },
     /// The step start time is not the plant's current time.
     #[error("plant step starts at t = {got} s but the plant is at {expected} s")]
     TimeMismatch {
-        /// The plant's time [s].
+        /// The plant's time \[s\].
         expected: f64,
-        /// The `t` passed [s].
+        /// The `t` passed \[s\].
         got: f64,
     },
 }
@@ -183,23 +183,23 @@ pub enum PlantError {
 /// The true simulated state. World frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantState {
-    /// Time on the plant's clock [s].
+    /// Time on the plant's clock \[s\].
     pub time: f64,
-    /// CoM position x [m].
+    /// CoM position x \[m\].
     pub com_position: Vec3,
     /// CoM velocity ẋ [m/s].
     pub com_velocity: Vec3,
-    /// Contact force the feet apply now [N] (after the lag, if any).
+    /// Contact force the feet apply now \[N\] (after the lag, if any).
     pub contact_force: Vec3,
 }
 
 /// What the estimator publishes: biased, noisy, delayed. World frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ComMeasurement {
-    /// Time at which the measured state was true [s] (plant clock): the sample time, i.e. the
+    /// Time at which the measured state was true \[s\] (plant clock): the sample time, i.e. the
     /// current time minus the delay (or 0 before the delay has elapsed).
     pub time: f64,
-    /// Measured CoM position x̂ [m].
+    /// Measured CoM position x̂ \[m\].
     pub com_position: Vec3,
     /// Measured CoM velocity x̂̇ [m/s].
     pub com_velocity: Vec3,
@@ -248,10 +248,18 @@ fn phi1(a: f64) -> f64 {
     }
 }
 
-/// (a − (1 − e^{−a}))/a² for a ≥ 0, accurate near 0 (series below 1e-3).
+/// (a − (1 − e^{−a}))/a² for a ≥ 0, accurate near 0: below 0.1 the series
+/// Σ (−a)ⁿ/(n + 2)! to n = 11 (truncation < 1e-20), above it the direct form.
 fn phi2(a: f64) -> f64 {
-    if a < 1e-3 {
-        0.5 - a / 6.0 + a * a / 24.0 - a * a * a / 120.0
+    if a < 0.1 {
+        // Terms t_n = (−a)ⁿ/(n + 2)!, from t_0 = 1/2.
+        let mut term = 0.5;
+        let mut sum = 0.0;
+        for n in 0..12u32 {
+            sum += term;
+            term *= -a / f64::from(n + 3);
+        }
+        sum
     } else {
         (a + (-a).exp_m1()) / (a * a)
     }
@@ -304,7 +312,7 @@ pub struct ComPlant {
 }
 
 impl ComPlant {
-    /// Validates the parameters and the initial CoM position [m] and builds a plant at rest
+    /// Validates the parameters and the initial CoM position \[m\] and builds a plant at rest
     /// there at time 0, with the first measurement sample taken.
     pub fn new(params: PlantParams, initial_com: Vec3) -> Result<ComPlant, PlantError> {
         positive("mass", params.mass)?;
@@ -385,7 +393,7 @@ impl ComPlant {
         }
     }
 
-    /// Back to the state right after [`ComPlant::new`] with this CoM position [m]: at rest,
+    /// Back to the state right after [`ComPlant::new`] with this CoM position \[m\]: at rest,
     /// time 0, noise generator re-seeded, delay buffer holding one fresh sample. A non-finite
     /// position is an error and changes nothing.
     pub fn reset(&mut self, com: Vec3) -> Result<(), PlantError> {
@@ -405,7 +413,7 @@ impl ComPlant {
         &self.params
     }
 
-    /// Current time on the plant's clock [s].
+    /// Current time on the plant's clock \[s\].
     pub fn time(&self) -> f64 {
         self.state.time
     }
@@ -415,7 +423,7 @@ impl ComPlant {
         self.state
     }
 
-    /// Sum of the external force and the pushes active at time `t` [N] (push intervals are
+    /// Sum of the external force and the pushes active at time `t` \[N\] (push intervals are
     /// half-open, [start, start + duration)).
     pub fn disturbance_force(&self, t: f64) -> Vec3 {
         self.params
@@ -426,7 +434,7 @@ impl ComPlant {
     }
 
     /// Advances the plant from time `t` (which must be [`ComPlant::time`] within 1 ns) by `dt`
-    /// [s], with the contact-force command [N] (world frame) held constant over the step; then
+    /// \[s\], with the contact-force command \[N\] (world frame) held constant over the step; then
     /// takes a measurement sample. No allocation. On error nothing changes.
     pub fn step(
         &mut self,
@@ -482,7 +490,7 @@ impl ComPlant {
         Ok(())
     }
 
-    /// Exact integration over `h` [s] with the command and the disturbance constant.
+    /// Exact integration over `h` \[s\] with the command and the disturbance constant.
     fn integrate(&mut self, h: f64, command: &Vec3, disturbance: &Vec3) {
         let m = self.params.mass;
         let x0 = self.state.com_position;
@@ -568,17 +576,38 @@ impl ComPlant {
 mod tests {
     use super::*;
 
-    #[test]
-    fn series_match_direct_forms() {
-        for a in [1e-6, 1e-4, 9e-4, 1.1e-3, 0.01, 0.5, 3.0] {
-            let direct1 = (1.0 - (-a as f64).exp()) / a;
-            assert!((phi1(a) - direct1).abs() < 1e-9, "phi1({a})");
-            let direct2 = (a - (1.0 - (-a as f64).exp())) / (a * a);
-            let tol = if a < 1e-2 { 1e-5 } else { 1e-12 };
-            assert!((phi2(a) - direct2).abs() < tol, "phi2({a})");
+    /// Reference series Σ (−a)^n / (n + k)! · k!/… with many terms: φ₁ = Σ (−a)^n/(n+1)!,
+    /// φ₂ = Σ (−a)^n/(n+2)!.
+    fn series(a: f64, offset: u32) -> f64 {
+        let mut term = 1.0;
+        for k in 1..=offset {
+            term /= k as f64;
         }
-        // Continuity of phi2 across the series threshold.
-        assert!((phi2(0.999_999e-3) - phi2(1.000_001e-3)).abs() < 1e-9);
+        let mut sum = 0.0;
+        for n in 0..30u32 {
+            sum += term;
+            term *= -a / (n + offset + 1) as f64;
+        }
+        sum
+    }
+
+    #[test]
+    fn phi_functions_are_accurate_near_zero_and_beyond() {
+        for a in [
+            0.0, 1e-9, 1e-6, 1e-4, 9.99e-4, 1.001e-3, 0.01, 0.1, 0.5, 2.0,
+        ] {
+            assert!((phi1(a) - series(a, 1)).abs() < 1e-15, "phi1({a})");
+            assert!(
+                (phi2(a) - series(a, 2)).abs() < 1e-14,
+                "phi2({a}): {} vs {}",
+                phi2(a),
+                series(a, 2)
+            );
+        }
+        for a in [5.0, 30.0] {
+            assert!((phi1(a) - (1.0 - (-a).exp()) / a).abs() < 1e-15);
+            assert!((phi2(a) - (a - 1.0 + (-a).exp()) / (a * a)).abs() < 1e-15);
+        }
     }
 
     #[test]

@@ -16,9 +16,9 @@ use super::types::{gravity_vector, Vec3, GRAVITY};
 /// Parameters of the tracking law, validated by [`TrackingLaw::new`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackingParams {
-    /// Robot mass as the controller knows it, m̂ [kg]; must be finite and > 0.
+    /// Robot mass as the controller knows it, m̂ \[kg\]; must be finite and > 0.
     pub mass: f64,
-    /// VRP height above the eCMP, Δz_vrp [m] (sets b = √(Δz_vrp / g)); finite and > 0.
+    /// VRP height above the eCMP, Δz_vrp \[m\] (sets b = √(Δz_vrp / g)); finite and > 0.
     pub vrp_height: f64,
     /// DCM feedback gain k_ξ [1/s] of (2.16); finite and > 0 (the loop needs k_ξ > 0, (2.18)).
     pub k_xi: f64,
@@ -56,21 +56,21 @@ fn positive(field: &'static str, value: f64) -> Result<f64, TrackingError> {
     }
 }
 
-/// Output of one evaluation of the tracking law. All points in the world frame [m], forces in
-/// world axes [N].
+/// Output of one evaluation of the tracking law. All points in the world frame \[m\], forces in
+/// world axes \[N\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackingCommand {
-    /// Measured DCM ξ = x̂ + b x̂̇ (2.1) [m].
+    /// Measured DCM ξ = x̂ + b x̂̇ (2.1) \[m\].
     pub dcm: Vec3,
-    /// DCM error e_ξ = ξ − ξ_d (2.16) [m].
+    /// DCM error e_ξ = ξ − ξ_d (2.16) \[m\].
     pub dcm_error: Vec3,
-    /// Commanded VRP r_vrp = ξ + k_ξ b (ξ − ξ_d) − b ξ̇_d (2.17a) [m].
+    /// Commanded VRP r_vrp = ξ + k_ξ b (ξ − ξ_d) − b ξ̇_d (2.17a) \[m\].
     pub vrp: Vec3,
-    /// Commanded eCMP r_ecmp = r_vrp − (0, 0, Δz_vrp) (2.6) [m].
+    /// Commanded eCMP r_ecmp = r_vrp − (0, 0, Δz_vrp) (2.6) \[m\].
     pub ecmp: Vec3,
-    /// Total force command F_c = (m̂/b²)(x̂ − r_vrp) (2.19) [N]: contact force plus gravity.
+    /// Total force command F_c = (m̂/b²)(x̂ − r_vrp) (2.19) \[N\]: contact force plus gravity.
     pub total_force: Vec3,
-    /// Contact-force setpoint F_c − m̂ **g** = (m̂/b²)(x̂ − r_ecmp) (2.8) [N]: what the feet
+    /// Contact-force setpoint F_c − m̂ **g** = (m̂/b²)(x̂ − r_ecmp) (2.8) \[N\]: what the feet
     /// must push on the robot with, along the line from the commanded eCMP through the CoM.
     pub contact_force: Vec3,
 }
@@ -79,7 +79,7 @@ pub struct TrackingCommand {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackingLaw {
     params: TrackingParams,
-    /// b = √(Δz_vrp / g) [s].
+    /// b = √(Δz_vrp / g) \[s\].
     b: f64,
     /// ω = 1/b [1/s].
     omega: f64,
@@ -109,12 +109,12 @@ impl TrackingLaw {
         self.omega
     }
 
-    /// b = 1/ω = √(Δz_vrp / g) [s], the DCM time constant.
+    /// b = 1/ω = √(Δz_vrp / g) \[s\], the DCM time constant.
     pub fn b(&self) -> f64 {
         self.b
     }
 
-    /// Mass used by the law, m̂ [kg].
+    /// Mass used by the law, m̂ \[kg\].
     pub fn mass(&self) -> f64 {
         self.params.mass
     }
@@ -124,18 +124,18 @@ impl TrackingLaw {
         self.params.k_xi
     }
 
-    /// VRP height Δz_vrp [m].
+    /// VRP height Δz_vrp \[m\].
     pub fn vrp_height(&self) -> f64 {
         self.params.vrp_height
     }
 
-    /// Measured DCM ξ = x + b ẋ (2.1) [m] from a CoM position [m] and velocity [m/s].
+    /// Measured DCM ξ = x + b ẋ (2.1) \[m\] from a CoM position \[m\] and velocity [m/s].
     pub fn dcm(&self, com_position: &Vec3, com_velocity: &Vec3) -> Vec3 {
         com_position + com_velocity * self.b
     }
 
-    /// Evaluates the law for the estimated CoM position [m] and velocity [m/s] and the desired
-    /// DCM [m] and DCM velocity [m/s]. Does not allocate.
+    /// Evaluates the law for the estimated CoM position \[m\] and velocity [m/s] and the desired
+    /// DCM \[m\] and DCM velocity [m/s]. Does not allocate.
     pub fn command(
         &self,
         com_position: &Vec3,
@@ -162,7 +162,7 @@ impl TrackingLaw {
         }
     }
 
-    /// Commanded VRP by (2.17b), r_vrp = r_vrp,d + (1 + k_ξ b)(ξ − ξ_d) [m], valid when the
+    /// Commanded VRP by (2.17b), r_vrp = r_vrp,d + (1 + k_ξ b)(ξ − ξ_d) \[m\], valid when the
     /// planned VRP r_vrp,d is constant over the current segment, so that the desired DCM obeys
     /// ξ̇_d = ω (ξ_d − r_vrp,d) (2.7). Under that condition it equals the VRP of
     /// [`TrackingLaw::command`] (2.17a); the general law is (2.17a).
