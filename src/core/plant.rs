@@ -433,7 +433,7 @@ impl ComPlant {
             .fold(self.params.external_force, |sum, p| sum + p.force)
     }
 
-    /// Advances the plant from time `t` (which must be [`ComPlant::time`] within 1 ns) by `dt`
+    /// Advances the plant from time `t` (which must be [`ComPlant::time`] within 1e-9 · max(1, |t|) s) by `dt`
     /// \[s\], with the contact-force command \[N\] (world frame) held constant over the step; then
     /// takes a measurement sample. No allocation. On error nothing changes.
     pub fn step(
