@@ -1,1 +1,43 @@
-//! The ROS 2 adapter (being written).
+//! The ROS 2 adapter over `ros2-client` (RustDDS): it only translates and schedules.
+//!
+//! * [`msg`] — wire structs of `msg/*.msg` and of the standard types (std_msgs, geometry_msgs,
+//!   diagnostic_msgs), with conversions to core types.
+//! * [`context`] — `ROS_DOMAIN_ID` / discovery-range handling and the loopback-only participant.
+//! * [`qos`] — the QoS of every topic (matching default `rclcpp`/`rclpy` endpoints) and
+//!   publishers that never block and count what they drop.
+//! * [`args`] — `--ros-args` (`-p`, `--params-file`, `-r`, `__node`, `__ns`) and parameters.
+//! * [`rate`] — the fixed-rate loop clock with absolute deadlines.
+//!
+//! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
+
+pub mod args;
+pub mod context;
+pub mod msg;
+pub mod qos;
+pub mod rate;
+
+/// Absolute names of the node's topics.
+pub mod topics {
+    /// Footstep plans in (`dcm_walking/FootstepPlan`).
+    pub const FOOTSTEP_PLAN: &str = "/dcm/footstep_plan";
+    /// CoM estimates in (`dcm_walking/ComState`).
+    pub const COM_STATE: &str = "/dcm/com_state";
+    /// Desired CoM out (`geometry_msgs/PointStamped`).
+    pub const COM: &str = "/dcm/com";
+    /// Desired DCM out (`geometry_msgs/PointStamped`).
+    pub const DCM: &str = "/dcm/dcm";
+    /// Commanded VRP (2.17a) out (`geometry_msgs/PointStamped`).
+    pub const VRP: &str = "/dcm/vrp";
+    /// Total contact wrench setpoint out (`geometry_msgs/WrenchStamped`).
+    pub const CONTACT_WRENCH: &str = "/dcm/contact_wrench";
+    /// Left foot contact wrench setpoint out (`geometry_msgs/WrenchStamped`).
+    pub const CONTACT_WRENCH_LEFT: &str = "/dcm/contact_wrench/left";
+    /// Right foot contact wrench setpoint out (`geometry_msgs/WrenchStamped`).
+    pub const CONTACT_WRENCH_RIGHT: &str = "/dcm/contact_wrench/right";
+    /// The per-tick bundle out (`dcm_walking/Setpoint`).
+    pub const SETPOINT: &str = "/dcm/setpoint";
+    /// Plan status out (`dcm_walking/PlanStatus`).
+    pub const PLAN_STATUS: &str = "/dcm/plan_status";
+    /// Diagnostics out (`diagnostic_msgs/DiagnosticArray`).
+    pub const DIAGNOSTICS: &str = "/diagnostics";
+}

@@ -1,0 +1,14 @@
+# One footstep of a FootstepPlan: where a foot is placed and how long that support lasts.
+
+uint8 SIDE_LEFT=0
+uint8 SIDE_RIGHT=1
+
+# Which foot (SIDE_LEFT or SIDE_RIGHT).
+uint8 side
+
+# Pose of the sole centre in the plan's header.frame_id [m]. Only the rotation about z (yaw, the
+# heading of the toe direction) is used; a rotation with roll or pitch is rejected.
+geometry_msgs/Pose pose
+
+# Duration of the step that ends on this foothold [s] (the plan file's `duration`).
+float64 duration

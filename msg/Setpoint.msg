@@ -1,0 +1,54 @@
+# Everything the controller computed in one tick, in one message (/dcm/setpoint).
+# All points and vectors in header.frame_id (the world frame, z up).
+
+uint8 STATE_WAITING_FOR_ESTIMATE=0
+uint8 STATE_STANDING=1
+uint8 STATE_WALKING=2
+
+# stamp: time of the tick (node clock); frame_id: the world frame.
+std_msgs/Header header
+
+# Controller state (STATE_*).
+uint8 state
+
+# The plan being walked (0 while standing before any plan), the footstep index the desired
+# state is in (see Footstep order) and the time since the plan started [s].
+uint32 plan_id
+uint32 footstep_index
+float64 plan_time
+
+# Desired CoM position x_d [m] and velocity [m/s].
+geometry_msgs/Point com_position
+geometry_msgs/Vector3 com_velocity
+
+# Desired DCM xi_d [m] and its velocity [m/s].
+geometry_msgs/Point dcm
+geometry_msgs/Vector3 dcm_velocity
+
+# Planned VRP r_vrp,d = xi_d - b dxi_d/dt (2.13) [m].
+geometry_msgs/Point planned_vrp
+
+# Commanded VRP of the tracking law (2.17a) [m] and its eCMP r_vrp - (0, 0, Delta z_vrp) (2.6) [m].
+geometry_msgs/Point commanded_vrp
+geometry_msgs/Point ecmp
+
+# Measured DCM xi = x + b dx/dt (2.1) from the latest estimate [m] and the error xi - xi_d [m].
+geometry_msgs/Point measured_dcm
+geometry_msgs/Vector3 dcm_error
+
+# Total contact force setpoint F_contact = (m / b^2)(x - r_ecmp) (2.8) [N], through the CoM.
+geometry_msgs/Vector3 contact_force
+
+# Per-foot contact setpoints, summing to the total contact wrench.
+FootWrench left
+FootWrench right
+
+# Load transfer inside a double-support window: whether one is in progress, which foot is being
+# unloaded (Footstep.SIDE_*) and the progress through the window [0, 1].
+bool in_transfer
+uint8 transfer_from
+float64 transfer_progress
+
+# True when the commanded VRP or the force distribution had to be limited (clipped to the
+# support polygon or the friction cones) this tick.
+bool saturated

@@ -1,0 +1,945 @@
+//! `--ros-args` parsing and parameter files (`ros2-client` parses neither; `launch_ros` starts a
+//! node as `EXE --ros-args -r __node:=NAME --params-file FILE ...`).
+//!
+//! Supported inside `--ros-args` (until `--` or the end; `--ros-args` may appear again):
+//! `-p`/`--param NAME:=VALUE` (VALUE read as YAML: bool, integer, double, string or a
+//! homogeneous list of those), `--params-file FILE` (ROS 2 YAML, `NODE: ros__parameters:`),
+//! `-r`/`--remap [NODE:]FROM:=TO` including `__node:=` (alias `__name:=`) and `__ns:=`,
+//! `--log-level [LOGGER:=]LEVEL`, `-e`/`--enclave VALUE` (accepted, unused) and the
+//! `--enable-*`/`--disable-*` logging flags (accepted, unused). Anything else inside
+//! `--ros-args` is an error; arguments outside it are kept in [`RosArgs::other`].
+//!
+//! Parameter precedence: parameter files and `-p` overrides are applied in the order they
+//! appear on the command line, later ones winning (as `rcl` does).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// A parameter value, with the ROS 2 parameter types.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamValue {
+    /// `bool`.
+    Bool(bool),
+    /// `integer` (64-bit).
+    Integer(i64),
+    /// `double`.
+    Double(f64),
+    /// `string`.
+    String(String),
+    /// `bool[]`.
+    BoolArray(Vec<bool>),
+    /// `integer[]`.
+    IntegerArray(Vec<i64>),
+    /// `double[]`.
+    DoubleArray(Vec<f64>),
+    /// `string[]`.
+    StringArray(Vec<String>),
+}
+
+impl ParamValue {
+    /// The ROS 2 type name of the value (`bool`, `integer`, `double[]`, ...).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ParamValue::Bool(_) => "bool",
+            ParamValue::Integer(_) => "integer",
+            ParamValue::Double(_) => "double",
+            ParamValue::String(_) => "string",
+            ParamValue::BoolArray(_) => "bool[]",
+            ParamValue::IntegerArray(_) => "integer[]",
+            ParamValue::DoubleArray(_) => "double[]",
+            ParamValue::StringArray(_) => "string[]",
+        }
+    }
+
+    /// Converts a YAML value; `None` for what no ROS 2 parameter type holds (null, maps,
+    /// nested or mixed lists). Integers mixed with doubles in a list make a `double[]`.
+    pub fn from_yaml(value: &serde_yaml::Value) -> Option<ParamValue> {
+        use serde_yaml::Value as Y;
+        match value {
+            Y::Bool(b) => Some(ParamValue::Bool(*b)),
+            Y::Number(n) => match n.as_i64() {
+                Some(i) => Some(ParamValue::Integer(i)),
+                None => n.as_f64().map(ParamValue::Double),
+            },
+            Y::String(s) => Some(ParamValue::String(s.clone())),
+            Y::Sequence(items) => array_from_yaml(items),
+            Y::Tagged(t) => ParamValue::from_yaml(&t.value),
+            Y::Null | Y::Mapping(_) => None,
+        }
+    }
+}
+
+fn array_from_yaml(items: &[serde_yaml::Value]) -> Option<ParamValue> {
+    use serde_yaml::Value as Y;
+    if items.iter().all(|v| matches!(v, Y::Bool(_))) && !items.is_empty() {
+        return Some(ParamValue::BoolArray(
+            items.iter().filter_map(Y::as_bool).collect(),
+        ));
+    }
+    if items.iter().all(|v| v.as_i64().is_some()) && !items.is_empty() {
+        return Some(ParamValue::IntegerArray(
+            items.iter().filter_map(Y::as_i64).collect(),
+        ));
+    }
+    if items.iter().all(|v| matches!(v, Y::Number(_))) && !items.is_empty() {
+        return Some(ParamValue::DoubleArray(
+            items.iter().filter_map(Y::as_f64).collect(),
+        ));
+    }
+    if items.iter().all(|v| matches!(v, Y::String(_))) {
+        // Also the empty list, whose element type YAML cannot tell: read as string[].
+        return Some(ParamValue::StringArray(
+            items
+                .iter()
+                .filter_map(|v| v.as_str().map(str::to_owned))
+                .collect(),
+        ));
+    }
+    None
+}
+
+/// A malformed command line or parameter file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArgsError {
+    /// A flag inside `--ros-args` that this node does not know.
+    #[error("unknown argument {flag:?} inside --ros-args")]
+    UnknownFlag {
+        /// The argument.
+        flag: String,
+    },
+    /// A flag that needs a value was last.
+    #[error("{flag} needs a value")]
+    MissingValue {
+        /// The flag.
+        flag: String,
+    },
+    /// `-p` argument not of the form `NAME:=VALUE`.
+    #[error("-p {arg:?}: expected NAME:=VALUE")]
+    ParamSyntax {
+        /// The argument.
+        arg: String,
+    },
+    /// `-r` argument not of the form `[NODE:]FROM:=TO`.
+    #[error("-r {arg:?}: expected [NODE:]FROM:=TO")]
+    RemapSyntax {
+        /// The argument.
+        arg: String,
+    },
+    /// An invalid node name, namespace, parameter name or topic name.
+    #[error("invalid {what} {value:?}: {reason}")]
+    BadName {
+        /// "node name", "namespace", "parameter name" or "topic name".
+        what: &'static str,
+        /// The value.
+        value: String,
+        /// Why.
+        reason: &'static str,
+    },
+    /// A parameter value of no ROS 2 type (null, map, nested or mixed list).
+    #[error("parameter {name}: value {value} has no ROS 2 parameter type")]
+    BadParamValue {
+        /// Parameter name.
+        name: String,
+        /// The value, printed.
+        value: String,
+    },
+    /// A parameter file that cannot be read or is not ROS 2 parameter YAML.
+    #[error("parameter file {path}: {message}")]
+    ParamsFile {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A parameter has another type than the node expects.
+    #[error("parameter {name}: expected {expected}, got {found} ({value})")]
+    ParamType {
+        /// Parameter name.
+        name: String,
+        /// The expected type.
+        expected: &'static str,
+        /// The type given.
+        found: &'static str,
+        /// The value, printed.
+        value: String,
+    },
+    /// A parameter the node does not declare.
+    #[error("unknown parameter {name:?} (known: {known})")]
+    UnknownParam {
+        /// Parameter name.
+        name: String,
+        /// The declared names, comma separated.
+        known: String,
+    },
+    /// A parameter outside its allowed range.
+    #[error("parameter {name} = {value} is out of range: {reason}")]
+    ParamRange {
+        /// Parameter name.
+        name: String,
+        /// The value, printed.
+        value: String,
+        /// The allowed range, in words.
+        reason: String,
+    },
+}
+
+/// One `-r [NODE:]FROM:=TO` topic remapping.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Remap {
+    /// Only for this node (base name), or every node when `None`.
+    pub node: Option<String>,
+    /// Name to replace (absolute, or relative to the node's namespace).
+    pub from: String,
+    /// Replacement (absolute, or relative to the node's namespace).
+    pub to: String,
+}
+
+/// One parameter source, in command-line order.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamSource {
+    /// `--params-file FILE`.
+    File(PathBuf),
+    /// `-p NAME:=VALUE`.
+    Override(String, ParamValue),
+}
+
+/// The parsed ROS arguments of a node's command line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RosArgs {
+    /// `-r __node:=NAME` (last one wins).
+    pub node_name: Option<String>,
+    /// `-r __ns:=/NS` (last one wins).
+    pub namespace: Option<String>,
+    /// Topic remappings, in order (the first matching rule applies).
+    pub remaps: Vec<Remap>,
+    /// Parameter files and overrides, in order.
+    pub param_sources: Vec<ParamSource>,
+    /// `--log-level` values, as given.
+    pub log_levels: Vec<String>,
+    /// Arguments outside `--ros-args`, in order.
+    pub other: Vec<String>,
+}
+
+/// Flags inside `--ros-args` that are accepted and have no effect here.
+const IGNORED_FLAGS: [&str; 6] = [
+    "--enable-rosout-logs",
+    "--disable-rosout-logs",
+    "--enable-stdout-logs",
+    "--disable-stdout-logs",
+    "--enable-external-lib-logs",
+    "--disable-external-lib-logs",
+];
+
+impl RosArgs {
+    /// Parses the command line without the program name.
+    pub fn parse<I, S>(args: I) -> Result<RosArgs, ArgsError>
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<str>,
+    {
+        let args: Vec<String> = args.into_iter().map(|s| s.as_ref().to_owned()).collect();
+        let mut out = RosArgs::default();
+        let mut in_ros = false;
+        let mut i = 0;
+        while let Some(arg) = args.get(i) {
+            i += 1;
+            if arg == "--ros-args" {
+                in_ros = true;
+                continue;
+            }
+            if !in_ros {
+                out.other.push(arg.clone());
+                continue;
+            }
+            if arg == "--" {
+                in_ros = false;
+                continue;
+            }
+            let mut value = |flag: &str| -> Result<String, ArgsError> {
+                let v = args
+                    .get(i)
+                    .cloned()
+                    .ok_or_else(|| ArgsError::MissingValue {
+                        flag: flag.to_owned(),
+                    })?;
+                i += 1;
+                Ok(v)
+            };
+            match arg.as_str() {
+                "-p" | "--param" => {
+                    let v = value(arg)?;
+                    let (name, value) = parse_param_override(&v)?;
+                    out.param_sources.push(ParamSource::Override(name, value));
+                }
+                "--params-file" => {
+                    let v = value(arg)?;
+                    out.param_sources.push(ParamSource::File(PathBuf::from(v)));
+                }
+                "-r" | "--remap" => {
+                    let v = value(arg)?;
+                    out.add_remap(&v)?;
+                }
+                "--log-level" => {
+                    let v = value(arg)?;
+                    out.log_levels.push(v);
+                }
+                "-e" | "--enclave" => {
+                    value(arg)?;
+                }
+                flag if IGNORED_FLAGS.contains(&flag) => {}
+                _ => {
+                    return Err(ArgsError::UnknownFlag { flag: arg.clone() });
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    fn add_remap(&mut self, arg: &str) -> Result<(), ArgsError> {
+        let syntax = || ArgsError::RemapSyntax {
+            arg: arg.to_owned(),
+        };
+        let (lhs, to) = arg.split_once(":=").ok_or_else(syntax)?;
+        let (node, from) = match lhs.split_once(':') {
+            Some((node, from)) => (Some(node), from),
+            None => (None, lhs),
+        };
+        if from.is_empty() || to.is_empty() || node == Some("") {
+            return Err(syntax());
+        }
+        match from {
+            "__node" | "__name" => {
+                validate_node_name(to)?;
+                if node.is_none() {
+                    self.node_name = Some(to.to_owned());
+                }
+            }
+            "__ns" => {
+                validate_namespace(to)?;
+                if node.is_none() {
+                    self.namespace = Some(to.to_owned());
+                }
+            }
+            _ => {
+                validate_topic_name(from)?;
+                validate_topic_name(to)?;
+                self.remaps.push(Remap {
+                    node: node.map(str::to_owned),
+                    from: from.to_owned(),
+                    to: to.to_owned(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The node's base name: `__node:=` if given, else `default`.
+    pub fn node_name_or<'a>(&'a self, default: &'a str) -> &'a str {
+        self.node_name.as_deref().unwrap_or(default)
+    }
+
+    /// The node's namespace: `__ns:=` if given, else `/`.
+    pub fn namespace(&self) -> &str {
+        self.namespace.as_deref().unwrap_or("/")
+    }
+
+    /// The fully qualified node name, e.g. `/robot/dcm_walking`.
+    pub fn fully_qualified_name(&self, default_node: &str) -> String {
+        join_name(self.namespace(), self.node_name_or(default_node))
+    }
+
+    /// The topic `name` (absolute, as the code uses it) after remapping for the node
+    /// `node_base_name`: the first rule whose `FROM` (relative ones resolved in the node's
+    /// namespace) equals `name` gives `TO` (resolved likewise). Absolute names are not moved by
+    /// `__ns`.
+    pub fn resolve_topic(&self, node_base_name: &str, name: &str) -> String {
+        let ns = self.namespace();
+        for rule in &self.remaps {
+            if rule.node.as_deref().is_some_and(|n| n != node_base_name) {
+                continue;
+            }
+            if resolve_in(ns, &rule.from) == name {
+                return resolve_in(ns, &rule.to);
+            }
+        }
+        name.to_owned()
+    }
+
+    /// Reads every parameter file and applies every override, in command-line order, for the
+    /// node `fully_qualified_name`.
+    pub fn load_parameters(&self, fully_qualified_name: &str) -> Result<Parameters, ArgsError> {
+        let mut params = Parameters::default();
+        for source in &self.param_sources {
+            match source {
+                ParamSource::File(path) => {
+                    let text =
+                        std::fs::read_to_string(path).map_err(|e| ArgsError::ParamsFile {
+                            path: path.display().to_string(),
+                            message: e.to_string(),
+                        })?;
+                    let from_file = Parameters::from_params_yaml(
+                        &text,
+                        fully_qualified_name,
+                        &path.display().to_string(),
+                    )?;
+                    params.values.extend(from_file.values);
+                }
+                ParamSource::Override(name, value) => {
+                    params.values.insert(name.clone(), value.clone());
+                }
+            }
+        }
+        Ok(params)
+    }
+}
+
+fn join_name(namespace: &str, base: &str) -> String {
+    if namespace.ends_with('/') {
+        format!("{namespace}{base}")
+    } else {
+        format!("{namespace}/{base}")
+    }
+}
+
+fn resolve_in(namespace: &str, name: &str) -> String {
+    if name.starts_with('/') {
+        name.to_owned()
+    } else {
+        join_name(namespace, name)
+    }
+}
+
+fn parse_param_override(arg: &str) -> Result<(String, ParamValue), ArgsError> {
+    let (name, text) = arg.split_once(":=").ok_or_else(|| ArgsError::ParamSyntax {
+        arg: arg.to_owned(),
+    })?;
+    validate_param_name(name)?;
+    let yaml: serde_yaml::Value =
+        serde_yaml::from_str(text).unwrap_or_else(|_| serde_yaml::Value::String(text.to_owned()));
+    let value = ParamValue::from_yaml(&yaml).ok_or_else(|| ArgsError::BadParamValue {
+        name: name.to_owned(),
+        value: text.to_owned(),
+    })?;
+    Ok((name.to_owned(), value))
+}
+
+fn is_token(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !s.starts_with(|c: char| c.is_ascii_digit())
+        && !s.contains("__")
+}
+
+fn validate_node_name(name: &str) -> Result<(), ArgsError> {
+    if is_token(name) {
+        Ok(())
+    } else {
+        Err(ArgsError::BadName {
+            what: "node name",
+            value: name.to_owned(),
+            reason: "letters, digits and single underscores, not starting with a digit",
+        })
+    }
+}
+
+fn validate_namespace(ns: &str) -> Result<(), ArgsError> {
+    let ok = ns == "/"
+        || (ns.starts_with('/') && !ns.ends_with('/') && ns[1..].split('/').all(is_token));
+    if ok {
+        Ok(())
+    } else {
+        Err(ArgsError::BadName {
+            what: "namespace",
+            value: ns.to_owned(),
+            reason: "absolute, slash-separated tokens (e.g. /robot)",
+        })
+    }
+}
+
+fn validate_topic_name(name: &str) -> Result<(), ArgsError> {
+    let body = name.strip_prefix('/').unwrap_or(name);
+    if !body.is_empty() && body.split('/').all(is_token) {
+        Ok(())
+    } else {
+        Err(ArgsError::BadName {
+            what: "topic name",
+            value: name.to_owned(),
+            reason: "slash-separated tokens, no empty or repeated slashes",
+        })
+    }
+}
+
+fn validate_param_name(name: &str) -> Result<(), ArgsError> {
+    if !name.is_empty() && name.split('.').all(is_token) {
+        Ok(())
+    } else {
+        Err(ArgsError::BadName {
+            what: "parameter name",
+            value: name.to_owned(),
+            reason: "dot-separated tokens of letters, digits and underscores",
+        })
+    }
+}
+
+/// True when the node-name pattern of a parameter file (`/**`, `name`, `/ns/name`, with `*`
+/// for one segment and `**` for any number) matches the fully qualified node name.
+fn node_pattern_matches(pattern: &str, fqn: &str) -> bool {
+    let pattern = pattern.strip_prefix('/').unwrap_or(pattern);
+    let p: Vec<&str> = pattern.split('/').filter(|s| !s.is_empty()).collect();
+    let n: Vec<&str> = fqn.split('/').filter(|s| !s.is_empty()).collect();
+    fn go(p: &[&str], n: &[&str]) -> bool {
+        match p.split_first() {
+            None => n.is_empty(),
+            Some((&"**", rest)) => (0..=n.len()).any(|k| go(rest, &n[k..])),
+            Some((seg, rest)) => match n.split_first() {
+                Some((first, n_rest)) => (*seg == "*" || seg == first) && go(rest, n_rest),
+                None => false,
+            },
+        }
+    }
+    go(&p, &n)
+}
+
+/// The parameters of one node: name → value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Parameters {
+    values: BTreeMap<String, ParamValue>,
+}
+
+impl Parameters {
+    /// The parameters for node `fqn` in a ROS 2 parameter file (`source` names it in errors).
+    /// Node keys may be nested (`ns: {node: {ros__parameters: ...}}`) and use wildcards;
+    /// nested parameter maps become dotted names (`gains.k_dcm`). Sections are applied in file
+    /// order, later ones winning.
+    pub fn from_params_yaml(text: &str, fqn: &str, source: &str) -> Result<Parameters, ArgsError> {
+        let file_error = |message: String| ArgsError::ParamsFile {
+            path: source.to_owned(),
+            message,
+        };
+        let doc: serde_yaml::Value =
+            serde_yaml::from_str(text).map_err(|e| file_error(e.to_string()))?;
+        let root = doc
+            .as_mapping()
+            .ok_or_else(|| file_error("top level is not a mapping of node names".to_owned()))?;
+        let mut params = Parameters::default();
+        collect_nodes(root, "", fqn, &mut params, source)?;
+        Ok(params)
+    }
+
+    /// Sets `name` to `value` (programmatic defaults or tests).
+    pub fn set(&mut self, name: &str, value: ParamValue) {
+        self.values.insert(name.to_owned(), value);
+    }
+
+    /// The value of `name`, if given.
+    pub fn get(&self, name: &str) -> Option<&ParamValue> {
+        self.values.get(name)
+    }
+
+    /// Every given parameter name, sorted.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.values.keys().map(String::as_str)
+    }
+
+    /// Errors on the first parameter not in `known` (typos must not pass silently).
+    pub fn refuse_unknown(&self, known: &[&str]) -> Result<(), ArgsError> {
+        match self.names().find(|n| !known.contains(n)) {
+            None => Ok(()),
+            Some(name) => Err(ArgsError::UnknownParam {
+                name: name.to_owned(),
+                known: known.join(", "),
+            }),
+        }
+    }
+
+    fn type_error(name: &str, expected: &'static str, v: &ParamValue) -> ArgsError {
+        ArgsError::ParamType {
+            name: name.to_owned(),
+            expected,
+            found: v.type_name(),
+            value: format!("{v:?}"),
+        }
+    }
+
+    /// A `double` parameter (an `integer` is accepted and converted), or `default`.
+    pub fn f64_or(&self, name: &str, default: f64) -> Result<f64, ArgsError> {
+        match self.get(name) {
+            None => Ok(default),
+            Some(ParamValue::Double(x)) => Ok(*x),
+            Some(ParamValue::Integer(i)) => Ok(*i as f64),
+            Some(v) => Err(Self::type_error(name, "double", v)),
+        }
+    }
+
+    /// An `integer` parameter, or `default`.
+    pub fn i64_or(&self, name: &str, default: i64) -> Result<i64, ArgsError> {
+        match self.get(name) {
+            None => Ok(default),
+            Some(ParamValue::Integer(i)) => Ok(*i),
+            Some(v) => Err(Self::type_error(name, "integer", v)),
+        }
+    }
+
+    /// A `bool` parameter, or `default`.
+    pub fn bool_or(&self, name: &str, default: bool) -> Result<bool, ArgsError> {
+        match self.get(name) {
+            None => Ok(default),
+            Some(ParamValue::Bool(b)) => Ok(*b),
+            Some(v) => Err(Self::type_error(name, "bool", v)),
+        }
+    }
+
+    /// A `string` parameter, or `default`.
+    pub fn string_or(&self, name: &str, default: &str) -> Result<String, ArgsError> {
+        match self.get(name) {
+            None => Ok(default.to_owned()),
+            Some(ParamValue::String(s)) => Ok(s.clone()),
+            Some(v) => Err(Self::type_error(name, "string", v)),
+        }
+    }
+
+    /// A `double[]` parameter (an `integer[]` is accepted and converted), or `default`.
+    pub fn f64_array_or(&self, name: &str, default: &[f64]) -> Result<Vec<f64>, ArgsError> {
+        match self.get(name) {
+            None => Ok(default.to_vec()),
+            Some(ParamValue::DoubleArray(x)) => Ok(x.clone()),
+            Some(ParamValue::IntegerArray(x)) => Ok(x.iter().map(|i| *i as f64).collect()),
+            Some(v) => Err(Self::type_error(name, "double[]", v)),
+        }
+    }
+
+    /// A `double` parameter or `default`, which must lie in `[min, max]`.
+    pub fn f64_in(&self, name: &str, default: f64, min: f64, max: f64) -> Result<f64, ArgsError> {
+        let x = self.f64_or(name, default)?;
+        if x.is_finite() && x >= min && x <= max {
+            Ok(x)
+        } else {
+            Err(ArgsError::ParamRange {
+                name: name.to_owned(),
+                value: x.to_string(),
+                reason: format!("expected a finite value in [{min}, {max}]"),
+            })
+        }
+    }
+}
+
+fn collect_nodes(
+    map: &serde_yaml::Mapping,
+    prefix: &str,
+    fqn: &str,
+    out: &mut Parameters,
+    source: &str,
+) -> Result<(), ArgsError> {
+    let file_error = |message: String| ArgsError::ParamsFile {
+        path: source.to_owned(),
+        message,
+    };
+    for (key, value) in map {
+        let key = key
+            .as_str()
+            .ok_or_else(|| file_error(format!("node key {key:?} is not a string")))?;
+        if key == "ros__parameters" {
+            let node_pattern = if prefix.is_empty() { "/" } else { prefix };
+            let params = value.as_mapping().ok_or_else(|| {
+                file_error(format!("{node_pattern}: ros__parameters is not a mapping"))
+            })?;
+            if node_pattern_matches(node_pattern, fqn) {
+                flatten_params(params, "", out, source)?;
+            }
+            continue;
+        }
+        let child = value
+            .as_mapping()
+            .ok_or_else(|| file_error(format!("{key}: expected a mapping with ros__parameters")))?;
+        let path = if prefix.is_empty() {
+            key.to_owned()
+        } else {
+            format!("{}/{}", prefix, key.trim_start_matches('/'))
+        };
+        collect_nodes(child, &path, fqn, out, source)?;
+    }
+    Ok(())
+}
+
+fn flatten_params(
+    map: &serde_yaml::Mapping,
+    prefix: &str,
+    out: &mut Parameters,
+    source: &str,
+) -> Result<(), ArgsError> {
+    for (key, value) in map {
+        let key = key.as_str().ok_or_else(|| ArgsError::ParamsFile {
+            path: source.to_owned(),
+            message: format!("parameter name {key:?} is not a string"),
+        })?;
+        let name = if prefix.is_empty() {
+            key.to_owned()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        validate_param_name(&name)?;
+        if let Some(inner) = value.as_mapping() {
+            flatten_params(inner, &name, out, source)?;
+            continue;
+        }
+        let v = ParamValue::from_yaml(value).ok_or_else(|| ArgsError::BadParamValue {
+            name: name.clone(),
+            value: format!("{value:?}"),
+        })?;
+        out.values.insert(name, v);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn launch_ros_command_line() {
+        let a = RosArgs::parse([
+            "extra",
+            "--ros-args",
+            "-r",
+            "__node:=walker",
+            "-r",
+            "__ns:=/robot",
+            "--params-file",
+            "/tmp/p.yaml",
+            "-p",
+            "rate:=500",
+            "--param",
+            "world_frame:=odom",
+            "-r",
+            "/dcm/vrp:=/vrp_cmd",
+            "-r",
+            "other_node:/dcm/com:=/x",
+            "--log-level",
+            "debug",
+            "--disable-rosout-logs",
+            "--",
+            "tail",
+        ])
+        .unwrap();
+        assert_eq!(a.node_name.as_deref(), Some("walker"));
+        assert_eq!(a.namespace(), "/robot");
+        assert_eq!(a.fully_qualified_name("dcm_walking"), "/robot/walker");
+        assert_eq!(a.other, vec!["extra", "tail"]);
+        assert_eq!(a.log_levels, vec!["debug"]);
+        assert_eq!(
+            a.param_sources,
+            vec![
+                ParamSource::File("/tmp/p.yaml".into()),
+                ParamSource::Override("rate".into(), ParamValue::Integer(500)),
+                ParamSource::Override("world_frame".into(), ParamValue::String("odom".into())),
+            ]
+        );
+        assert_eq!(a.resolve_topic("walker", "/dcm/vrp"), "/vrp_cmd");
+        // A rule for another node does not apply; unmatched names stay.
+        assert_eq!(a.resolve_topic("walker", "/dcm/com"), "/dcm/com");
+        assert_eq!(a.resolve_topic("other_node", "/dcm/com"), "/x");
+    }
+
+    #[test]
+    fn relative_remaps_resolve_in_the_namespace() {
+        let a = RosArgs::parse(["--ros-args", "-r", "__ns:=/r", "-r", "dcm/vrp:=vrp"]).unwrap();
+        assert_eq!(a.resolve_topic("n", "/r/dcm/vrp"), "/r/vrp");
+        assert_eq!(a.resolve_topic("n", "/dcm/vrp"), "/dcm/vrp");
+    }
+
+    #[test]
+    fn parameter_values_are_typed_like_yaml() {
+        let cases = [
+            ("a:=true", ParamValue::Bool(true)),
+            ("a:=3", ParamValue::Integer(3)),
+            ("a:=-2.5", ParamValue::Double(-2.5)),
+            ("a:=hello", ParamValue::String("hello".into())),
+            ("a:='7'", ParamValue::String("7".into())),
+            ("a:=[1, 2]", ParamValue::IntegerArray(vec![1, 2])),
+            ("a:=[1, 2.5]", ParamValue::DoubleArray(vec![1.0, 2.5])),
+            (
+                "a:=[x, y]",
+                ParamValue::StringArray(vec!["x".into(), "y".into()]),
+            ),
+        ];
+        for (arg, want) in cases {
+            let (_, v) = parse_param_override(arg).unwrap();
+            assert_eq!(v, want, "{arg}");
+        }
+        assert!(matches!(
+            parse_param_override("a:=[1, x]"),
+            Err(ArgsError::BadParamValue { .. })
+        ));
+        assert!(matches!(
+            parse_param_override("a:={b: 1}"),
+            Err(ArgsError::BadParamValue { .. })
+        ));
+    }
+
+    #[test]
+    fn malformed_command_lines_are_typed_errors() {
+        let err = |args: &[&str]| RosArgs::parse(args.iter().copied()).unwrap_err();
+        assert_eq!(
+            err(&["--ros-args", "-p"]),
+            ArgsError::MissingValue { flag: "-p".into() }
+        );
+        assert!(matches!(
+            err(&["--ros-args", "-p", "rate"]),
+            ArgsError::ParamSyntax { .. }
+        ));
+        assert!(matches!(
+            err(&["--ros-args", "-r", "a"]),
+            ArgsError::RemapSyntax { .. }
+        ));
+        assert!(matches!(
+            err(&["--ros-args", "-r", "__node:=9bad"]),
+            ArgsError::BadName {
+                what: "node name",
+                ..
+            }
+        ));
+        assert!(matches!(
+            err(&["--ros-args", "-r", "__ns:=relative"]),
+            ArgsError::BadName {
+                what: "namespace",
+                ..
+            }
+        ));
+        assert!(matches!(
+            err(&["--ros-args", "-r", "/a//b:=/c"]),
+            ArgsError::BadName {
+                what: "topic name",
+                ..
+            }
+        ));
+        assert!(matches!(
+            err(&["--ros-args", "--frobnicate"]),
+            ArgsError::UnknownFlag { .. }
+        ));
+        // Outside --ros-args anything goes.
+        assert_eq!(
+            RosArgs::parse(["--frobnicate"]).unwrap().other,
+            vec!["--frobnicate"]
+        );
+    }
+
+    const FILE: &str = r#"
+/**:
+  ros__parameters:
+    world_frame: world
+    rate: 1000
+dcm_walking:
+  ros__parameters:
+    rate: 500.0
+    gains:
+      k_dcm: 3.0
+      enabled: true
+robot:
+  walker:
+    ros__parameters:
+      rate: 250
+/other:
+  ros__parameters:
+    rate: 1
+"#;
+
+    #[test]
+    fn params_file_sections_match_the_node() {
+        let p = Parameters::from_params_yaml(FILE, "/dcm_walking", "f.yaml").unwrap();
+        assert_eq!(p.f64_or("rate", 0.0).unwrap(), 500.0);
+        assert_eq!(p.f64_or("gains.k_dcm", 0.0).unwrap(), 3.0);
+        assert!(p.bool_or("gains.enabled", false).unwrap());
+        assert_eq!(p.string_or("world_frame", "x").unwrap(), "world");
+        let r = Parameters::from_params_yaml(FILE, "/robot/walker", "f.yaml").unwrap();
+        assert_eq!(r.i64_or("rate", 0).unwrap(), 250);
+        let o = Parameters::from_params_yaml(FILE, "/ns/unrelated", "f.yaml").unwrap();
+        assert_eq!(o.i64_or("rate", 0).unwrap(), 1000);
+        assert_eq!(o.get("gains.k_dcm"), None);
+    }
+
+    #[test]
+    fn typed_getters_refuse_wrong_types_and_unknown_names() {
+        let p = Parameters::from_params_yaml(FILE, "/dcm_walking", "f.yaml").unwrap();
+        assert!(matches!(
+            p.i64_or("rate", 0),
+            Err(ArgsError::ParamType {
+                expected: "integer",
+                found: "double",
+                ..
+            })
+        ));
+        assert!(matches!(
+            p.string_or("rate", ""),
+            Err(ArgsError::ParamType { .. })
+        ));
+        assert!(p
+            .refuse_unknown(&["rate", "world_frame", "gains.k_dcm", "gains.enabled"])
+            .is_ok());
+        assert!(matches!(
+            p.refuse_unknown(&["rate", "world_frame"]),
+            Err(ArgsError::UnknownParam { .. })
+        ));
+        assert!(matches!(
+            p.f64_in("rate", 1000.0, 1.0, 100.0),
+            Err(ArgsError::ParamRange { .. })
+        ));
+    }
+
+    #[test]
+    fn bad_params_files_are_errors() {
+        for bad in [
+            "[1, 2]",
+            "n:\n  ros__parameters: 3\n",
+            "n: 4\n",
+            "n:\n  ros__parameters:\n    a: null\n",
+        ] {
+            assert!(
+                Parameters::from_params_yaml(bad, "/n", "bad.yaml").is_err(),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn overrides_and_files_apply_in_order() {
+        let dir = std::env::temp_dir().join(format!("dcm_walking_args_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("p.yaml");
+        std::fs::write(
+            &file,
+            "/**:\n  ros__parameters:\n    rate: 200\n    world_frame: w\n",
+        )
+        .unwrap();
+        let f = file.to_str().unwrap();
+        let a = RosArgs::parse([
+            "--ros-args",
+            "-p",
+            "rate:=100",
+            "--params-file",
+            f,
+            "-p",
+            "world_frame:=odom",
+        ])
+        .unwrap();
+        let p = a.load_parameters("/dcm_walking").unwrap();
+        assert_eq!(p.i64_or("rate", 0).unwrap(), 200);
+        assert_eq!(p.string_or("world_frame", "").unwrap(), "odom");
+        let missing =
+            RosArgs::parse(["--ros-args", "--params-file", "/nonexistent/x.yaml"]).unwrap();
+        assert!(matches!(
+            missing.load_parameters("/n"),
+            Err(ArgsError::ParamsFile { .. })
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn node_patterns() {
+        assert!(node_pattern_matches("/**", "/a/b"));
+        assert!(node_pattern_matches("b", "/b"));
+        assert!(!node_pattern_matches("b", "/a/b"));
+        assert!(node_pattern_matches("/a/*", "/a/b"));
+        assert!(node_pattern_matches("/**/b", "/x/y/b"));
+        assert!(!node_pattern_matches("/**/b", "/x/y/c"));
+    }
+}

@@ -1,0 +1,170 @@
+//! A fixed-rate loop with absolute deadlines (`ros2-client` has no timers).
+//!
+//! Tick k is due at `start + k·period`, so the rate does not drift with the time each tick
+//! takes. A tick that starts after its successor's deadline has passed is an overrun: the
+//! missed deadlines are skipped (counted in [`RateStats::missed_ticks`]), keeping the phase, so
+//! the loop never bursts to catch up.
+
+use std::time::{Duration, Instant};
+
+/// Lowest and highest accepted loop rates [Hz].
+pub const RATE_RANGE_HZ: (f64, f64) = (1.0, 10_000.0);
+
+/// The loop rate is outside [`RATE_RANGE_HZ`] or not finite.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("loop rate {rate_hz} Hz is invalid: expected a finite value in [{}, {}] Hz", RATE_RANGE_HZ.0, RATE_RANGE_HZ.1)]
+pub struct RateError {
+    /// The rejected rate [Hz].
+    pub rate_hz: f64,
+}
+
+/// Timing of one tick, returned by [`FixedRate::wait`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tick {
+    /// Index k of the tick (0 for the first); skipped ticks leave gaps.
+    pub index: u64,
+    /// When the tick was due, `start + index·period`.
+    pub deadline: Instant,
+    /// How late the wait returned after the deadline.
+    pub lateness: Duration,
+}
+
+/// Counters of a [`FixedRate`] loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RateStats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that began after the next tick's deadline (the previous tick ran too long or the
+    /// thread was descheduled).
+    pub overruns: u64,
+    /// Deadlines skipped because of overruns.
+    pub missed_ticks: u64,
+    /// Largest lateness seen.
+    pub max_lateness: Duration,
+}
+
+/// A loop clock that ticks at a fixed rate with absolute deadlines.
+#[derive(Clone, Debug)]
+pub struct FixedRate {
+    period: Duration,
+    start: Instant,
+    next_index: u64,
+    stats: RateStats,
+}
+
+impl FixedRate {
+    /// A clock at `rate_hz` [Hz] whose first tick is due now.
+    pub fn new(rate_hz: f64) -> Result<FixedRate, RateError> {
+        FixedRate::starting_at(rate_hz, Instant::now())
+    }
+
+    /// A clock at `rate_hz` [Hz] whose first tick is due at `start`.
+    pub fn starting_at(rate_hz: f64, start: Instant) -> Result<FixedRate, RateError> {
+        if !rate_hz.is_finite() || rate_hz < RATE_RANGE_HZ.0 || rate_hz > RATE_RANGE_HZ.1 {
+            return Err(RateError { rate_hz });
+        }
+        Ok(FixedRate {
+            period: Duration::from_secs_f64(1.0 / rate_hz),
+            start,
+            next_index: 0,
+            stats: RateStats::default(),
+        })
+    }
+
+    /// The tick period.
+    pub fn period(&self) -> Duration {
+        self.period
+    }
+
+    /// When tick `index` is due.
+    pub fn deadline(&self, index: u64) -> Instant {
+        // In integer nanoseconds (Duration only multiplies by u32).
+        let whole = self.period.as_nanos().saturating_mul(u128::from(index));
+        let nanos = u64::try_from(whole).unwrap_or(u64::MAX);
+        self.start + Duration::from_nanos(nanos)
+    }
+
+    /// Sleeps until the next deadline and returns that tick. If the next deadline and at least
+    /// one after it have already passed, the passed ones are skipped (counted as missed) and
+    /// the latest passed one is returned at once, with its lateness.
+    pub fn wait(&mut self) -> Tick {
+        let now = Instant::now();
+        let mut index = self.next_index;
+        let mut deadline = self.deadline(index);
+        if now >= deadline {
+            // Skip every deadline that has passed except the most recent one.
+            let behind = now.duration_since(deadline).as_nanos() / self.period.as_nanos().max(1);
+            let skip = u64::try_from(behind).unwrap_or(u64::MAX);
+            if skip > 0 {
+                self.stats.overruns += 1;
+                self.stats.missed_ticks += skip;
+                index = index.saturating_add(skip);
+                deadline = self.deadline(index);
+            }
+        } else {
+            std::thread::sleep(deadline - now);
+        }
+        let lateness = Instant::now().saturating_duration_since(deadline);
+        self.stats.max_lateness = self.stats.max_lateness.max(lateness);
+        self.stats.ticks += 1;
+        self.next_index = index.saturating_add(1);
+        Tick {
+            index,
+            deadline,
+            lateness,
+        }
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> RateStats {
+        self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_bad_rates() {
+        for r in [0.0, -5.0, 0.5, 1e5, f64::NAN, f64::INFINITY] {
+            assert!(FixedRate::new(r).is_err(), "{r}");
+        }
+        assert_eq!(
+            FixedRate::new(1000.0).unwrap().period(),
+            Duration::from_millis(1)
+        );
+    }
+
+    #[test]
+    fn deadlines_are_absolute() {
+        let t0 = Instant::now();
+        let r = FixedRate::starting_at(250.0, t0).unwrap();
+        assert_eq!(r.deadline(0), t0);
+        assert_eq!(r.deadline(1000), t0 + Duration::from_secs(4));
+    }
+
+    #[test]
+    fn keeps_the_rate_and_skips_after_an_overrun() {
+        let mut r = FixedRate::new(500.0).unwrap(); // 2 ms
+        let t0 = Instant::now();
+        for k in 0..20 {
+            let tick = r.wait();
+            assert_eq!(tick.index, k);
+        }
+        // 20 ticks are due at 0, 2, ..., 38 ms: the wait cannot be shorter than 38 ms.
+        assert!(t0.elapsed() >= Duration::from_millis(38));
+        assert_eq!(r.stats().overruns, 0);
+        // Stall for ~5 periods: the next wait skips the passed deadlines but the latest.
+        std::thread::sleep(Duration::from_millis(11));
+        let tick = r.wait();
+        assert!(tick.index >= 24, "index {}", tick.index);
+        let stats = r.stats();
+        assert_eq!(stats.overruns, 1);
+        assert_eq!(stats.missed_ticks, tick.index - 20);
+        assert!(tick.lateness < Duration::from_millis(2));
+        // And then it is back on its grid.
+        let next = r.wait();
+        assert_eq!(next.index, tick.index + 1);
+    }
+}
