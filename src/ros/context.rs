@@ -15,7 +15,7 @@
 
 use std::net::{IpAddr, Ipv4Addr};
 
-use ros2_client::Context;
+use ros2_client::{Context, Node, NodeName, NodeOptions};
 use rustdds::DomainParticipantBuilder;
 
 /// Largest ROS 2 domain id accepted (ROS 2 "About Domain ID": 0..=232 keeps every participant's
@@ -84,6 +84,16 @@ pub enum ContextError {
         /// The domain id.
         domain_id: u16,
         /// RustDDS's error, printed.
+        message: String,
+    },
+    /// The node name or namespace is not a valid ROS 2 name, or the node could not be made.
+    #[error("cannot create node {namespace}/{name}: {message}")]
+    Node {
+        /// The namespace.
+        namespace: String,
+        /// The node's base name.
+        name: String,
+        /// Why.
         message: String,
     },
     /// `ros2-client` could not set up its context on the participant.
@@ -200,6 +210,29 @@ pub fn loopback_context(config: &DdsConfig) -> Result<Context, ContextError> {
         domain_id: config.domain_id,
         message: e.to_string(),
     })
+}
+
+/// Creates the node `namespace`/`name` (namespace absolute, e.g. `/`) on `context`, with
+/// rosout logging off (nothing here logs to `/rosout`) and `ros2-client`'s parameter services
+/// only if `parameter_services` (they need the node's `Spinner` to run).
+pub fn new_node(
+    context: &Context,
+    namespace: &str,
+    name: &str,
+    parameter_services: bool,
+) -> Result<Node, ContextError> {
+    let node_error = |message: String| ContextError::Node {
+        namespace: namespace.to_owned(),
+        name: name.to_owned(),
+        message,
+    };
+    let node_name = NodeName::new(namespace, name).map_err(|e| node_error(format!("{e:?}")))?;
+    let options = NodeOptions::new()
+        .enable_rosout(false)
+        .start_parameter_services(parameter_services);
+    context
+        .new_node(node_name, options)
+        .map_err(|e| node_error(format!("{e:?}")))
 }
 
 #[cfg(test)]

@@ -1,0 +1,210 @@
+//! Interop with an independent DDS implementation (Eclipse Cyclone DDS from PyPI, Python
+//! scripts in tests/interop/) over loopback, with ROS 2 naming: `rt/<topic>` and
+//! `<pkg>::msg::dds_::<Type>_`. Each test has its own ROS_DOMAIN_ID; every wait is bounded
+//! and says what never arrived.
+//!
+//! The Python is `$DCM_WALKING_PYTHON`, default `.venv/bin/python` (made by scripts/setup).
+//! A missing interpreter fails the test: it is never skipped.
+
+mod ros_support;
+
+use std::time::{Duration, Instant};
+
+use dcm_walking::ros::context::{loopback_context, new_node, DdsConfig};
+use dcm_walking::ros::msg::{FootstepPlan, Header, Point, PointStamped, Time};
+use dcm_walking::ros::qos::{
+    create_publisher, create_subscription, reliable_subscription_qos, stream_publisher_qos,
+};
+use dcm_walking::ros::topics;
+use ros_support::{interop_script, PythonChild};
+
+/// Domain ids of this file (distinct from every other DDS test in the suite).
+const DOMAIN_POINT_STAMPED: u16 = 141;
+const DOMAIN_FOOTSTEP_PLAN: u16 = 142;
+
+#[test]
+fn cyclone_subscriber_decodes_point_stamped_from_rust() {
+    let wanted = 20;
+    let mut child = PythonChild::spawn(
+        DOMAIN_POINT_STAMPED,
+        &interop_script("sub_point_stamped.py"),
+        &[topics::VRP, &wanted.to_string(), "20"],
+    );
+    let context = loopback_context(&DdsConfig::loopback(DOMAIN_POINT_STAMPED).unwrap()).unwrap();
+    let mut node = new_node(&context, "/", "interop_vrp_publisher", false).unwrap();
+    let publisher =
+        create_publisher::<PointStamped>(&mut node, topics::VRP, stream_publisher_qos()).unwrap();
+
+    // Publish at 100 Hz until the subscriber has what it wants and exits (bounded).
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let mut k: u32 = 0;
+    while child.is_running() {
+        assert!(
+            Instant::now() < deadline,
+            "the Cyclone subscriber did not finish within 30 s; its output so far:\n{}",
+            child.kill_and_output()
+        );
+        publisher.publish(sample_point(k));
+        k += 1;
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = child.finish();
+    let samples: Vec<Vec<&str>> = out
+        .stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("sample "))
+        .map(|l| l.split(' ').collect())
+        .collect();
+    assert!(
+        samples.len() >= wanted,
+        "expected {wanted} samples, got:\n{}",
+        out.stdout
+    );
+    for fields in &samples {
+        // Every decoded sample must be one that was sent: reconstruct it from its x.
+        let [frame, sec, nanosec, x, y, z] = fields[..] else {
+            panic!("malformed line {fields:?}");
+        };
+        let x: f64 = x.parse().unwrap();
+        let sent_k = (x * 1000.0).round() as u32;
+        let expected = sample_point(sent_k);
+        assert_eq!(frame, expected.header.frame_id);
+        assert_eq!(sec.parse::<i32>().unwrap(), expected.header.stamp.sec);
+        assert_eq!(
+            nanosec.parse::<u32>().unwrap(),
+            expected.header.stamp.nanosec
+        );
+        assert_eq!(x, expected.point.x);
+        assert_eq!(y.parse::<f64>().unwrap(), expected.point.y);
+        assert_eq!(z.parse::<f64>().unwrap(), expected.point.z);
+    }
+    let stats = publisher.stats();
+    assert_eq!(stats.failed, 0, "{stats:?}");
+    drop(publisher);
+    drop(node);
+    drop(context);
+}
+
+fn sample_point(k: u32) -> PointStamped {
+    PointStamped {
+        header: Header {
+            stamp: Time {
+                sec: 1_700_000_000 + k as i32,
+                nanosec: 1000 * k,
+            },
+            frame_id: "world".to_owned(),
+        },
+        point: Point {
+            x: f64::from(k) * 1e-3,
+            y: 0.5,
+            z: -0.25,
+        },
+    }
+}
+
+#[test]
+fn rust_decodes_footstep_plan_from_cyclone_publisher() {
+    let context = loopback_context(&DdsConfig::loopback(DOMAIN_FOOTSTEP_PLAN).unwrap()).unwrap();
+    let mut node = new_node(&context, "/", "interop_plan_listener", false).unwrap();
+    let subscription = create_subscription::<FootstepPlan>(
+        &mut node,
+        topics::FOOTSTEP_PLAN,
+        reliable_subscription_qos(),
+    )
+    .unwrap();
+    let mut child = PythonChild::spawn(
+        DOMAIN_FOOTSTEP_PLAN,
+        &interop_script("pub_footstep_plan.py"),
+        &[topics::FOOTSTEP_PLAN, "42", "20"],
+    );
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let plan = loop {
+        match subscription.take() {
+            Ok(Some((plan, _info))) => break plan,
+            Ok(None) => {}
+            Err(e) => panic!("decoding the Cyclone FootstepPlan failed: {e}"),
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no FootstepPlan from the Cyclone publisher arrived on rt{} within 30 s; its output:\n{}",
+            topics::FOOTSTEP_PLAN,
+            child.kill_and_output()
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let out = child.finish();
+    assert!(out.stdout.contains("sent 42"), "{}", out.stdout);
+
+    // The values written by tests/interop/pub_footstep_plan.py.
+    assert_eq!(plan.header.frame_id, "world");
+    assert_eq!(
+        plan.header.stamp,
+        Time {
+            sec: 1_700_000_000,
+            nanosec: 250
+        }
+    );
+    assert_eq!(plan.plan_id, 42);
+    assert_eq!(
+        (plan.support, plan.start, plan.ending),
+        (
+            FootstepPlan::SUPPORT_DOUBLE,
+            FootstepPlan::START_REST,
+            FootstepPlan::ENDING_BETWEEN_FEET
+        )
+    );
+    assert_eq!(plan.vrp_height, 0.8);
+    assert_eq!(plan.double_support_duration, 0.2);
+    assert_eq!(plan.double_support_ratio, 0.5);
+    assert_eq!(plan.heel_to_toe_ratio, 0.3);
+    assert_eq!(plan.heel_offset, 0.05);
+    assert_eq!(plan.toe_offset, 0.07);
+    assert_eq!(
+        plan.initial_com,
+        Point {
+            x: 0.0,
+            y: 0.0,
+            z: 0.8
+        }
+    );
+    let steps: Vec<(u8, f64, f64, f64, f64)> = plan
+        .footsteps
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let yaw = f
+                .pose
+                .orientation
+                .to_yaw(&format!("footsteps[{i}]"))
+                .unwrap();
+            (
+                f.side,
+                f.pose.position.x,
+                f.pose.position.y,
+                yaw,
+                f.duration,
+            )
+        })
+        .collect();
+    let expected = [
+        (0, 0.0, 0.1, 0.0, 0.7),
+        (1, 0.0, -0.1, 0.0, 0.7),
+        (0, 0.2, 0.1, 0.25, 0.65),
+    ];
+    assert_eq!(steps.len(), expected.len());
+    for (got, want) in steps.iter().zip(expected) {
+        assert_eq!(
+            (got.0, got.1, got.2, got.4),
+            (want.0, want.1, want.2, want.4)
+        );
+        assert!(
+            (got.3 - want.3).abs() < 1e-12,
+            "yaw {} vs {}",
+            got.3,
+            want.3
+        );
+    }
+    drop(subscription);
+    drop(node);
+    drop(context);
+}
