@@ -83,15 +83,15 @@ impl MsgFieldError {
 /// epoch for wall-clock stamps).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Time {
-    /// Whole seconds [s].
+    /// Whole seconds \[s\].
     pub sec: i32,
-    /// Nanoseconds within the second [ns], in 0..1e9.
+    /// Nanoseconds within the second \[ns\], in 0..1e9.
     pub nanosec: u32,
 }
 ros_message!(Time, "builtin_interfaces", "Time");
 
 impl Time {
-    /// The stamp of `seconds` [s], rounded down to the nanosecond; saturates at the `i32`
+    /// The stamp of `seconds` \[s\], rounded down to the nanosecond; saturates at the `i32`
     /// range and maps non-finite input to zero (a stamp is informative, never a reason to fail).
     pub fn from_secs_f64(seconds: f64) -> Time {
         if !seconds.is_finite() {
@@ -107,7 +107,7 @@ impl Time {
         }
     }
 
-    /// The time as seconds [s].
+    /// The time as seconds \[s\].
     pub fn as_secs_f64(&self) -> f64 {
         f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
     }
@@ -137,19 +137,19 @@ ros_message!(Header, "std_msgs", "Header");
 // ---------------------------------------------------------------------------------------------
 // geometry_msgs
 
-/// `geometry_msgs/Point`: a position [m] in the frame of the enclosing message.
+/// `geometry_msgs/Point`: a position \[m\] in the frame of the enclosing message.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Point {
-    /// x coordinate [m].
+    /// x coordinate \[m\].
     pub x: f64,
-    /// y coordinate [m].
+    /// y coordinate \[m\].
     pub y: f64,
-    /// z coordinate [m].
+    /// z coordinate \[m\].
     pub z: f64,
 }
 ros_message!(Point, "geometry_msgs", "Point");
 
-/// `geometry_msgs/Vector3`: a free vector (velocity [m/s], force [N], torque [N·m], ... as the
+/// `geometry_msgs/Vector3`: a free vector (velocity \[m/s\], force \[N\], torque \[N·m\], ... as the
 /// field says) in the frame of the enclosing message.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Vector3 {
@@ -183,7 +183,7 @@ impl From<Vec3> for Vector3 {
 }
 
 impl Point {
-    /// The point as a core vector [m].
+    /// The point as a core vector \[m\].
     pub fn to_vec3(&self) -> Vec3 {
         Vec3::new(self.x, self.y, self.z)
     }
@@ -219,7 +219,7 @@ fn finite_vec3(x: f64, y: f64, z: f64, field: &str) -> Result<Vec3, MsgFieldErro
     Ok(Vec3::new(x, y, z))
 }
 
-/// `geometry_msgs/Quaternion`: a rotation as a unit quaternion (x, y, z, w) [-].
+/// `geometry_msgs/Quaternion`: a rotation as a unit quaternion (x, y, z, w) \[-\].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Quaternion {
     /// Vector part, x.
@@ -246,11 +246,11 @@ impl Default for Quaternion {
 }
 
 /// Largest accepted deviation of a quaternion's norm from 1, and of its roll/pitch part
-/// (|q_x|, |q_y| of the normalised quaternion) from 0, when reading a pure yaw [-].
+/// (|q_x|, |q_y| of the normalised quaternion) from 0, when reading a pure yaw \[-\].
 pub const QUATERNION_TOLERANCE: f64 = 1e-6;
 
 impl Quaternion {
-    /// The rotation by `yaw` [rad] about z.
+    /// The rotation by `yaw` \[rad\] about z.
     pub fn from_yaw(yaw: f64) -> Quaternion {
         let half = 0.5 * yaw;
         Quaternion {
@@ -261,7 +261,7 @@ impl Quaternion {
         }
     }
 
-    /// The yaw angle [rad] in (−π, π] of a rotation about z only. Errors (naming `field`)
+    /// The yaw angle \[rad\] in (−π, π] of a rotation about z only. Errors (naming `field`)
     /// when the quaternion is not finite, not of unit norm, or has a roll/pitch part.
     pub fn to_yaw(&self, field: &str) -> Result<f64, MsgFieldError> {
         let q = [self.x, self.y, self.z, self.w];
@@ -306,23 +306,23 @@ fn wrap_correction(angle: f64) -> f64 {
     }
 }
 
-/// `geometry_msgs/Pose`: position [m] and orientation of a body in the enclosing frame.
+/// `geometry_msgs/Pose`: position \[m\] and orientation of a body in the enclosing frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
-    /// Position of the body origin [m].
+    /// Position of the body origin \[m\].
     pub position: Point,
     /// Orientation of the body.
     pub orientation: Quaternion,
 }
 ros_message!(Pose, "geometry_msgs", "Pose");
 
-/// `geometry_msgs/Wrench`: force [N] and torque [N·m]; the reference point and axes are those
+/// `geometry_msgs/Wrench`: force \[N\] and torque \[N·m\]; the reference point and axes are those
 /// stated by the enclosing message.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Wrench {
-    /// Force [N].
+    /// Force \[N\].
     pub force: Vector3,
-    /// Torque [N·m] about the stated reference point.
+    /// Torque \[N·m\] about the stated reference point.
     pub torque: Vector3,
 }
 ros_message!(Wrench, "geometry_msgs", "Wrench");
@@ -336,19 +336,19 @@ impl From<&crate::core::types::Wrench> for Wrench {
     }
 }
 
-/// `geometry_msgs/PointStamped`: a point [m] in `header.frame_id` at `header.stamp`
+/// `geometry_msgs/PointStamped`: a point \[m\] in `header.frame_id` at `header.stamp`
 /// (used for /dcm/com, /dcm/dcm, /dcm/vrp).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PointStamped {
     /// Stamp and frame.
     pub header: Header,
-    /// The point [m].
+    /// The point \[m\].
     pub point: Point,
 }
 ros_message!(PointStamped, "geometry_msgs", "PointStamped");
 
 /// `geometry_msgs/WrenchStamped`: a wrench whose axes are those of `header.frame_id`; the
-/// reference point is documented by the topic (used for /dcm/contact_wrench[/left|/right]).
+/// reference point is documented by the topic (used for /dcm/contact_wrench\[/left|/right\]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WrenchStamped {
     /// Stamp and frame.
@@ -445,9 +445,9 @@ pub fn side_from_u8(value: u8, field: &str) -> Result<Side, MsgFieldError> {
 pub struct Footstep {
     /// Which foot, `Footstep::SIDE_LEFT` or `SIDE_RIGHT`.
     pub side: u8,
-    /// Sole centre [m] and heading (rotation about z only) in the plan's frame.
+    /// Sole centre \[m\] and heading (rotation about z only) in the plan's frame.
     pub pose: Pose,
-    /// Duration of the step ending on this foothold [s].
+    /// Duration of the step ending on this foothold \[s\].
     pub duration: f64,
 }
 ros_message!(Footstep, "dcm_walking", "Footstep");
@@ -473,19 +473,19 @@ pub struct FootstepPlan {
     pub start: u8,
     /// `ENDING_*` constant.
     pub ending: u8,
-    /// VRP height Δz_vrp above the eCMP [m].
+    /// VRP height Δz_vrp above the eCMP \[m\].
     pub vrp_height: f64,
-    /// Double-support window length [s].
+    /// Double-support window length \[s\].
     pub double_support_duration: f64,
-    /// Fraction of a DS window before its corner point [-].
+    /// Fraction of a DS window before its corner point \[-\].
     pub double_support_ratio: f64,
-    /// Fraction of a step on the heel VRP (heel-to-toe) [-].
+    /// Fraction of a step on the heel VRP (heel-to-toe) \[-\].
     pub heel_to_toe_ratio: f64,
-    /// Sole centre to heel VRP, along the foot [m].
+    /// Sole centre to heel VRP, along the foot \[m\].
     pub heel_offset: f64,
-    /// Sole centre to toe VRP, along the foot [m].
+    /// Sole centre to toe VRP, along the foot \[m\].
     pub toe_offset: f64,
-    /// Initial CoM position [m] (start = rest).
+    /// Initial CoM position \[m\] (start = rest).
     pub initial_com: Point,
     /// The footholds in order; the first two are the initial stance.
     pub footsteps: Vec<Footstep>,
@@ -514,9 +514,9 @@ impl FootstepPlan {
 pub struct ComState {
     /// Stamp of the estimate and the world frame.
     pub header: Header,
-    /// CoM position x [m].
+    /// CoM position x \[m\].
     pub position: Point,
-    /// CoM velocity ẋ [m/s].
+    /// CoM velocity ẋ \[m/s\].
     pub velocity: Vector3,
 }
 ros_message!(ComState, "dcm_walking", "ComState");
@@ -551,11 +551,11 @@ pub fn contact_from_u8(value: u8, field: &str) -> Result<FootContact, MsgFieldEr
 pub struct FootWrench {
     /// `CONTACT_*` constant.
     pub contact: u8,
-    /// Ground-on-foot wrench: force [N] in world axes, torque [N·m] about `reference_point`.
+    /// Ground-on-foot wrench: force \[N\] in world axes, torque \[N·m\] about `reference_point`.
     pub wrench: Wrench,
-    /// Sole centre, world frame [m]: the torque's reference point.
+    /// Sole centre, world frame \[m\]: the torque's reference point.
     pub reference_point: Point,
-    /// Centre of pressure on the sole plane, world frame [m].
+    /// Centre of pressure on the sole plane, world frame \[m\].
     pub cop: Point,
 }
 ros_message!(FootWrench, "dcm_walking", "FootWrench");
@@ -572,7 +572,7 @@ impl FootWrench {
 }
 
 /// `dcm_walking/Setpoint`: everything of one controller tick (see `msg/Setpoint.msg`). All
-/// points [m] and vectors in `header.frame_id` (world, z up).
+/// points \[m\] and vectors in `header.frame_id` (world, z up).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Setpoint {
     /// Tick stamp and world frame.
@@ -583,27 +583,27 @@ pub struct Setpoint {
     pub plan_id: u32,
     /// Footstep index of the desired state.
     pub footstep_index: u32,
-    /// Time since the plan started [s].
+    /// Time since the plan started \[s\].
     pub plan_time: f64,
-    /// Desired CoM position x_d [m].
+    /// Desired CoM position x_d \[m\].
     pub com_position: Point,
-    /// Desired CoM velocity [m/s].
+    /// Desired CoM velocity \[m/s\].
     pub com_velocity: Vector3,
-    /// Desired DCM ξ_d [m].
+    /// Desired DCM ξ_d \[m\].
     pub dcm: Point,
-    /// Desired DCM velocity [m/s].
+    /// Desired DCM velocity \[m/s\].
     pub dcm_velocity: Vector3,
-    /// Planned VRP (2.13) [m].
+    /// Planned VRP (2.13) \[m\].
     pub planned_vrp: Point,
-    /// Commanded VRP (2.17a) [m].
+    /// Commanded VRP (2.17a) \[m\].
     pub commanded_vrp: Point,
-    /// Commanded eCMP (2.6) [m].
+    /// Commanded eCMP (2.6) \[m\].
     pub ecmp: Point,
-    /// Measured DCM (2.1) [m].
+    /// Measured DCM (2.1) \[m\].
     pub measured_dcm: Point,
-    /// DCM error ξ − ξ_d [m].
+    /// DCM error ξ − ξ_d \[m\].
     pub dcm_error: Vector3,
-    /// Total contact force setpoint (2.8) [N].
+    /// Total contact force setpoint (2.8) \[N\].
     pub contact_force: Vector3,
     /// Left foot contact setpoint.
     pub left: FootWrench,
@@ -613,7 +613,7 @@ pub struct Setpoint {
     pub in_transfer: bool,
     /// Foot being unloaded (`Footstep::SIDE_*`), meaningful when `in_transfer`.
     pub transfer_from: u8,
-    /// Progress through the transfer window [0, 1].
+    /// Progress through the transfer window \[0, 1\].
     pub transfer_progress: f64,
     /// The commanded VRP or force distribution was limited this tick.
     pub saturated: bool,

@@ -38,7 +38,7 @@ use ros2_client::{Name, Node, Publisher, QosProfile, Subscription, WriteError};
 
 use super::msg::RosMessage;
 
-/// Depth of the keep-last history of the streams (as ROS 2's default profile) [samples].
+/// Depth of the keep-last history of the streams (as ROS 2's default profile) \[samples\].
 pub const DEFAULT_DEPTH: usize = 10;
 
 /// Reliable, volatile, keep last 10, never blocking: every stream the control loop publishes.
@@ -234,7 +234,7 @@ impl<M: RosMessage> CountingPublisher<M> {
             }
             Err(e) => {
                 let n = self.counters.failed.fetch_add(1, Ordering::Relaxed);
-                if n % 1000 == 0 {
+                if n.is_multiple_of(1000) {
                     log::warn!(
                         "publishing on {} failed ({} so far): {e}",
                         self.topic,

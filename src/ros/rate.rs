@@ -7,14 +7,14 @@
 
 use std::time::{Duration, Instant};
 
-/// Lowest and highest accepted loop rates [Hz].
+/// Lowest and highest accepted loop rates \[Hz\].
 pub const RATE_RANGE_HZ: (f64, f64) = (1.0, 10_000.0);
 
 /// The loop rate is outside [`RATE_RANGE_HZ`] or not finite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("loop rate {rate_hz} Hz is invalid: expected a finite value in [{}, {}] Hz", RATE_RANGE_HZ.0, RATE_RANGE_HZ.1)]
 pub struct RateError {
-    /// The rejected rate [Hz].
+    /// The rejected rate \[Hz\].
     pub rate_hz: f64,
 }
 
@@ -53,12 +53,12 @@ pub struct FixedRate {
 }
 
 impl FixedRate {
-    /// A clock at `rate_hz` [Hz] whose first tick is due now.
+    /// A clock at `rate_hz` \[Hz\] whose first tick is due now.
     pub fn new(rate_hz: f64) -> Result<FixedRate, RateError> {
         FixedRate::starting_at(rate_hz, Instant::now())
     }
 
-    /// A clock at `rate_hz` [Hz] whose first tick is due at `start`.
+    /// A clock at `rate_hz` \[Hz\] whose first tick is due at `start`.
     pub fn starting_at(rate_hz: f64, start: Instant) -> Result<FixedRate, RateError> {
         if !rate_hz.is_finite() || rate_hz < RATE_RANGE_HZ.0 || rate_hz > RATE_RANGE_HZ.1 {
             return Err(RateError { rate_hz });

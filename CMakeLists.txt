@@ -1,0 +1,46 @@
+# dcm_walking: one ROS 2 package that defines its messages (rosidl, CMake only) and ships Rust
+# executables built with cargo (they speak DDS through ros2-client and need no ROS libraries).
+cmake_minimum_required(VERSION 3.16)
+project(dcm_walking NONE)
+enable_language(C CXX)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+# Messages: the same msg/*.msg the Rust structs in src/ros/msg.rs mirror field by field.
+file(GLOB _msg_files RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGURE_DEPENDS msg/*.msg)
+list(SORT _msg_files)
+rosidl_generate_interfaces(${PROJECT_NAME}
+  ${_msg_files}
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
+)
+
+# The Rust executables, built in release mode into the build tree by cargo.
+find_program(CARGO_EXECUTABLE cargo REQUIRED)
+set(_cargo_target_dir "${CMAKE_CURRENT_BINARY_DIR}/cargo")
+set(_rust_bins dcm_walking_node mock_estimator dcm_walking)
+set(_rust_outputs "")
+foreach(_bin IN LISTS _rust_bins)
+  list(APPEND _rust_outputs "${_cargo_target_dir}/release/${_bin}")
+endforeach()
+add_custom_command(
+  OUTPUT ${_rust_outputs}
+  COMMAND "${CARGO_EXECUTABLE}" build --release --locked --bins
+          --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
+          --target-dir "${_cargo_target_dir}"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+  COMMENT "cargo build --release (dcm_walking executables)"
+  USES_TERMINAL
+  VERBATIM
+)
+add_custom_target(${PROJECT_NAME}_rust ALL DEPENDS ${_rust_outputs})
+
+# ros2 run / launch_ros look for executables in lib/<package>.
+install(PROGRAMS ${_rust_outputs} DESTINATION lib/${PROJECT_NAME})
+install(DIRECTORY launch config DESTINATION share/${PROJECT_NAME})
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
