@@ -10,5 +10,7 @@ uint8 side
 # heading of the toe direction) is used; a rotation with roll or pitch is rejected.
 geometry_msgs/Pose pose
 
-# Duration of the step that ends on this foothold [s] (the plan file's `duration`).
+# Time attached to this foothold [s], as the plan file's `duration`: with START_REST,
+# footsteps[0].duration is the initial transfer and every later one the time that foothold is
+# the support; with START_SEED the step time. The last one is the time standing after arrival.
 float64 duration

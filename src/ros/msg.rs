@@ -447,7 +447,7 @@ pub struct Footstep {
     pub side: u8,
     /// Sole centre \[m\] and heading (rotation about z only) in the plan's frame.
     pub pose: Pose,
-    /// Duration of the step ending on this foothold \[s\].
+    /// Time attached to this foothold \[s\] (the plan file's `duration`, same meaning).
     pub duration: f64,
 }
 ros_message!(Footstep, "dcm_walking", "Footstep");
