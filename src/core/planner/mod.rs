@@ -1,0 +1,795 @@
+//! The DCM planner: from a [`Plan`] to a desired trajectory (CoM, DCM, VRP, support phase)
+//! that can be sampled at any time without allocating.
+//!
+//! # Construction
+//!
+//! 1. **VRP skeleton** ([`VrpPhase`]): a sequence of constant-VRP phases, the single-support
+//!    model of §2.2.1. With `start: rest` the supports are footsteps[1..], with `start: seed`
+//!    footsteps[0..]. Every foothold except the last is a walking support lasting its
+//!    `duration` with the VRP r_vrp = r_f + (0, 0, Δz_vrp) (2.6) over its centre; in
+//!    `heel_to_toe` it is split into a heel phase (α_HT t_step, VRP `heel_offset` behind the
+//!    centre along the foot's yaw) and a toe phase ((1 − α_HT) t_step, `toe_offset` ahead).
+//!    The last phase is the **rest phase**: the VRP at the end point E (the last foothold's
+//!    VRP for `ending: last_foot`, the midpoint of the last two footholds' VRPs for
+//!    `between_feet`), lasting the last foothold's duration. Foothold z and yaw are used as
+//!    given (3-D VRPs, turning).
+//! 2. **Backwards recursion** (2.11): the rest phase has ξ ≡ E (the seed's ξ_eos,N−1 =
+//!    r_vrp,N with E in place of r_vrp,N); each earlier phase gets ξ_ini = r + e^{−ωT}(ξ_eos − r).
+//! 3. **Segments** ([`Segment`]): each phase contributes its exponential (2.12), shortened by
+//!    the double-support windows (2.14)–(2.15) around its corners, which are cubic Hermite
+//!    segments. `double`: a window around every corner point from the second support on,
+//!    including the final one where the DCM comes to rest (ξ_eoDS = E, ξ̇_eoDS = 0 there).
+//!    `heel_to_toe`: a window around every heel corner (between two feet); toe corners
+//!    (heel → toe inside one foot) are instantaneous as in the seed. `single`: no windows.
+//!    Outside the windows the DCM is exactly the single-support solution.
+//! 4. **Start.** `start: seed`: the DCM starts at ξ_ini,1 and the CoM at `initial_com` with
+//!    ẋ = ω(ξ_ini,1 − x₀) (2.2). `start: rest`: a cubic transfer over footsteps[0].duration
+//!    from the start state (at rest over `initial_com`, or the state given to
+//!    [`Trajectory::from_state`]) to (ξ_ini,1, ξ̇_ini,1) of the first phase: the DCM is
+//!    continuous in position and velocity at t = 0 and when it joins the plan.
+//! 5. **CoM.** The desired CoM is the closed-form solution of (2.9) per segment (see
+//!    [`SegmentKind`]); each segment's initial CoM is precomputed at build time, so sampling is
+//!    a binary search plus a few exponentials.
+//!
+//! # Heel-to-toe: the final support (departure from the seed)
+//!
+//! In the seed the last heel-to-toe segment is a long cubic from ξ_eoDS,end to the final VRP,
+//! and its VRP (2.13) leaves the foot. Here the end is built from the skeleton instead: after
+//! the last heel window the DCM follows the exact exponential of the last foothold's **heel**
+//! VRP for α_HT·duration and then the rest phase holds ξ ≡ E. Outside DS windows the VRP is
+//! therefore always one of the skeleton's points — the last foothold's heel point and then E,
+//! both inside the final support (the last foot, or both feet for `between_feet`) — and there
+//! is no interpolated segment at the end whose VRP could leave it. The price is that this last
+//! corner (heel → E) is, like the toe corners, C0 in the DCM with a VRP step inside the support.
+//! The first heel-to-toe segment is likewise the plain exponential (seed start) or the
+//! initial transfer (rest start).
+//!
+//! # Support phase reported by [`Trajectory::sample`]
+//!
+//! * single support: the support foot `Flat`, the other `Swing`, `transfer: None`;
+//! * a DS window: both loaded, `transfer = Some(LoadTransfer { from: trailing, progress })`,
+//!   progress 0 → 1 over the window; in `heel_to_toe` the trailing foot is `Toe`, the leading
+//!   one `Heel`, otherwise both `Flat`;
+//! * standing (before t = 0 with `start: rest`, the rest phase, and in `heel_to_toe` the last
+//!   foothold's heel phase, when both feet are down at their final places): both `Flat`,
+//!   `transfer: None`;
+//! * the initial transfer of `start: rest`: both `Flat`, `transfer = Some(from: footsteps[0])`,
+//!   load moving onto footsteps[1].
+//!
+//! `footstep_index` is the current support (in a transfer: the foothold being loaded; while
+//! standing at the end: the last foothold; before the start with `start: rest`: 1). Foot poses
+//! are each foot's current or last support pose; a foot takes its new pose when it touches
+//! down (start of its DS window, or its corner in `single`). With `start: seed` the foot that
+//! is not footsteps[0] has no earlier pose and is reported at footsteps[1] from the start.
+//!
+//! # Outside the plan
+//!
+//! Before t = 0: the start state (values at t = 0). After the end: the DCM and VRP at rest at
+//! E, and the CoM following the same closed form (2.9), converging to E as e^{−ω(t − t₀)}, so
+//! that the desired CoM has no jump at the end of the plan. Non-finite t: NaN gives the start
+//! state, +∞ the final rest.
+
+mod segment;
+
+pub use segment::{Segment, SegmentKind, SegmentPhase};
+
+use segment::hermite;
+
+use super::plan::{
+    check_finite_vec, component_names, EndingMode, Footstep, Plan, PlanError, StartMode,
+    SupportMode,
+};
+use super::types::{
+    FootContact, FootPose, LoadTransfer, Side, SupportPhase, TrajectorySample, Vec3,
+};
+
+/// The desired state the initial transfer of a `start: rest` plan begins from (see
+/// [`Trajectory::from_state`]). World frame, [m] and [m/s]. Must satisfy (2.9):
+/// `com_velocity` = ω (`dcm` − `com_position`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartState {
+    /// CoM position x [m].
+    pub com_position: Vec3,
+    /// CoM velocity ẋ [m/s].
+    pub com_velocity: Vec3,
+    /// DCM ξ [m].
+    pub dcm: Vec3,
+    /// DCM velocity ξ̇ [m/s].
+    pub dcm_velocity: Vec3,
+}
+
+impl StartState {
+    /// At rest with the CoM (and DCM) at `point` [m].
+    pub fn at_rest(point: Vec3) -> StartState {
+        StartState {
+            com_position: point,
+            com_velocity: Vec3::zeros(),
+            dcm: point,
+            dcm_velocity: Vec3::zeros(),
+        }
+    }
+
+    /// The desired state of a sample (to start a new plan where a running one is).
+    pub fn from_sample(sample: &TrajectorySample) -> StartState {
+        StartState {
+            com_position: sample.com_position,
+            com_velocity: sample.com_velocity,
+            dcm: sample.dcm,
+            dcm_velocity: sample.dcm_velocity,
+        }
+    }
+}
+
+/// Which point of a foothold a skeleton phase's VRP sits above.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VrpPoint {
+    /// Sole centre (single, double).
+    Centre,
+    /// Heel point, `heel_offset` behind the centre along the foot's yaw.
+    Heel,
+    /// Toe point, `toe_offset` ahead of the centre along the foot's yaw.
+    Toe,
+    /// The end point E where the robot comes to rest.
+    Rest,
+}
+
+/// One constant-VRP phase of the single-support skeleton (2.10)–(2.12): the DCM corner
+/// points ξ_ini (`dcm_start`) and ξ_eos (`dcm_end`) of the backwards recursion (2.11).
+/// Times [s] from the plan start, points [m] in the world frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VrpPhase {
+    /// Start time [s] (the corner point's time).
+    pub t0: f64,
+    /// End time [s].
+    pub t1: f64,
+    /// VRP r_vrp [m].
+    pub vrp: Vec3,
+    /// ξ_ini, the DCM corner point at t0 [m] (2.11).
+    pub dcm_start: Vec3,
+    /// ξ_eos, the DCM at t1 [m] (= next phase's ξ_ini).
+    pub dcm_end: Vec3,
+    /// The foothold the phase belongs to.
+    pub footstep: usize,
+    /// Which point of that foothold.
+    pub point: VrpPoint,
+    /// Whether a DS window is placed around this phase's start corner.
+    pub window_at_start: bool,
+    /// Phase label of the phase's single-support (exponential) part.
+    pub(crate) label: SegmentPhase,
+}
+
+/// A planned trajectory: built once per plan, sampled at any time without allocation.
+#[derive(Clone, Debug)]
+pub struct Trajectory {
+    omega: f64,
+    vrp_height: f64,
+    duration: f64,
+    support: SupportMode,
+    start: StartMode,
+    end_point: Vec3,
+    footsteps: Vec<Footstep>,
+    phases: Vec<VrpPhase>,
+    segments: Vec<Segment>,
+    spare_footsteps: Vec<Footstep>,
+    spare_phases: Vec<VrpPhase>,
+    spare_segments: Vec<Segment>,
+}
+
+/// Scalars of a successful build.
+struct Built {
+    omega: f64,
+    duration: f64,
+    end_point: Vec3,
+}
+
+/// Largest accepted deviation [m/s] of the start state's CoM velocity from ω(ξ − x) (2.9).
+const START_VELOCITY_TOLERANCE: f64 = 1e-6;
+
+impl Trajectory {
+    /// Builds the trajectory of `plan` from its own start (rest over `initial_com`, or the
+    /// seed's ξ_ini,1). Runs [`Plan::check_structure`]; apply [`Plan::validate`] for limits.
+    pub fn new(plan: &Plan) -> Result<Trajectory, PlanError> {
+        let mut t = Trajectory::empty();
+        t.rebuild(plan, None)?;
+        Ok(t)
+    }
+
+    /// Builds a `start: rest` plan whose initial transfer begins from `start` (a possibly
+    /// moving desired state) instead of rest over `initial_com`; `sample(0)` reproduces
+    /// `start`. Refuses `start: seed` plans ([`PlanError::StartStateWithSeedStart`]) and
+    /// start states that are non-finite or violate (2.9).
+    pub fn from_state(plan: &Plan, start: &StartState) -> Result<Trajectory, PlanError> {
+        let mut t = Trajectory::empty();
+        t.rebuild(plan, Some(start))?;
+        Ok(t)
+    }
+
+    /// Rebuilds in place for `plan` (from `start` if given, see [`Trajectory::from_state`]),
+    /// reusing the buffers: no allocation once they are large enough. On error the
+    /// trajectory is left exactly as it was.
+    pub fn rebuild(&mut self, plan: &Plan, start: Option<&StartState>) -> Result<(), PlanError> {
+        let built = build(
+            plan,
+            start,
+            &mut self.spare_footsteps,
+            &mut self.spare_phases,
+            &mut self.spare_segments,
+        )?;
+        std::mem::swap(&mut self.footsteps, &mut self.spare_footsteps);
+        std::mem::swap(&mut self.phases, &mut self.spare_phases);
+        std::mem::swap(&mut self.segments, &mut self.spare_segments);
+        self.omega = built.omega;
+        self.vrp_height = plan.vrp_height;
+        self.duration = built.duration;
+        self.support = plan.support;
+        self.start = plan.start;
+        self.end_point = built.end_point;
+        Ok(())
+    }
+
+    fn empty() -> Trajectory {
+        Trajectory {
+            omega: 1.0,
+            vrp_height: super::types::GRAVITY,
+            duration: 0.0,
+            support: SupportMode::Single,
+            start: StartMode::Rest,
+            end_point: Vec3::zeros(),
+            footsteps: Vec::new(),
+            phases: Vec::new(),
+            segments: Vec::new(),
+            spare_footsteps: Vec::new(),
+            spare_phases: Vec::new(),
+            spare_segments: Vec::new(),
+        }
+    }
+
+    /// Total planned time [s], from 0 to the end of the rest phase.
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// ω = √(g / Δz_vrp) [1/s].
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// Δz_vrp [m].
+    pub fn vrp_height(&self) -> f64 {
+        self.vrp_height
+    }
+
+    /// The plan's support mode.
+    pub fn support(&self) -> SupportMode {
+        self.support
+    }
+
+    /// The plan's start mode.
+    pub fn start_mode(&self) -> StartMode {
+        self.start
+    }
+
+    /// The end point E [m] where the DCM comes to rest (VRP height included).
+    pub fn end_point(&self) -> Vec3 {
+        self.end_point
+    }
+
+    /// The plan's footholds.
+    pub fn footsteps(&self) -> &[Footstep] {
+        &self.footsteps
+    }
+
+    /// The constant-VRP skeleton with the DCM corner points of the recursion (2.11).
+    pub fn phases(&self) -> &[VrpPhase] {
+        &self.phases
+    }
+
+    /// The DCM segments in time order (exponential, cubic, and the final constant).
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// The desired state at time `t` [s] from the plan start. Allocation-free, O(log n).
+    pub fn sample(&self, t: f64) -> TrajectorySample {
+        let (first, last) = match (self.segments.first(), self.segments.last()) {
+            (Some(f), Some(l)) => (f, l),
+            _ => return self.rest_sample(t),
+        };
+        if t.is_nan() || t < first.t0 {
+            let mut s = self.sample_segment(first, first.t0);
+            s.time = t;
+            if self.start == StartMode::Rest {
+                s.phase = SupportPhase {
+                    left: FootContact::Flat,
+                    right: FootContact::Flat,
+                    transfer: None,
+                };
+                s.footstep_index = 1;
+            }
+            return s;
+        }
+        let index = self.segments.partition_point(|s| s.t1 <= t);
+        let segment = self.segments.get(index).unwrap_or(last);
+        self.sample_segment(segment, t)
+    }
+
+    fn sample_segment(&self, segment: &Segment, t: f64) -> TrajectorySample {
+        let tau = t - segment.t0;
+        let p = segment.eval(tau, self.omega, segment.com_start);
+        let mut phase = segment.contacts;
+        if let Some(transfer) = phase.transfer.as_mut() {
+            let length = segment.length();
+            transfer.progress = if length > 0.0 {
+                (tau / length).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+        }
+        TrajectorySample {
+            time: t,
+            com_position: p.com,
+            com_velocity: (p.dcm - p.com) * self.omega, // (2.9)
+            dcm: p.dcm,
+            dcm_velocity: p.dcm_velocity,
+            vrp: p.vrp,
+            phase,
+            footstep_index: segment.footstep_index,
+            left_foot: segment.left_foot,
+            right_foot: segment.right_foot,
+        }
+    }
+
+    /// Only reachable for an unbuilt trajectory (never returned to callers): rest at E.
+    fn rest_sample(&self, t: f64) -> TrajectorySample {
+        let pose = FootPose {
+            position: self.end_point,
+            yaw: 0.0,
+        };
+        TrajectorySample {
+            time: t,
+            com_position: self.end_point,
+            com_velocity: Vec3::zeros(),
+            dcm: self.end_point,
+            dcm_velocity: Vec3::zeros(),
+            vrp: self.end_point,
+            phase: SupportPhase {
+                left: FootContact::Flat,
+                right: FootContact::Flat,
+                transfer: None,
+            },
+            footstep_index: 0,
+            left_foot: pose,
+            right_foot: pose,
+        }
+    }
+}
+
+/// Checks a start state: finite, and consistent with (2.9).
+fn check_start_state(start: &StartState, omega: f64) -> Result<(), PlanError> {
+    let fields = [
+        ("com_position", &start.com_position),
+        ("com_velocity", &start.com_velocity),
+        ("dcm", &start.dcm),
+        ("dcm_velocity", &start.dcm_velocity),
+    ];
+    for (field, v) in fields {
+        check_finite_vec(None, field, v).map_err(|e| match e {
+            PlanError::NonFinite { field, value, .. } => PlanError::InvalidStartState {
+                field,
+                value,
+                reason: "not a finite number",
+            },
+            other => other,
+        })?;
+    }
+    let expected = (start.dcm - start.com_position) * omega; // (2.9)
+    let names = component_names("com_velocity");
+    for ((name, v), e) in names
+        .iter()
+        .zip(start.com_velocity.iter())
+        .zip(expected.iter())
+    {
+        if (v - e).abs() > START_VELOCITY_TOLERANCE * (1.0 + e.abs()) {
+            return Err(PlanError::InvalidStartState {
+                field: name,
+                value: *v,
+                reason: "differs from omega * (dcm - com_position), (2.9)",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Builds the skeleton and the segments of `plan` into the given buffers.
+fn build(
+    plan: &Plan,
+    start: Option<&StartState>,
+    footsteps: &mut Vec<Footstep>,
+    phases: &mut Vec<VrpPhase>,
+    segments: &mut Vec<Segment>,
+) -> Result<Built, PlanError> {
+    plan.check_structure()?;
+    let omega = plan.omega();
+    let start_state = match (plan.start, start) {
+        (StartMode::Seed, Some(_)) => return Err(PlanError::StartStateWithSeedStart),
+        (StartMode::Seed, None) => None,
+        (StartMode::Rest, Some(s)) => {
+            check_start_state(s, omega)?;
+            Some(*s)
+        }
+        (StartMode::Rest, None) => Some(StartState::at_rest(plan.initial_com)),
+    };
+    footsteps.clear();
+    footsteps.extend_from_slice(&plan.footsteps);
+    let (f_first, f_second, f_last, f_before_last) = match (
+        plan.footsteps.first(),
+        plan.footsteps.get(1),
+        plan.footsteps.last(),
+        plan.footsteps
+            .len()
+            .checked_sub(2)
+            .and_then(|i| plan.footsteps.get(i)),
+    ) {
+        (Some(a), Some(b), Some(c), Some(d)) => (a, b, c, d),
+        _ => {
+            return Err(PlanError::TooFewFootsteps {
+                found: plan.footsteps.len(),
+                required: 2,
+            })
+        }
+    };
+    let last = plan.footsteps.len() - 1;
+    let first = plan.first_support();
+    let lift = Vec3::new(0.0, 0.0, plan.vrp_height); // (2.6)
+    let centre = |f: &Footstep| f.position + lift;
+    let end_point = match plan.ending {
+        EndingMode::LastFoot => centre(f_last),
+        EndingMode::BetweenFeet => (centre(f_before_last) + centre(f_last)) * 0.5,
+    };
+    let windows = plan.support != SupportMode::Single;
+    let heel_to_toe = plan.support == SupportMode::HeelToToe;
+    let ratio_ht = plan.heel_to_toe_ratio;
+
+    // 1. Skeleton.
+    phases.clear();
+    let mut t = match plan.start {
+        StartMode::Rest => f_first.duration,
+        StartMode::Seed => 0.0,
+    };
+    let mut push = |t: &mut f64,
+                    vrp: Vec3,
+                    length: f64,
+                    footstep: usize,
+                    point: VrpPoint,
+                    window_at_start: bool,
+                    label: SegmentPhase| {
+        phases.push(VrpPhase {
+            t0: *t,
+            t1: *t + length,
+            vrp,
+            dcm_start: vrp,
+            dcm_end: vrp,
+            footstep,
+            point,
+            window_at_start,
+            label,
+        });
+        *t += length;
+    };
+    for (k, f) in plan.footsteps.iter().enumerate().take(last).skip(first) {
+        let label = SegmentPhase::SingleSupport { support: k };
+        if heel_to_toe {
+            let forward = f.pose().forward();
+            let heel = centre(f) - forward * plan.heel_offset;
+            let toe = centre(f) + forward * plan.toe_offset;
+            push(
+                &mut t,
+                heel,
+                ratio_ht * f.duration,
+                k,
+                VrpPoint::Heel,
+                k > first,
+                label,
+            );
+            push(
+                &mut t,
+                toe,
+                (1.0 - ratio_ht) * f.duration,
+                k,
+                VrpPoint::Toe,
+                false,
+                label,
+            );
+        } else {
+            push(
+                &mut t,
+                centre(f),
+                f.duration,
+                k,
+                VrpPoint::Centre,
+                windows && k > first,
+                label,
+            );
+        }
+    }
+    let standing = SegmentPhase::Standing { footstep: last };
+    if heel_to_toe && last > first {
+        let heel = centre(f_last) - f_last.pose().forward() * plan.heel_offset;
+        push(
+            &mut t,
+            heel,
+            ratio_ht * f_last.duration,
+            last,
+            VrpPoint::Heel,
+            true,
+            standing,
+        );
+        let rest_length = (1.0 - ratio_ht) * f_last.duration;
+        push(
+            &mut t,
+            end_point,
+            rest_length,
+            last,
+            VrpPoint::Rest,
+            false,
+            standing,
+        );
+    } else {
+        let window = windows && last > first;
+        push(
+            &mut t,
+            end_point,
+            f_last.duration,
+            last,
+            VrpPoint::Rest,
+            window,
+            standing,
+        );
+    }
+    let duration = t;
+
+    // 2. Backwards recursion (2.11); the rest phase keeps ξ ≡ E.
+    let mut next_start = end_point;
+    for phase in phases.iter_mut().rev() {
+        phase.dcm_end = next_start;
+        if phase.point != VrpPoint::Rest {
+            let decay = (-omega * (phase.t1 - phase.t0)).exp();
+            phase.dcm_start = phase.vrp + (phase.dcm_end - phase.vrp) * decay; // (2.11)
+        }
+        next_start = phase.dcm_start;
+    }
+
+    // 3. Segments, with the foot poses and contact states.
+    segments.clear();
+    let mut poses = initial_poses(f_first, f_second);
+    let mut com = match start_state {
+        Some(s) => s.com_position,
+        None => plan.initial_com,
+    };
+    let before = plan.ds_before_corner();
+    let after = plan.ds_after_corner();
+    let mut emit = |segment: Segment, com: &mut Vec3| {
+        let mut segment = segment;
+        segment.com_start = *com;
+        *com = segment.eval(segment.length(), omega, *com).com;
+        segments.push(segment);
+    };
+    let ctx = Labeler {
+        footsteps: &plan.footsteps,
+        heel_to_toe,
+    };
+    if let (Some(s), Some(p1)) = (start_state, phases.first()) {
+        // (2.15) from the start state to (ξ_ini,1, ξ̇_ini,1), over footsteps[0].duration.
+        let target_velocity = (p1.dcm_start - p1.vrp) * omega; // (2.12b) at t = 0
+        let length = f_first.duration;
+        let cubic = hermite(s.dcm, s.dcm_velocity, p1.dcm_start, target_velocity, length);
+        let label = SegmentPhase::InitialTransfer { from: 0, to: 1 };
+        emit(
+            ctx.segment(
+                SegmentKind::Cubic,
+                label,
+                0.0,
+                length,
+                (s.dcm, s.dcm_velocity, s.dcm - s.dcm_velocity / omega),
+                (p1.dcm_start, target_velocity, p1.vrp),
+                cubic,
+                &poses,
+            ),
+            &mut com,
+        );
+    }
+    for (k, phase) in phases.iter().enumerate() {
+        let next = phases.get(k + 1);
+        let start_cut = if phase.window_at_start { after } else { 0.0 };
+        let end_cut = match next {
+            Some(n) if n.window_at_start => before,
+            _ => 0.0,
+        };
+        ctx.touch_down(&phase.label, &mut poses);
+        let t0 = phase.t0 + start_cut;
+        let t1 = phase.t1 - end_cut;
+        let r = phase.vrp;
+        if next.is_none() {
+            emit(
+                ctx.segment(
+                    SegmentKind::Constant,
+                    phase.label,
+                    t0,
+                    phase.t1,
+                    (r, Vec3::zeros(), r),
+                    (r, Vec3::zeros(), r),
+                    [Vec3::zeros(); 4],
+                    &poses,
+                ),
+                &mut com,
+            );
+            continue;
+        }
+        // (2.12a) anchored at the phase end: ξ(t) = r + e^{ω(t − t_eos)} (ξ_eos − r).
+        let dcm_at = |time: f64| r + (phase.dcm_end - r) * (omega * (time - phase.t1)).exp();
+        let (d0, d1) = (dcm_at(t0), dcm_at(t1));
+        emit(
+            ctx.segment(
+                SegmentKind::Exponential,
+                phase.label,
+                t0,
+                t1,
+                (d0, (d0 - r) * omega, r),
+                (d1, (d1 - r) * omega, r),
+                [Vec3::zeros(); 4],
+                &poses,
+            ),
+            &mut com,
+        );
+        if let Some(n) = next.filter(|n| n.window_at_start) {
+            // DS window around the corner ξ_ini of `n` (2.14), cubic (2.15).
+            let corner = n.dcm_start;
+            let ini = r + (corner - r) * (-omega * before).exp(); // (2.14a)
+            let ini_velocity = (corner - r) * (omega * (-omega * before).exp()); // (2.14c)
+            let eo = n.vrp + (corner - n.vrp) * (omega * after).exp(); // (2.14b)
+            let eo_velocity = (corner - n.vrp) * (omega * (omega * after).exp()); // (2.14d)
+            let label = SegmentPhase::DoubleSupport {
+                trailing: phase.footstep,
+                leading: n.footstep,
+            };
+            ctx.touch_down(&label, &mut poses);
+            let length = before + after;
+            emit(
+                ctx.segment(
+                    SegmentKind::Cubic,
+                    label,
+                    n.t0 - before,
+                    n.t0 + after,
+                    (ini, ini_velocity, r),
+                    (eo, eo_velocity, n.vrp),
+                    hermite(ini, ini_velocity, eo, eo_velocity, length),
+                    &poses,
+                ),
+                &mut com,
+            );
+        }
+    }
+    Ok(Built {
+        omega,
+        duration,
+        end_point,
+    })
+}
+
+/// Foot poses before the first touchdown: footsteps[0] and footsteps[1] (with `start: seed`
+/// footsteps[1] is the swing foot's target, the only pose the plan gives for it).
+fn initial_poses(a: &Footstep, b: &Footstep) -> [FootPose; 2] {
+    let mut poses = [a.pose(), a.pose()];
+    poses[side_slot(a.side)] = a.pose();
+    poses[side_slot(b.side)] = b.pose();
+    poses
+}
+
+fn side_slot(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+/// Turns phase labels into contact states and tracks where the feet stand.
+struct Labeler<'a> {
+    footsteps: &'a [Footstep],
+    heel_to_toe: bool,
+}
+
+impl Labeler<'_> {
+    fn side(&self, index: usize) -> Side {
+        self.footsteps.get(index).map_or(Side::Left, |f| f.side)
+    }
+
+    /// Updates the poses when a foot touches down at the start of a labelled part.
+    fn touch_down(&self, label: &SegmentPhase, poses: &mut [FootPose; 2]) {
+        let landing = match *label {
+            SegmentPhase::SingleSupport { support } => Some(support),
+            SegmentPhase::DoubleSupport { leading, .. } => Some(leading),
+            SegmentPhase::Standing { footstep } => Some(footstep),
+            SegmentPhase::InitialTransfer { .. } => None,
+        };
+        if let Some(f) = landing.and_then(|i| self.footsteps.get(i)) {
+            poses[side_slot(f.side)] = f.pose();
+        }
+    }
+
+    fn contacts(&self, label: &SegmentPhase) -> (SupportPhase, usize) {
+        let both = |left, right, transfer| SupportPhase {
+            left,
+            right,
+            transfer,
+        };
+        let flat = FootContact::Flat;
+        match *label {
+            SegmentPhase::Standing { footstep } => (both(flat, flat, None), footstep),
+            SegmentPhase::InitialTransfer { from, to } => {
+                let transfer = LoadTransfer {
+                    from: self.side(from),
+                    progress: 0.0,
+                };
+                (both(flat, flat, Some(transfer)), to)
+            }
+            SegmentPhase::SingleSupport { support } => {
+                let phase = match self.side(support) {
+                    Side::Left => both(flat, FootContact::Swing, None),
+                    Side::Right => both(FootContact::Swing, flat, None),
+                };
+                (phase, support)
+            }
+            SegmentPhase::DoubleSupport { trailing, leading } => {
+                let (trail, lead) = if self.heel_to_toe {
+                    (FootContact::Toe, FootContact::Heel)
+                } else {
+                    (flat, flat)
+                };
+                let from = self.side(trailing);
+                let transfer = Some(LoadTransfer {
+                    from,
+                    progress: 0.0,
+                });
+                let phase = match from {
+                    Side::Left => both(trail, lead, transfer),
+                    Side::Right => both(lead, trail, transfer),
+                };
+                (phase, leading)
+            }
+        }
+    }
+
+    /// A segment with its boundary values; `start`/`end` are (ξ, ξ̇, VRP).
+    #[allow(clippy::too_many_arguments)]
+    fn segment(
+        &self,
+        kind: SegmentKind,
+        label: SegmentPhase,
+        t0: f64,
+        t1: f64,
+        start: (Vec3, Vec3, Vec3),
+        end: (Vec3, Vec3, Vec3),
+        cubic: [Vec3; 4],
+        poses: &[FootPose; 2],
+    ) -> Segment {
+        let (contacts, footstep_index) = self.contacts(&label);
+        Segment {
+            kind,
+            phase: label,
+            t0,
+            t1,
+            dcm_start: start.0,
+            dcm_end: end.0,
+            dcm_velocity_start: start.1,
+            dcm_velocity_end: end.1,
+            vrp_start: start.2,
+            vrp_end: end.2,
+            com_start: Vec3::zeros(),
+            left_foot: poses[0],
+            right_foot: poses[1],
+            cubic,
+            contacts,
+            footstep_index,
+        }
+    }
+}
