@@ -1,3 +1,224 @@
-//! `dcm_walking`: command-line tool (offline planning, gain analysis, demo walk).
+//! `dcm_walking`: the command-line tool.
+//!
+//! * `plan` — plan a walk offline from a plan file, write the sampled trajectory as CSV and
+//!   optionally a PNG plot.
+//! * `analyze` — closed-loop eigenvalues, stability verdict and static errors of the DCM
+//!   tracking law for given gains (seed section 2.4).
+//! * `demo` — the node, the mock estimator and a plan publisher on loopback DDS walking a plan.
+//! * `publish-plan` — send a plan file to a running node and print its answer.
 
-fn main() {}
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+
+use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis};
+use dcm_walking::core::plan::Plan;
+use dcm_walking::core::planner::Trajectory;
+use dcm_walking::core::{FootContact, TrajectorySample};
+use dcm_walking::plot::{plot_walk, WalkPlot};
+
+#[derive(Parser)]
+#[command(name = "dcm_walking", version, about = "DCM walking controller tools")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a walk offline and write the sampled trajectory (CSV) and a plot (PNG).
+    Plan {
+        /// Footstep plan file (YAML).
+        plan: PathBuf,
+        /// Output CSV: one row every `dt` from 0 through the end of the plan.
+        #[arg(long)]
+        csv: PathBuf,
+        /// Output PNG plot (top view with footprints, time plots per axis).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Sampling period [s].
+        #[arg(long, default_value_t = 0.001)]
+        dt: f64,
+    },
+    /// Closed-loop analysis of the DCM tracking law (2.18), (2.24c), (2.26), (2.28)–(2.29).
+    Analyze {
+        /// DCM feedback gain k_ξ [1/s].
+        #[arg(long = "k-xi", allow_negative_numbers = true)]
+        k_xi: f64,
+        /// VRP height Δz_vrp [m].
+        #[arg(long = "vrp-height", allow_negative_numbers = true)]
+        vrp_height: f64,
+        /// Robot mass m [kg].
+        #[arg(long, allow_negative_numbers = true)]
+        mass: f64,
+        /// Force-lag rate k_f of (2.27) [1/s].
+        #[arg(long = "force-lag", allow_negative_numbers = true)]
+        force_lag: Option<f64>,
+        /// Mass estimate m̂ used by the controller [kg].
+        #[arg(long = "mass-estimate", allow_negative_numbers = true)]
+        mass_estimate: Option<f64>,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan {
+            plan,
+            csv,
+            plot,
+            dt,
+        } => run_plan(&plan, &csv, plot.as_deref(), dt),
+        Command::Analyze {
+            k_xi,
+            vrp_height,
+            mass,
+            force_lag,
+            mass_estimate,
+        } => run_analyze(AnalysisParams {
+            k_xi,
+            vrp_height,
+            mass,
+            force_lag,
+            mass_estimate,
+        }),
+    };
+    if let Err(error) = result {
+        eprintln!("dcm_walking: error: {error:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run_analyze(params: AnalysisParams) -> Result<()> {
+    let analysis = GainAnalysis::new(params)?;
+    print!("{analysis}");
+    Ok(())
+}
+
+fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64) -> Result<()> {
+    if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
+        bail!("--dt must be a finite period in (0, 1] s, got {dt}");
+    }
+    let text = std::fs::read_to_string(plan_path)
+        .with_context(|| format!("cannot read plan file {}", plan_path.display()))?;
+    let plan = Plan::from_yaml_str(&text)
+        .with_context(|| format!("invalid plan file {}", plan_path.display()))?;
+    let trajectory =
+        Trajectory::new(&plan).with_context(|| format!("cannot plan {}", plan_path.display()))?;
+
+    let duration = trajectory.duration();
+    let rows = (duration / dt).floor() as usize + 1;
+    if rows > 10_000_000 {
+        bail!("--dt {dt} s over a {duration} s plan gives {rows} rows; choose a larger dt");
+    }
+    let samples: Vec<TrajectorySample> = (0..rows)
+        .map(|k| trajectory.sample(k as f64 * dt))
+        .collect();
+
+    let mut csv = String::with_capacity(rows * 256);
+    csv.push_str(CSV_HEADER);
+    csv.push('\n');
+    for s in &samples {
+        write_csv_row(&mut csv, s);
+    }
+    // Everything is computed before any file is touched; each file is written to a temporary
+    // name and renamed, so an error leaves no partial output.
+    write_atomically(csv_path, csv.as_bytes())?;
+    if let Some(plot_path) = plot_path {
+        let footprints: Vec<_> = plan.footsteps.iter().map(|f| (f.side, f.pose())).collect();
+        let title = format!(
+            "{} — {:?} support, {} footsteps",
+            plan_path.display(),
+            plan.support,
+            plan.footsteps.len()
+        );
+        let walk = WalkPlot {
+            title: &title,
+            footprints: &footprints,
+            foot_length: 0.22,
+            foot_width: 0.12,
+            planned: &samples,
+            executed: None,
+        };
+        if let Err(error) = plot_walk(plot_path, &walk) {
+            let _ = std::fs::remove_file(csv_path);
+            return Err(error).context("cannot write the plot");
+        }
+    }
+    println!(
+        "planned {} footsteps over {:.3} s: {} rows to {}{}",
+        plan.footsteps.len(),
+        duration,
+        rows,
+        csv_path.display(),
+        plot_path
+            .map(|p| format!(", plot {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
+}
+
+/// CSV columns: time [s]; CoM, DCM, VRP positions [m] and velocities [m/s] in the world frame;
+/// contact state per foot; DS load-transfer progress (empty outside DS); footstep index.
+const CSV_HEADER: &str = "t,com_x,com_y,com_z,dcm_x,dcm_y,dcm_z,vrp_x,vrp_y,vrp_z,\
+com_vx,com_vy,com_vz,dcm_vx,dcm_vy,dcm_vz,left_contact,right_contact,transfer_from,\
+transfer_progress,footstep_index";
+
+fn contact_name(c: FootContact) -> &'static str {
+    match c {
+        FootContact::Swing => "swing",
+        FootContact::Flat => "flat",
+        FootContact::Heel => "heel",
+        FootContact::Toe => "toe",
+    }
+}
+
+fn write_csv_row(out: &mut String, s: &TrajectorySample) {
+    use std::fmt::Write as _;
+    let v = |out: &mut String, x: &nalgebra::Vector3<f64>| {
+        let _ = write!(out, "{:.9},{:.9},{:.9},", x.x, x.y, x.z);
+    };
+    let _ = write!(out, "{:.6},", s.time);
+    v(out, &s.com_position);
+    v(out, &s.dcm);
+    v(out, &s.vrp);
+    v(out, &s.com_velocity);
+    v(out, &s.dcm_velocity);
+    let _ = write!(
+        out,
+        "{},{},",
+        contact_name(s.phase.left),
+        contact_name(s.phase.right)
+    );
+    match s.phase.transfer {
+        Some(t) => {
+            let _ = write!(out, "{},{:.6},", t.from.as_str(), t.progress);
+        }
+        None => out.push_str(",,"),
+    }
+    let _ = writeln!(out, "{}", s.footstep_index);
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create directory {}", dir.display()))?;
+    let file_name = path
+        .file_name()
+        .with_context(|| format!("output path {} has no file name", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp", file_name.to_string_lossy()));
+    let result = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
+        .and_then(|_| std::fs::rename(&tmp, path));
+    if let Err(error) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(error).with_context(|| format!("cannot write {}", path.display()));
+    }
+    Ok(())
+}
