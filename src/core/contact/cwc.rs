@@ -31,7 +31,7 @@ impl Pyramid {
     }
 }
 
-/// The contact wrench cone of a rectangle of half-lengths X (sole x) and Y (sole y) [m] with
+/// The contact wrench cone of a rectangle of half-lengths X (sole x) and Y (sole y) \[m\] with
 /// friction coefficient μ: the wrenches w = (f, τ) about the rectangle centre, in the sole
 /// frame (z the normal into the robot), that corner forces inside the friction pyramids can
 /// produce. It is {w : A w ≤ 0} with the 16 rows of [`ContactWrenchCone::rows`]. X = 0 is a
@@ -48,7 +48,7 @@ pub struct ContactWrenchCone {
 
 impl ContactWrenchCone {
     /// The cone of a rectangle of half-lengths `half_length` = X ≥ 0 and `half_width` = Y > 0
-    /// [m], friction coefficient `friction` = μ > 0, with the chosen `pyramid`.
+    /// \[m\], friction coefficient `friction` = μ > 0, with the chosen `pyramid`.
     pub fn new(
         half_length: f64,
         half_width: f64,
@@ -103,12 +103,12 @@ impl ContactWrenchCone {
         ContactWrenchCone::new(region.half_length, region.half_width, friction, pyramid)
     }
 
-    /// Half-length X [m].
+    /// Half-length X \[m\].
     pub fn half_length(&self) -> f64 {
         self.half_length
     }
 
-    /// Half-width Y [m].
+    /// Half-width Y \[m\].
     pub fn half_width(&self) -> f64 {
         self.half_width
     }
@@ -201,7 +201,7 @@ impl ContactWrenchCone {
 }
 
 /// (f_x, f_y, f_z, τ_x, τ_y, τ_z) of a wrench.
-pub(crate) fn as_array(w: &Wrench) -> [f64; 6] {
+fn as_array(w: &Wrench) -> [f64; 6] {
     [
         w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z,
     ]

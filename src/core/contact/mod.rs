@@ -8,13 +8,18 @@
 //! * **sole frame** of a foot: origin at the sole centre ([`FootPose::position`]), x along
 //!   [`FootPose::forward`], y along [`FootPose::leftward`], z the contact normal pointing into
 //!   the robot (world up: soles are horizontal, a [`FootPose`] only carries a yaw).
-//! * A wrench as a 6-vector is ordered (f_x, f_y, f_z, τ_x, τ_y, τ_z), [N] and [N·m].
+//! * A wrench as a 6-vector is ordered (f_x, f_y, f_z, τ_x, τ_y, τ_z), \[N\] and [N·m].
 
 mod cwc;
+mod distribution;
 mod polygon;
 mod zmp;
 
 pub use cwc::{ContactWrenchCone, Pyramid, CWC_ROWS};
+pub use distribution::{
+    smooth_transfer_share, ContactDistributor, ContactRequest, Distribution, DistributionMethod,
+    DistributionParams, DistributorStats, FootWrenchResult,
+};
 pub use polygon::{ContactPoints, SupportPolygon, MAX_POLYGON_VERTICES};
 pub use zmp::{center_of_pressure, net_zmp, zmp_from_com_motion, MIN_NORMAL_FORCE_FOR_COP};
 
@@ -46,7 +51,7 @@ pub enum ContactError {
     /// A CoP / ZMP is undefined because the normal force is (nearly) zero or pulls.
     #[error("normal force {normal_force} N is too small for a centre of pressure")]
     NoNormalForce {
-        /// The normal force [N].
+        /// The normal force \[N\].
         normal_force: f64,
     },
     /// The ZMP of CoM motion (1.2) is undefined: z̈_G + g ≤ 0 (falling faster than gravity).
@@ -60,9 +65,9 @@ pub enum ContactError {
     /// The CoM is not above a plane or contact point it must be above (1.2), VHP projection.
     #[error("CoM height {com_height} m is not above the point at height {point_height} m")]
     ComNotAbove {
-        /// CoM height z_G [m].
+        /// CoM height z_G \[m\].
         com_height: f64,
-        /// Height of the plane or contact point [m].
+        /// Height of the plane or contact point \[m\].
         point_height: f64,
     },
     /// More points than the fixed-capacity polygon can hold.
@@ -118,32 +123,32 @@ pub(crate) fn check_non_negative(name: &'static str, value: f64) -> Result<(), C
     }
 }
 
-/// The sole of a foot: a rectangle of `length` × `width` [m] centred on the sole centre
+/// The sole of a foot: a rectangle of `length` × `width` \[m\] centred on the sole centre
 /// ([`FootPose::position`]), its long axis along [`FootPose::forward`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FootGeometry {
-    /// Sole length along the foot's forward axis [m], > 0.
+    /// Sole length along the foot's forward axis \[m\], > 0.
     pub length: f64,
-    /// Sole width along the foot's leftward axis [m], > 0.
+    /// Sole width along the foot's leftward axis \[m\], > 0.
     pub width: f64,
 }
 
 /// The contact area of one foot in its sole frame: a rectangle of half-lengths
-/// (`half_length`, `half_width`) [m] centred `offset` [m] ahead of the sole centre along the
+/// (`half_length`, `half_width`) \[m\] centred `offset` \[m\] ahead of the sole centre along the
 /// forward axis. A line contact (heel or toe) is the degenerate rectangle of zero length
 /// centred on that edge.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactRegion {
-    /// Position of the region centre (the cone's reference point) along the sole x axis [m].
+    /// Position of the region centre (the cone's reference point) along the sole x axis \[m\].
     pub offset: f64,
-    /// Half-length X along the sole x axis [m] (0 for a line contact).
+    /// Half-length X along the sole x axis \[m\] (0 for a line contact).
     pub half_length: f64,
-    /// Half-width Y along the sole y axis [m].
+    /// Half-width Y along the sole y axis \[m\].
     pub half_width: f64,
 }
 
 impl FootGeometry {
-    /// A validated sole rectangle: `length` and `width` [m] finite and > 0.
+    /// A validated sole rectangle: `length` and `width` \[m\] finite and > 0.
     pub fn new(length: f64, width: f64) -> Result<FootGeometry, ContactError> {
         let g = FootGeometry { length, width };
         g.validate()?;
@@ -156,7 +161,7 @@ impl FootGeometry {
         check_positive("foot.width", self.width)
     }
 
-    /// The four sole corners in the world frame [m], counter-clockwise seen from above:
+    /// The four sole corners in the world frame \[m\], counter-clockwise seen from above:
     /// rear-right, front-right, front-left, rear-left.
     pub fn corners(&self, pose: &FootPose) -> [Vec3; 4] {
         let fx = pose.forward() * (0.5 * self.length);
@@ -191,7 +196,7 @@ impl FootGeometry {
         }
     }
 
-    /// The active contact points in the world frame [m]: Flat the 4 corners
+    /// The active contact points in the world frame \[m\]: Flat the 4 corners
     /// (counter-clockwise), Heel / Toe the 2 corners of the rear / front edge, Swing none.
     pub fn contact_points(&self, pose: &FootPose, contact: FootContact) -> ContactPoints {
         let [rr, fr, fl, rl] = self.corners(pose);

@@ -6,14 +6,14 @@ use crate::core::types::{FootPose, SupportPhase, Vec3};
 /// Capacity of a [`SupportPolygon`]: two flat feet give at most 8 hull vertices.
 pub const MAX_POLYGON_VERTICES: usize = 8;
 
-/// Points closer than this [m] are merged, and hull turns smaller than this (as a cross
+/// Points closer than this \[m\] are merged, and hull turns smaller than this (as a cross
 /// product [m²]) are treated as straight.
 const GEOMETRY_EPS: f64 = 1e-12;
 
-/// Tolerance [m] of [`SupportPolygon::contains`] for points on an edge.
+/// Tolerance \[m\] of [`SupportPolygon::contains`] for points on an edge.
 const CONTAINS_TOL: f64 = 1e-9;
 
-/// Up to four contact points of one foot, world frame [m] (fixed capacity, no allocation).
+/// Up to four contact points of one foot, world frame \[m\] (fixed capacity, no allocation).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactPoints {
     points: [Vec3; 4],
@@ -34,7 +34,7 @@ impl ContactPoints {
         out
     }
 
-    /// The points, world frame [m].
+    /// The points, world frame \[m\].
     pub fn as_slice(&self) -> &[Vec3] {
         self.points.get(..self.len).unwrap_or(&[])
     }
@@ -50,7 +50,7 @@ impl ContactPoints {
     }
 }
 
-/// A convex support polygon in a horizontal plane at `height` [m] (world frame), vertices
+/// A convex support polygon in a horizontal plane at `height` \[m\] (world frame), vertices
 /// counter-clockwise seen from above. Fixed capacity ([`MAX_POLYGON_VERTICES`]): building one
 /// does not allocate. A polygon of 1 or 2 vertices (a point or a line contact) has an empty
 /// interior.
@@ -81,8 +81,8 @@ fn segment_distance(p: &[f64; 2], a: &[f64; 2], b: &[f64; 2]) -> f64 {
 }
 
 impl SupportPolygon {
-    /// Convex hull of the horizontal (x, y) coordinates of `points` [m], placed in the plane
-    /// z = `height` [m]. The z coordinates of the points are ignored (use
+    /// Convex hull of the horizontal (x, y) coordinates of `points` \[m\], placed in the plane
+    /// z = `height` \[m\]. The z coordinates of the points are ignored (use
     /// [`SupportPolygon::on_vhp`] for non-coplanar contacts).
     pub fn from_points(points: &[Vec3], height: f64) -> Result<SupportPolygon, ContactError> {
         if points.len() > MAX_POLYGON_VERTICES {
@@ -140,7 +140,7 @@ impl SupportPolygon {
         })
     }
 
-    /// Support polygon on the Virtual Horizontal Plane z = `vhp_height` [m] (seed 1.2): each
+    /// Support polygon on the Virtual Horizontal Plane z = `vhp_height` \[m\] (seed 1.2): each
     /// contact point P_k is projected along the line from the CoM x_G,
     /// P'_k = x_G + (z_VHP − z_G)/(z_Pk − z_G) · (P_k − x_G), then the convex hull is taken.
     /// On flat ground with the VHP at ground height P'_k = P_k. The CoM must be above the VHP
@@ -182,7 +182,7 @@ impl SupportPolygon {
     }
 
     /// Support polygon of the loaded feet of `phase` (Flat: 4 corners, Heel / Toe: 2 edge
-    /// points, Swing: none), projected on the VHP z = `vhp_height` [m] through the CoM
+    /// points, Swing: none), projected on the VHP z = `vhp_height` \[m\] through the CoM
     /// (see [`SupportPolygon::on_vhp`]). With no loaded foot the polygon is empty.
     #[allow(clippy::too_many_arguments)]
     pub fn of_contacts(
@@ -214,12 +214,12 @@ impl SupportPolygon {
         self.len == 0
     }
 
-    /// Height of the polygon's plane [m], world frame.
+    /// Height of the polygon's plane \[m\], world frame.
     pub fn height(&self) -> f64 {
         self.height
     }
 
-    /// Vertex `i` (counter-clockwise order) in the world frame [m], `None` past the end.
+    /// Vertex `i` (counter-clockwise order) in the world frame \[m\], `None` past the end.
     pub fn vertex(&self, i: usize) -> Option<Vec3> {
         self.verts()
             .get(i)
@@ -230,7 +230,7 @@ impl SupportPolygon {
         self.vertices.get(..self.len).unwrap_or(&[])
     }
 
-    /// Signed horizontal distance [m] of `point` (its x, y) to the polygon boundary: positive
+    /// Signed horizontal distance \[m\] of `point` (its x, y) to the polygon boundary: positive
     /// inside (the margin to the nearest edge), negative outside (minus the distance to the
     /// polygon), 0 on an edge. A 1- or 2-vertex polygon has no interior: the value is minus
     /// the distance to the point or segment. An empty polygon gives −∞.

@@ -3,12 +3,12 @@
 use super::{check_finite, check_finite_vec, ContactError};
 use crate::core::types::{Vec3, Wrench, GRAVITY};
 
-/// Normal forces [N] at or below this give no centre of pressure.
+/// Normal forces \[N\] at or below this give no centre of pressure.
 pub const MIN_NORMAL_FORCE_FOR_COP: f64 = 1e-9;
 
-/// ZMP of a CoM motion on the horizontal plane z = `zmp_height` [m] (seed 1.2, read the other
-/// way): x_ZMP,xy = x_G,xy − (z_G − z_ZMP)/(z̈_G + g) · ẍ_G,xy. `com_position` [m] and
-/// `com_acceleration` [m/s²] are in the world frame; the result is a world point [m] with
+/// ZMP of a CoM motion on the horizontal plane z = `zmp_height` \[m\] (seed 1.2, read the other
+/// way): x_ZMP,xy = x_G,xy − (z_G − z_ZMP)/(z̈_G + g) · ẍ_G,xy. `com_position` \[m\] and
+/// `com_acceleration` [m/s²] are in the world frame; the result is a world point \[m\] with
 /// z = `zmp_height`. Departure from the seed: z̈_G is kept (the seed sets it to 0 by control),
 /// which makes the formula exact for a point-mass model with no angular momentum change.
 pub fn zmp_from_com_motion(
@@ -41,8 +41,8 @@ pub fn zmp_from_com_motion(
     ))
 }
 
-/// Centre of pressure [m, world] of a contact `wrench` (force [N], torque [N·m] about the
-/// world point `reference`, world axes) on the horizontal plane z = `plane_height` [m]: the
+/// Centre of pressure [m, world] of a contact `wrench` (force \[N\], torque [N·m] about the
+/// world point `reference`, world axes) on the horizontal plane z = `plane_height` \[m\]: the
 /// point of that plane about which the horizontal torque vanishes. With o = (ref_x, ref_y,
 /// plane_height) and τ_o = τ + (ref − o) × f: CoP = o + (−τ_o,y / f_z, τ_o,x / f_z, 0).
 /// Fails when f_z ≤ [`MIN_NORMAL_FORCE_FOR_COP`].
@@ -64,7 +64,7 @@ pub fn center_of_pressure(
     Ok(Vec3::new(o.x - tau.y / fz, o.y + tau.x / fz, plane_height))
 }
 
-/// Net ZMP [m, world] of two contact wrenches on the plane z = `plane_height` [m]: both
+/// Net ZMP [m, world] of two contact wrenches on the plane z = `plane_height` \[m\]: both
 /// moved to a common point of the plane and summed, then [`center_of_pressure`]. `a` is about
 /// the world point `a_point`, `b` about `b_point`, both in world axes.
 pub fn net_zmp(

@@ -1,0 +1,873 @@
+//! Distribution of the commanded contact force over the feet.
+//!
+//! The tracking law (2.19) gives one contact force F_c − m**g** whose line of action passes
+//! through the CoM and the commanded eCMP (2.4, 2.8): the requested wrench about the CoM is
+//! (F, 0), world axes. This module turns it into one wrench per loaded foot, each inside its
+//! contact wrench cone (spec 3.2), and reports what could not be realised.
+//!
+//! * Single support: the request moved to the foot is checked against the cone; inside, it is
+//!   used as is (no solver call). Outside, the closed-form saturation
+//!   [`ContactWrenchCone::saturate`] gives the closest feasible wrench (lexicographic: normal
+//!   force kept, then tangential force and CoP projected, then yaw torque clamped).
+//! * Double support: one clarabel QP, built once in [`ContactDistributor::new`] and updated
+//!   per tick (see the specification block above `DsQp`). When the solver does not return a
+//!   solution, a closed-form ratio split followed by saturation is used, counted in
+//!   [`DistributorStats`].
+
+use super::{
+    center_of_pressure, check_finite, check_finite_vec, check_non_negative, check_positive,
+    ContactError, ContactRegion, ContactWrenchCone, FootGeometry, Pyramid,
+};
+use crate::core::types::{FootContact, FootPose, Side, SupportPhase, Vec3, Wrench};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// Parameters of the contact-force distribution. Costs are in the QP's objective units
+/// (dimensionless after multiplying by the squared quantity they weight).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DistributionParams {
+    /// Friction coefficient μ [-] between sole and ground, > 0.
+    pub friction: f64,
+    /// Linearisation of the friction cone (default: inscribed, μ/√2).
+    pub pyramid: Pyramid,
+    /// Minimum normal force \[N\] of each loaded foot in double support, ≥ 0.
+    pub min_normal_force: f64,
+    /// Quadratic weight [1/N², 1/(N·m)²] of the net-wrench slack σ (all six components), > 0.
+    pub slack_weight: f64,
+    /// Linear (L1) weight [1/N, 1/(N·m)] of |σ|, > 0. An exact penalty: a feasible request is
+    /// met to solver accuracy once this exceeds the constraint multipliers.
+    pub slack_l1_weight: f64,
+    /// Weight [1/(N·m)²] of the foot torques (sole frame, about each contact centre), > 0.
+    pub torque_weight: f64,
+    /// Weight [1/N²] of the tangential foot forces, > 0 (makes the split unique).
+    pub tangential_weight: f64,
+    /// Weight [1/N²] of the normal-force tracking of the load-transfer targets, ≥ 0.
+    pub transfer_weight: f64,
+    /// Iteration bound of the interior-point solver, ≥ 1. (No time limit is used.)
+    pub max_iter: u32,
+    /// A residual above this [N, and N·m] marks the result as saturated, > 0.
+    pub saturation_tolerance: f64,
+}
+
+impl Default for DistributionParams {
+    fn default() -> Self {
+        DistributionParams {
+            friction: 0.7,
+            pyramid: Pyramid::Inscribed,
+            min_normal_force: 10.0,
+            slack_weight: 1e2,
+            slack_l1_weight: 1e3,
+            torque_weight: 1e-2,
+            tangential_weight: 1e-4,
+            transfer_weight: 1e-3,
+            max_iter: 50,
+            saturation_tolerance: 1e-4,
+        }
+    }
+}
+
+impl DistributionParams {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ContactError> {
+        check_positive("friction", self.friction)?;
+        check_non_negative("min_normal_force", self.min_normal_force)?;
+        check_positive("slack_weight", self.slack_weight)?;
+        check_positive("slack_l1_weight", self.slack_l1_weight)?;
+        check_positive("torque_weight", self.torque_weight)?;
+        check_positive("tangential_weight", self.tangential_weight)?;
+        check_non_negative("transfer_weight", self.transfer_weight)?;
+        check_positive("saturation_tolerance", self.saturation_tolerance)?;
+        if self.max_iter == 0 {
+            return Err(ContactError::InvalidParameter {
+                name: "max_iter",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One tick's request to the distributor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactRequest {
+    /// Total contact force F = F_c − m**g** \[N\], world frame (2.19).
+    pub contact_force: Vec3,
+    /// CoM position \[m\], world frame. The requested wrench is (F, 0) about this point.
+    pub com_position: Vec3,
+    /// Commanded eCMP \[m\], world frame: the line of action passes through the CoM and the
+    /// eCMP (zero moment about the CoM). Used by the closed-form ratio split (fallback) and,
+    /// when standing (no transfer), for the normal-force targets.
+    pub ecmp: Vec3,
+    /// Which feet are loaded (and how), and the load-transfer progress in double support.
+    pub phase: SupportPhase,
+    /// Left sole pose (world).
+    pub left_foot: FootPose,
+    /// Right sole pose (world).
+    pub right_foot: FootPose,
+}
+
+/// The wrench given to one foot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FootWrenchResult {
+    /// True when the foot is loaded in this phase.
+    pub active: bool,
+    /// Wrench on the foot [N, N·m] about the sole centre, world axes.
+    pub world: Wrench,
+    /// The same wrench about the sole centre in the sole frame.
+    pub sole: Wrench,
+    /// Centre of pressure \[m\], world frame, on the sole plane; the sole centre when the foot
+    /// carries no normal force.
+    pub cop: Vec3,
+    /// Normal force f_z \[N\] (sole z = world z).
+    pub normal_force: f64,
+}
+
+/// How a distribution was obtained.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DistributionMethod {
+    /// No foot loaded: nothing distributed.
+    #[default]
+    None,
+    /// Single support, the request was inside the cone: used as is.
+    SingleSupportDirect,
+    /// Single support, the request was outside the cone: closed-form saturation.
+    SingleSupportProjected,
+    /// Double support, the QP returned a solution after `iterations` iterations.
+    Qp {
+        /// Interior-point iterations.
+        iterations: u32,
+    },
+    /// Double support, the QP returned no solution: ratio split then saturation.
+    Fallback,
+}
+
+/// One tick's result.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Distribution {
+    /// Left foot.
+    pub left: FootWrenchResult,
+    /// Right foot.
+    pub right: FootWrenchResult,
+    /// Requested minus realised wrench [N, N·m] about the CoM, world axes.
+    pub residual: Wrench,
+    /// True when the residual exceeds [`DistributionParams::saturation_tolerance`].
+    pub saturated: bool,
+    /// How the result was obtained.
+    pub method: DistributionMethod,
+    /// Left CoP \[m\], world (= `left.cop`).
+    pub cop_left: Vec3,
+    /// Right CoP \[m\], world (= `right.cop`).
+    pub cop_right: Vec3,
+}
+
+impl Distribution {
+    /// The result of one foot.
+    pub fn foot(&self, side: Side) -> &FootWrenchResult {
+        match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+        }
+    }
+}
+
+/// Counters of the distributor since construction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DistributorStats {
+    /// Single-support ticks served without change.
+    pub single_support_direct: u64,
+    /// Single-support ticks saturated in closed form.
+    pub single_support_projected: u64,
+    /// Calls of the double-support QP solver.
+    pub solver_calls: u64,
+    /// Solver calls that returned no solution (any status other than Solved / AlmostSolved,
+    /// a data-update error, or a non-finite solution).
+    pub solver_failures: u64,
+    /// Solver calls that returned AlmostSolved (accepted).
+    pub almost_solved: u64,
+    /// Ticks served by the fallback (ratio split and saturation).
+    pub fallbacks: u64,
+    /// Status of the last solver call.
+    pub last_status: Option<SolverStatus>,
+    /// Iterations of the last solver call.
+    pub last_iterations: u32,
+}
+
+/// Leading foot's share s(p) = 3p² − 2p³ of the load at transfer progress p ∈ [0, 1]
+/// (C¹, zero slope at both ends); the trailing foot's share is 1 − s(p).
+pub fn smooth_transfer_share(progress: f64) -> f64 {
+    let p = progress.clamp(0.0, 1.0);
+    p * p * (3.0 - 2.0 * p)
+}
+
+/// A rotation about world z by a yaw (sole → world).
+#[derive(Clone, Copy, Debug)]
+struct Yaw {
+    c: f64,
+    s: f64,
+}
+
+impl Yaw {
+    fn new(yaw: f64) -> Yaw {
+        Yaw {
+            c: yaw.cos(),
+            s: yaw.sin(),
+        }
+    }
+    fn to_world(self, v: &Vec3) -> Vec3 {
+        Vec3::new(
+            self.c * v.x - self.s * v.y,
+            self.s * v.x + self.c * v.y,
+            v.z,
+        )
+    }
+    fn to_sole(self, v: &Vec3) -> Vec3 {
+        Vec3::new(
+            self.c * v.x + self.s * v.y,
+            -self.s * v.x + self.c * v.y,
+            v.z,
+        )
+    }
+}
+
+/// A loaded foot in this tick: its cone, rotation and contact centre.
+#[derive(Clone, Copy, Debug)]
+struct LoadedFoot {
+    pose: FootPose,
+    yaw: Yaw,
+    region: ContactRegion,
+    cone: ContactWrenchCone,
+    /// Contact centre (the cone's reference point) r \[m\], world.
+    reference: Vec3,
+}
+
+impl LoadedFoot {
+    /// A wrench about the contact centre, sole frame → about the CoM `c`, world axes.
+    fn contact_to_com(&self, w: &Wrench, c: &Vec3) -> Wrench {
+        Wrench {
+            force: self.yaw.to_world(&w.force),
+            torque: self.yaw.to_world(&w.torque),
+        }
+        .moved_to(&self.reference, c)
+    }
+
+    /// A wrench about the CoM `c`, world axes → about the contact centre, sole frame.
+    fn com_to_contact(&self, w: &Wrench, c: &Vec3) -> Wrench {
+        let at_ref = w.moved_to(c, &self.reference);
+        Wrench {
+            force: self.yaw.to_sole(&at_ref.force),
+            torque: self.yaw.to_sole(&at_ref.torque),
+        }
+    }
+
+    /// The output record of a wrench `w` about the contact centre, sole frame.
+    fn result(&self, w: &Wrench) -> FootWrenchResult {
+        // About the sole centre: the contact centre is `offset` ahead along sole x.
+        let sole = w.moved_to(&Vec3::new(self.region.offset, 0.0, 0.0), &Vec3::zeros());
+        let world = Wrench {
+            force: self.yaw.to_world(&sole.force),
+            torque: self.yaw.to_world(&sole.torque),
+        };
+        let cop = center_of_pressure(&world, &self.pose.position, self.pose.position.z)
+            .unwrap_or(self.pose.position);
+        FootWrenchResult {
+            active: true,
+            world,
+            sole,
+            cop,
+            normal_force: sole.force.z,
+        }
+    }
+}
+
+fn contact_index(contact: FootContact) -> Option<usize> {
+    match contact {
+        FootContact::Swing => None,
+        FootContact::Flat => Some(0),
+        FootContact::Heel => Some(1),
+        FootContact::Toe => Some(2),
+    }
+}
+
+fn sub(a: &Wrench, b: &Wrench) -> Wrench {
+    Wrench {
+        force: a.force - b.force,
+        torque: a.torque - b.torque,
+    }
+}
+
+fn add(a: &Wrench, b: &Wrench) -> Wrench {
+    Wrench {
+        force: a.force + b.force,
+        torque: a.torque + b.torque,
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Double-support QP (clarabel form: min ½xᵀPx + qᵀx  s.t.  Ax + s = b, s ∈ K)
+//
+// Variables (24):
+//   w_L, w_R ∈ R⁶  wrench of each foot about its contact centre r_k, sole frame
+//                  (f_x, f_y, f_z, τ_x, τ_y, τ_z) [N, N·m]
+//   σ⁺, σ⁻ ∈ R⁶    non-negative parts of the net-wrench slack σ = σ⁺ − σ⁻ [N, N·m]
+// Costs:
+//   slack_weight ‖σ⁺ − σ⁻‖² + slack_l1_weight 1ᵀ(σ⁺ + σ⁻)    (heavy; L1 = exact penalty)
+//   + transfer_weight Σ_k (f_z,k − t_k)²    t_k: load-transfer target of foot k
+//   + torque_weight Σ_k ‖τ_k‖² + tangential_weight Σ_k (f_x,k² + f_y,k²)
+//   Targets t_k = f_min + share_k (F_z − 2 f_min), share = (1 − s(p), s(p)) for (trailing,
+//   leading) with s = smooth_transfer_share; standing (no transfer): the eCMP ratio split.
+// Constraints:
+//   (zero cone, 6)  G_L w_L + G_R w_R + σ⁺ − σ⁻ = (F, 0)   net wrench about the CoM c,
+//                   G_k = [[R_k, 0], [[r_k − c]× R_k, R_k]]
+//   (nonneg, 32)    A_k w_k ≤ 0                              CWC of each foot (16 rows)
+//   (nonneg, 2)     f_z,k ≥ f_min                            minimum normal force
+//   (nonneg, 12)    σ⁺, σ⁻ ≥ 0
+// The sparsity pattern is fixed (G_k and A_k blocks stored dense, zeros included), so one
+// solver is built once and only A, q, b are updated per tick; P is constant.
+// ---------------------------------------------------------------------------------------
+
+/// Relative tolerance (see [`ContactWrenchCone::contains`]) below which a single-support
+/// request counts as inside its cone. Needed for line contacts (heel / toe), whose cone has
+/// an empty interior: a request through the edge is inside only up to rounding.
+const DIRECT_TOLERANCE: f64 = 1e-10;
+
+const NV: usize = 24;
+const NC: usize = 52;
+const V_SP: usize = 12;
+const V_SM: usize = 18;
+const C_CONE: [usize; 2] = [6, 22];
+const C_MIN: usize = 38;
+const C_SIG: usize = 40;
+const N_EQ: usize = 6;
+
+/// True where the QP's A has a stored entry.
+fn a_pattern(row: usize, col: usize) -> bool {
+    match row {
+        r if r < N_EQ => col < 12 || col == V_SP + r || col == V_SM + r,
+        r if r < C_CONE[1] => col < 6,
+        r if r < C_MIN => (6..12).contains(&col),
+        r if r == C_MIN => col == 2,
+        r if r == C_MIN + 1 => col == 8,
+        r => col == V_SP + (r - C_SIG),
+    }
+}
+
+/// Workspace of the double-support QP: dense staging of A, its stored values in CSC order,
+/// q and b. Allocated once.
+struct QpData {
+    a_dense: [[f64; NV]; NC],
+    /// (row, column) of each stored entry of A, in CSC order.
+    a_entries: Vec<(usize, usize)>,
+    a_values: Vec<f64>,
+    q: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl QpData {
+    fn new() -> QpData {
+        let mut a_entries = Vec::new();
+        for col in 0..NV {
+            for row in 0..NC {
+                if a_pattern(row, col) {
+                    a_entries.push((row, col));
+                }
+            }
+        }
+        let nnz = a_entries.len();
+        QpData {
+            a_dense: [[0.0; NV]; NC],
+            a_entries,
+            a_values: vec![0.0; nnz],
+            q: vec![0.0; NV],
+            b: vec![0.0; NC],
+        }
+    }
+
+    /// The constant parts of A (slack, minimum-force and σ ≥ 0 rows).
+    fn fill_constant_rows(&mut self) {
+        for r in 0..N_EQ {
+            self.a_dense[r][V_SP + r] = 1.0;
+            self.a_dense[r][V_SM + r] = -1.0;
+        }
+        self.a_dense[C_MIN][2] = -1.0;
+        self.a_dense[C_MIN + 1][8] = -1.0;
+        for j in 0..12 {
+            self.a_dense[C_SIG + j][V_SP + j] = -1.0;
+        }
+    }
+
+    /// Writes the tick's data: both feet, the CoM `c`, the requested force and the normal-
+    /// force targets.
+    fn fill(
+        &mut self,
+        params: &DistributionParams,
+        feet: &[LoadedFoot; 2],
+        c: &Vec3,
+        force: &Vec3,
+        targets: &[f64; 2],
+    ) {
+        for (k, foot) in feet.iter().enumerate() {
+            let col0 = 6 * k;
+            // G_k: columns are the images of the sole-frame unit wrenches.
+            for j in 0..3 {
+                let mut e = Vec3::zeros();
+                e[j] = 1.0;
+                let rc = foot.yaw.to_world(&e);
+                let moment = (foot.reference - c).cross(&rc);
+                for i in 0..3 {
+                    self.a_dense[i][col0 + j] = rc[i];
+                    self.a_dense[3 + i][col0 + j] = moment[i];
+                    self.a_dense[i][col0 + 3 + j] = 0.0;
+                    self.a_dense[3 + i][col0 + 3 + j] = rc[i];
+                }
+            }
+            let rows = foot.cone.rows();
+            for (i, row) in rows.iter().enumerate() {
+                self.a_dense[C_CONE[k] + i][col0..col0 + 6].copy_from_slice(row);
+            }
+            self.q[col0 + 2] = -2.0 * params.transfer_weight * targets[k];
+        }
+        for j in 0..12 {
+            self.q[V_SP + j] = params.slack_l1_weight;
+        }
+        self.b.iter_mut().for_each(|v| *v = 0.0);
+        self.b[..3].copy_from_slice(force.as_slice());
+        self.b[C_MIN] = -params.min_normal_force;
+        self.b[C_MIN + 1] = -params.min_normal_force;
+        for (v, &(r, c)) in self.a_values.iter_mut().zip(&self.a_entries) {
+            *v = self.a_dense[r][c];
+        }
+    }
+
+    fn a_matrix(&self) -> CscMatrix<f64> {
+        let mut colptr = vec![0usize; NV + 1];
+        let mut rowval = Vec::with_capacity(self.a_entries.len());
+        for &(r, c) in &self.a_entries {
+            colptr[c + 1] += 1;
+            rowval.push(r);
+        }
+        for c in 0..NV {
+            colptr[c + 1] += colptr[c];
+        }
+        CscMatrix::new(NC, NV, colptr, rowval, self.a_values.clone())
+    }
+}
+
+/// The constant, upper-triangular P of the QP.
+fn p_matrix(params: &DistributionParams) -> CscMatrix<f64> {
+    let mut colptr = vec![0usize];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for col in 0..NV {
+        if col >= V_SM {
+            // Off-diagonal (σ⁺_i, σ⁻_i) entry above the diagonal.
+            rowval.push(col - 6);
+            nzval.push(-2.0 * params.slack_weight);
+        }
+        let diag = match col {
+            c if c < 12 => match c % 6 {
+                0 | 1 => 2.0 * params.tangential_weight,
+                2 => 2.0 * params.transfer_weight,
+                _ => 2.0 * params.torque_weight,
+            },
+            _ => 2.0 * params.slack_weight,
+        };
+        rowval.push(col);
+        nzval.push(diag);
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(NV, NV, colptr, rowval, nzval)
+}
+
+/// Splits the commanded contact force over the feet (see the module documentation).
+/// Built once; [`ContactDistributor::distribute`] does not allocate outside clarabel's
+/// `solve()`.
+pub struct ContactDistributor {
+    params: DistributionParams,
+    geometry: [FootGeometry; 2],
+    /// Cones per foot (left, right) and contact (flat, heel, toe).
+    cones: [[ContactWrenchCone; 3]; 2],
+    qp: QpData,
+    solver: DefaultSolver<f64>,
+    stats: DistributorStats,
+    last: Distribution,
+}
+
+impl std::fmt::Debug for ContactDistributor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ContactDistributor")
+            .field("params", &self.params)
+            .field("geometry", &self.geometry)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ContactDistributor {
+    /// Validates the parameters and sole rectangles and builds the double-support solver.
+    pub fn new(
+        params: DistributionParams,
+        left: FootGeometry,
+        right: FootGeometry,
+    ) -> Result<ContactDistributor, ContactError> {
+        params.validate()?;
+        left.validate()?;
+        right.validate()?;
+        let geometry = [left, right];
+        let mut cones = [[ContactWrenchCone::new(0.0, 1.0, 1.0, Pyramid::Inscribed)?; 3]; 2];
+        for (side_cones, g) in cones.iter_mut().zip(&geometry) {
+            for (cone, contact) in
+                side_cones
+                    .iter_mut()
+                    .zip([FootContact::Flat, FootContact::Heel, FootContact::Toe])
+            {
+                let region = g
+                    .contact_region(contact)
+                    .ok_or(ContactError::InvalidParameter {
+                        name: "contact",
+                        value: 0.0,
+                        reason: "no contact region",
+                    })?;
+                *cone = ContactWrenchCone::for_region(&region, params.friction, params.pyramid)?;
+            }
+        }
+        // Nominal problem for the solver's one-time setup and equilibration: both feet flat,
+        // 0.2 m apart, CoM 0.8 m above, 500 N vertical.
+        let nominal = |y: f64| FootPose {
+            position: Vec3::new(0.0, y, 0.0),
+            yaw: 0.0,
+        };
+        let feet = [
+            Self::loaded(
+                &geometry,
+                &cones,
+                Side::Left,
+                &nominal(0.1),
+                FootContact::Flat,
+            ),
+            Self::loaded(
+                &geometry,
+                &cones,
+                Side::Right,
+                &nominal(-0.1),
+                FootContact::Flat,
+            ),
+        ];
+        let (Some(fl), Some(fr)) = (feet[0], feet[1]) else {
+            return Err(ContactError::SolverSetup("nominal feet".into()));
+        };
+        let mut qp = QpData::new();
+        qp.fill_constant_rows();
+        qp.fill(
+            &params,
+            &[fl, fr],
+            &Vec3::new(0.0, 0.0, 0.8),
+            &Vec3::new(0.0, 0.0, 500.0),
+            &[250.0, 250.0],
+        );
+        let settings = DefaultSettings {
+            max_iter: params.max_iter,
+            verbose: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            ..DefaultSettings::default()
+        };
+        let cones_spec = [
+            SupportedConeT::ZeroConeT(N_EQ),
+            SupportedConeT::NonnegativeConeT(NC - N_EQ),
+        ];
+        let solver = DefaultSolver::new(
+            &p_matrix(&params),
+            &qp.q,
+            &qp.a_matrix(),
+            &qp.b,
+            &cones_spec,
+            settings,
+        )
+        .map_err(|e| ContactError::SolverSetup(e.to_string()))?;
+        if !solver.is_data_update_allowed() {
+            return Err(ContactError::SolverSetup(
+                "solver does not allow data updates".into(),
+            ));
+        }
+        Ok(ContactDistributor {
+            params,
+            geometry,
+            cones,
+            qp,
+            solver,
+            stats: DistributorStats::default(),
+            last: Distribution::default(),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &DistributionParams {
+        &self.params
+    }
+
+    /// Sole rectangle of one foot.
+    pub fn geometry(&self, side: Side) -> &FootGeometry {
+        match side {
+            Side::Left => &self.geometry[0],
+            Side::Right => &self.geometry[1],
+        }
+    }
+
+    /// Counters since construction.
+    pub fn stats(&self) -> &DistributorStats {
+        &self.stats
+    }
+
+    /// The last successful result (default before the first call).
+    pub fn last(&self) -> &Distribution {
+        &self.last
+    }
+
+    /// The contact wrench cone of one foot in a contact state (`None` for swing), sole frame
+    /// about the contact centre (the sole centre when flat, the edge centre for heel / toe).
+    pub fn cone(&self, side: Side, contact: FootContact) -> Option<&ContactWrenchCone> {
+        let s = match side {
+            Side::Left => 0,
+            Side::Right => 1,
+        };
+        contact_index(contact).and_then(|i| self.cones.get(s).and_then(|c| c.get(i)))
+    }
+
+    fn loaded(
+        geometry: &[FootGeometry; 2],
+        cones: &[[ContactWrenchCone; 3]; 2],
+        side: Side,
+        pose: &FootPose,
+        contact: FootContact,
+    ) -> Option<LoadedFoot> {
+        let s = match side {
+            Side::Left => 0,
+            Side::Right => 1,
+        };
+        let i = contact_index(contact)?;
+        let region = geometry.get(s)?.contact_region(contact)?;
+        let cone = *cones.get(s)?.get(i)?;
+        Some(LoadedFoot {
+            pose: *pose,
+            yaw: Yaw::new(pose.yaw),
+            region,
+            cone,
+            reference: pose.position + pose.forward() * region.offset,
+        })
+    }
+
+    fn validate(request: &ContactRequest) -> Result<(), ContactError> {
+        check_finite_vec("contact_force", &request.contact_force)?;
+        check_finite_vec("com_position", &request.com_position)?;
+        check_finite_vec("ecmp", &request.ecmp)?;
+        check_finite_vec("left_foot.position", &request.left_foot.position)?;
+        check_finite_vec("right_foot.position", &request.right_foot.position)?;
+        check_finite("left_foot.yaw", request.left_foot.yaw)?;
+        check_finite("right_foot.yaw", request.right_foot.yaw)?;
+        if let Some(t) = request.phase.transfer {
+            let p = t.progress;
+            if !(p.is_finite() && (-1e-9..=1.0 + 1e-9).contains(&p)) {
+                return Err(ContactError::InvalidParameter {
+                    name: "phase.transfer.progress",
+                    value: p,
+                    reason: "must be in [0, 1]",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Distributes one tick's request. Bad input (non-finite values, a transfer progress
+    /// outside [0, 1]) gives an error and changes nothing (counters and [`Self::last`] kept).
+    pub fn distribute(&mut self, request: &ContactRequest) -> Result<Distribution, ContactError> {
+        Self::validate(request)?;
+        let c = request.com_position;
+        let requested = Wrench {
+            force: request.contact_force,
+            torque: Vec3::zeros(),
+        };
+        let left = Self::loaded(
+            &self.geometry,
+            &self.cones,
+            Side::Left,
+            &request.left_foot,
+            request.phase.left,
+        );
+        let right = Self::loaded(
+            &self.geometry,
+            &self.cones,
+            Side::Right,
+            &request.right_foot,
+            request.phase.right,
+        );
+        let inactive = |pose: &FootPose| FootWrenchResult {
+            cop: pose.position,
+            ..FootWrenchResult::default()
+        };
+        let mut out = Distribution {
+            left: inactive(&request.left_foot),
+            right: inactive(&request.right_foot),
+            ..Distribution::default()
+        };
+        let realised = match (left, right) {
+            (None, None) => {
+                out.method = DistributionMethod::None;
+                Wrench::zero()
+            }
+            (Some(foot), None) | (None, Some(foot)) => {
+                let (w, direct) = Self::single_support(&foot, &requested, &c);
+                if direct {
+                    self.stats.single_support_direct += 1;
+                    out.method = DistributionMethod::SingleSupportDirect;
+                } else {
+                    self.stats.single_support_projected += 1;
+                    out.method = DistributionMethod::SingleSupportProjected;
+                }
+                let r = foot.result(&w);
+                if left.is_some() {
+                    out.left = r;
+                } else {
+                    out.right = r;
+                }
+                foot.contact_to_com(&w, &c)
+            }
+            (Some(fl), Some(fr)) => {
+                let feet = [fl, fr];
+                let (ws, method) = self.double_support(&feet, request);
+                out.method = method;
+                out.left = fl.result(&ws[0]);
+                out.right = fr.result(&ws[1]);
+                add(
+                    &fl.contact_to_com(&ws[0], &c),
+                    &fr.contact_to_com(&ws[1], &c),
+                )
+            }
+        };
+        out.residual = sub(&requested, &realised);
+        let tol = self.params.saturation_tolerance;
+        out.saturated = out.residual.force.norm() > tol || out.residual.torque.norm() > tol;
+        out.cop_left = out.left.cop;
+        out.cop_right = out.right.cop;
+        self.last = out;
+        Ok(out)
+    }
+
+    /// Single support: the request moved to the contact centre; used as is when inside the
+    /// cone up to [`DIRECT_TOLERANCE`] (returns `true`), else saturated in closed form.
+    fn single_support(foot: &LoadedFoot, requested: &Wrench, c: &Vec3) -> (Wrench, bool) {
+        let w = foot.com_to_contact(requested, c);
+        if foot.cone.contains(&w, DIRECT_TOLERANCE) {
+            (w, true)
+        } else {
+            (foot.cone.saturate(&w), false)
+        }
+    }
+
+    /// eCMP ratio split: the share of the right foot α ∈ [0, 1] (projection of the eCMP on the
+    /// segment between the contact centres) and the projected point.
+    fn ratio_split(feet: &[LoadedFoot; 2], ecmp: &Vec3) -> (f64, Vec3) {
+        let (rl, rr) = (feet[0].reference, feet[1].reference);
+        let d = rr - rl;
+        let len2 = d.norm_squared();
+        let alpha = if len2 > 1e-12 {
+            ((ecmp - rl).dot(&d) / len2).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        (alpha, rl + d * alpha)
+    }
+
+    fn double_support(
+        &mut self,
+        feet: &[LoadedFoot; 2],
+        request: &ContactRequest,
+    ) -> ([Wrench; 2], DistributionMethod) {
+        let c = request.com_position;
+        let force = request.contact_force;
+        // Normal-force shares (left, right).
+        let shares = match request.phase.transfer {
+            Some(t) => {
+                let s = smooth_transfer_share(t.progress);
+                match t.from {
+                    Side::Left => [1.0 - s, s],
+                    Side::Right => [s, 1.0 - s],
+                }
+            }
+            None => {
+                let (alpha, _) = Self::ratio_split(feet, &request.ecmp);
+                [1.0 - alpha, alpha]
+            }
+        };
+        let f_min = self.params.min_normal_force;
+        let targets = shares.map(|s| f_min + s * (force.z - 2.0 * f_min));
+        self.qp.fill(&self.params, feet, &c, &force, &targets);
+        self.stats.solver_calls += 1;
+        let updated = self
+            .solver
+            .update_A(&self.qp.a_values)
+            .and_then(|_| self.solver.update_q(&self.qp.q))
+            .and_then(|_| self.solver.update_b(&self.qp.b));
+        let status = if updated.is_ok() {
+            self.solver.solve();
+            self.solver.solution.status
+        } else {
+            SolverStatus::Unsolved
+        };
+        self.stats.last_status = Some(status);
+        self.stats.last_iterations = self.solver.solution.iterations;
+        let x = &self.solver.solution.x;
+        let accepted = matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+            && x.len() == NV
+            && x.iter().all(|v| v.is_finite());
+        if accepted {
+            if status == SolverStatus::AlmostSolved {
+                self.stats.almost_solved += 1;
+            }
+            let mut ws = [Wrench::zero(); 2];
+            for (k, w) in ws.iter_mut().enumerate() {
+                let v = x.get(6 * k..6 * k + 6).unwrap_or(&[0.0; 6]);
+                let raw = Wrench {
+                    force: Vec3::new(v[0], v[1], v[2]),
+                    torque: Vec3::new(v[3], v[4], v[5]),
+                };
+                // Remove interior-point tolerance violations (≈1e-9) of the cone; the residual
+                // is computed from the result, so nothing is hidden.
+                *w = feet[k].cone.saturate(&raw);
+            }
+            (
+                ws,
+                DistributionMethod::Qp {
+                    iterations: self.solver.solution.iterations,
+                },
+            )
+        } else {
+            self.stats.solver_failures += 1;
+            self.stats.fallbacks += 1;
+            (Self::fallback(feet, request), DistributionMethod::Fallback)
+        }
+    }
+
+    /// Closed-form fallback: ratio split of the force by the eCMP position between the
+    /// contact centres, each share applied at its contact centre shifted by the eCMP's offset
+    /// from the segment (so the two add up to the force through the eCMP), then saturated into
+    /// each cone. The minimum normal force is not enforced here.
+    fn fallback(feet: &[LoadedFoot; 2], request: &ContactRequest) -> [Wrench; 2] {
+        let c = request.com_position;
+        let (alpha, on_segment) = Self::ratio_split(feet, &request.ecmp);
+        let offset = request.ecmp - on_segment;
+        let shares = [1.0 - alpha, alpha];
+        let mut ws = [Wrench::zero(); 2];
+        for ((w, foot), share) in ws.iter_mut().zip(feet).zip(shares) {
+            let f = request.contact_force * share;
+            let point = foot.reference + offset;
+            // The share as a wrench about the CoM, then into the foot frame.
+            let about_com = Wrench {
+                force: f,
+                torque: (point - c).cross(&f),
+            };
+            *w = foot.cone.saturate(&foot.com_to_contact(&about_com, &c));
+        }
+        ws
+    }
+}

@@ -1,0 +1,499 @@
+//! Contact-force distribution: feasible requests met exactly inside the cones, infeasible ones
+//! saturated, a 1 kHz double-support window with a continuous load transfer, the fallback.
+
+use dcm_walking::core::contact::{
+    ContactDistributor, ContactError, ContactRequest, Distribution, DistributionMethod,
+    DistributionParams, FootGeometry, FootWrenchResult,
+};
+use dcm_walking::core::{
+    FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench, GRAVITY,
+};
+use proptest::prelude::*;
+
+const MASS: f64 = 60.0;
+const COM_HEIGHT: f64 = 0.85;
+const LENGTH: f64 = 0.22;
+const WIDTH: f64 = 0.12;
+
+fn geometry() -> FootGeometry {
+    FootGeometry::new(LENGTH, WIDTH).unwrap()
+}
+
+fn distributor(params: DistributionParams) -> ContactDistributor {
+    ContactDistributor::new(params, geometry(), geometry()).unwrap()
+}
+
+fn pose(x: f64, y: f64, yaw: f64) -> FootPose {
+    FootPose {
+        position: Vec3::new(x, y, 0.0),
+        yaw,
+    }
+}
+
+fn phase(left: FootContact, right: FootContact, transfer: Option<LoadTransfer>) -> SupportPhase {
+    SupportPhase {
+        left,
+        right,
+        transfer,
+    }
+}
+
+/// Contact force of (2.8) with Δz_vrp = CoM height: F = (m g / Δz)(x − r_ecmp).
+fn request(
+    com: Vec3,
+    ecmp: Vec3,
+    phase: SupportPhase,
+    left: FootPose,
+    right: FootPose,
+) -> ContactRequest {
+    ContactRequest {
+        contact_force: (com - ecmp) * (MASS * GRAVITY / (com.z - ecmp.z)),
+        com_position: com,
+        ecmp,
+        phase,
+        left_foot: left,
+        right_foot: right,
+    }
+}
+
+/// Realised wrench about the CoM, world axes.
+fn realised(d: &Distribution, req: &ContactRequest) -> Wrench {
+    let mut w = Wrench::zero();
+    for (foot, pose) in [(&d.left, &req.left_foot), (&d.right, &req.right_foot)] {
+        let m = foot.world.moved_to(&pose.position, &req.com_position);
+        w.force += m.force;
+        w.torque += m.torque;
+    }
+    w
+}
+
+/// CoP of a foot in its sole frame [m], from the sole wrench.
+fn sole_cop(foot: &FootWrenchResult) -> (f64, f64) {
+    let f = &foot.sole;
+    (-f.torque.y / f.force.z, f.torque.x / f.force.z)
+}
+
+/// The checks every feasible result must pass.
+fn assert_feasible_result(dist: &ContactDistributor, req: &ContactRequest, d: &Distribution) {
+    let r = realised(d, req);
+    assert!(
+        (r.force - req.contact_force).norm() < 1e-6,
+        "force error {:e} ({:?})",
+        (r.force - req.contact_force).norm(),
+        d.method
+    );
+    assert!(
+        r.torque.norm() < 1e-6,
+        "torque error {:e} ({:?})",
+        r.torque.norm(),
+        d.method
+    );
+    assert!(!d.saturated);
+    assert!(d.residual.force.norm() < 1e-6 && d.residual.torque.norm() < 1e-6);
+    assert_feet_in_cones(dist, req, d);
+}
+
+/// Every loaded foot's wrench is in its cone (about its contact centre) and its CoP on the sole.
+fn assert_feet_in_cones(dist: &ContactDistributor, req: &ContactRequest, d: &Distribution) {
+    for side in [Side::Left, Side::Right] {
+        let foot = d.foot(side);
+        let contact = req.phase.contact(side);
+        if !contact.is_loaded() {
+            assert!(!foot.active && foot.world == Wrench::zero());
+            continue;
+        }
+        assert!(foot.active);
+        let region = geometry().contact_region(contact).unwrap();
+        let cone = dist.cone(side, contact).unwrap();
+        let about_centre = foot
+            .sole
+            .moved_to(&Vec3::zeros(), &Vec3::new(region.offset, 0.0, 0.0));
+        assert!(
+            cone.contains(&about_centre, 1e-7),
+            "{side:?} outside its cone: margin {}",
+            cone.margin(&about_centre)
+        );
+        let (x, y) = sole_cop(foot);
+        assert!(x.abs() <= 0.5 * LENGTH + 1e-9 && y.abs() <= 0.5 * WIDTH + 1e-9);
+        // The world CoP agrees with the sole-frame one.
+        let p = req.foot(side);
+        let expect = p.position + p.forward() * x + p.leftward() * y;
+        assert!((foot.cop - expect).norm() < 1e-9);
+        assert_eq!(
+            foot.cop,
+            match side {
+                Side::Left => d.cop_left,
+                Side::Right => d.cop_right,
+            }
+        );
+    }
+}
+
+trait FootOf {
+    fn foot(&self, side: Side) -> &FootPose;
+}
+impl FootOf for ContactRequest {
+    fn foot(&self, side: Side) -> &FootPose {
+        match side {
+            Side::Left => &self.left_foot,
+            Side::Right => &self.right_foot,
+        }
+    }
+}
+
+/// A point of a foot's contact region, from fractions u, v ∈ [−1, 1] of its half-sizes.
+fn region_point(p: &FootPose, contact: FootContact, u: f64, v: f64) -> Vec3 {
+    let r = geometry().contact_region(contact).unwrap();
+    p.position + p.forward() * (r.offset + u * r.half_length) + p.leftward() * (v * r.half_width)
+}
+
+fn contact_of(code: u8) -> FootContact {
+    match code % 3 {
+        0 => FootContact::Flat,
+        1 => FootContact::Heel,
+        _ => FootContact::Toe,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// Feasible double-support requests: eCMP a mix of points well inside both contact regions
+    /// (each foot at least 15 % of the load), a moderate tangential force.
+    #[test]
+    fn feasible_double_support(
+        (lu, lv, ru, rv) in (-0.8..0.8f64, -0.8..0.8f64, -0.8..0.8f64, -0.8..0.8f64),
+        lambda in 0.15..0.85f64,
+        (lc, rc) in (0u8..3, 0u8..3),
+        (yaw_l, yaw_r, step) in (-0.3..0.3f64, -0.3..0.3f64, -0.3..0.3f64),
+        (dx, dy) in (-0.1..0.1f64, -0.1..0.1f64),
+        transfer in prop_oneof![Just(None), (any::<bool>(), 0.0..=1.0f64).prop_map(Some)],
+    ) {
+        let left = pose(step, 0.1, yaw_l);
+        let right = pose(0.0, -0.1, yaw_r);
+        let ph = phase(
+            contact_of(lc),
+            contact_of(rc),
+            transfer.map(|(l, progress)| LoadTransfer {
+                from: if l { Side::Left } else { Side::Right },
+                progress,
+            }),
+        );
+        let a = region_point(&left, ph.left, lu, lv);
+        let b = region_point(&right, ph.right, ru, rv);
+        let ecmp = a * lambda + b * (1.0 - lambda);
+        let com = Vec3::new(ecmp.x + dx, ecmp.y + dy, COM_HEIGHT);
+        let req = request(com, ecmp, ph, left, right);
+        let mut dist = distributor(DistributionParams::default());
+        let d = dist.distribute(&req).unwrap();
+        prop_assert!(matches!(d.method, DistributionMethod::Qp { .. }), "{:?}", d.method);
+        assert_feasible_result(&dist, &req, &d);
+        // Each loaded foot at or above the minimum normal force.
+        let f_min = dist.params().min_normal_force;
+        prop_assert!(d.left.normal_force >= f_min - 1e-6);
+        prop_assert!(d.right.normal_force >= f_min - 1e-6);
+        prop_assert_eq!(dist.stats().solver_failures, 0);
+    }
+
+    /// Feasible single-support requests are used as they are, without a solver call.
+    #[test]
+    fn feasible_single_support_is_direct(
+        (u, v) in (-0.95..0.95f64, -0.95..0.95f64),
+        left_support in any::<bool>(),
+        yaw in -1.0..1.0f64,
+        (dx, dy) in (-0.15..0.15f64, -0.15..0.15f64),
+        flat in any::<bool>(),
+    ) {
+        let left = pose(0.05, 0.1, yaw);
+        let right = pose(-0.05, -0.1, -yaw);
+        let contact = if flat { FootContact::Flat } else { FootContact::Toe };
+        let ph = if left_support {
+            phase(contact, FootContact::Swing, None)
+        } else {
+            phase(FootContact::Swing, contact, None)
+        };
+        let support = if left_support { &left } else { &right };
+        let ecmp = region_point(support, contact, u, v);
+        let com = Vec3::new(ecmp.x + dx, ecmp.y + dy, COM_HEIGHT);
+        let req = request(com, ecmp, ph, left, right);
+        let mut dist = distributor(DistributionParams::default());
+        let d = dist.distribute(&req).unwrap();
+        prop_assert_eq!(d.method, DistributionMethod::SingleSupportDirect);
+        assert_feasible_result(&dist, &req, &d);
+        // The CoP is the eCMP.
+        let cop = if left_support { d.cop_left } else { d.cop_right };
+        prop_assert!((cop - ecmp).norm() < 1e-9);
+        prop_assert_eq!(dist.stats().solver_calls, 0);
+        prop_assert_eq!(dist.stats().single_support_direct, 1);
+    }
+}
+
+fn standing() -> (FootPose, FootPose) {
+    (pose(0.0, 0.1, 0.0), pose(0.0, -0.1, 0.0))
+}
+
+/// A request with the feet side by side at x = 0, y = ±0.1.
+fn standing_request(
+    com: Vec3,
+    ecmp: Vec3,
+    left: FootContact,
+    right: FootContact,
+) -> ContactRequest {
+    let (l, r) = standing();
+    request(com, ecmp, phase(left, right, None), l, r)
+}
+
+#[test]
+fn single_support_ecmp_outside_the_sole_saturates_on_the_edge() {
+    let mut dist = distributor(DistributionParams::default());
+    // eCMP 5 cm ahead of the left toe.
+    let ecmp = Vec3::new(0.5 * LENGTH + 0.05, 0.1, 0.0);
+    let com = Vec3::new(0.0, 0.1, COM_HEIGHT);
+    let req = standing_request(com, ecmp, FootContact::Flat, FootContact::Swing);
+    let d = dist.distribute(&req).unwrap();
+    assert_eq!(d.method, DistributionMethod::SingleSupportProjected);
+    assert!(d.saturated);
+    let (x, y) = sole_cop(&d.left);
+    assert!((x - 0.5 * LENGTH).abs() < 1e-12, "CoP x {x}");
+    assert!(y.abs() < 1e-12);
+    // The normal force is kept, the residual is the missing moment about the CoM.
+    assert!((d.left.normal_force - req.contact_force.z).abs() < 1e-9);
+    let r = realised(&d, &req);
+    assert!((d.residual.force - (req.contact_force - r.force)).norm() < 1e-9);
+    assert!((d.residual.torque + r.torque).norm() < 1e-9);
+    assert!(d.residual.torque.norm() > 1.0);
+    assert_feet_in_cones(&dist, &req, &d);
+    assert_eq!(dist.stats().solver_calls, 0);
+    assert_eq!(dist.stats().single_support_projected, 1);
+}
+
+#[test]
+fn double_support_ecmp_outside_the_polygon_saturates_on_the_front_edges() {
+    let mut dist = distributor(DistributionParams::default());
+    let ecmp = Vec3::new(0.5 * LENGTH + 0.04, 0.0, 0.0);
+    let com = Vec3::new(0.05, 0.0, COM_HEIGHT);
+    let req = standing_request(com, ecmp, FootContact::Flat, FootContact::Flat);
+    let d = dist.distribute(&req).unwrap();
+    assert!(matches!(d.method, DistributionMethod::Qp { .. }));
+    assert!(d.saturated);
+    for foot in [&d.left, &d.right] {
+        let (x, _) = sole_cop(foot);
+        assert!((x - 0.5 * LENGTH).abs() < 1e-6, "CoP x {x}");
+    }
+    assert!(d.residual.torque.norm() > 1.0);
+    assert_feet_in_cones(&dist, &req, &d);
+    assert_eq!(dist.stats().solver_failures, 0);
+}
+
+#[test]
+fn too_much_tangential_force_saturates_in_both_phases() {
+    let (left, right) = standing();
+    let mu = DistributionParams::default().friction / 2f64.sqrt();
+    for ph in [
+        phase(FootContact::Flat, FootContact::Flat, None),
+        phase(FootContact::Swing, FootContact::Flat, None),
+    ] {
+        let mut dist = distributor(DistributionParams::default());
+        let ecmp = if ph.left.is_loaded() {
+            Vec3::zeros()
+        } else {
+            right.position
+        };
+        // Horizontal over vertical = 0.8 > μ/√2 ≈ 0.49.
+        let com = ecmp + Vec3::new(0.8 * COM_HEIGHT, 0.0, COM_HEIGHT);
+        let req = request(com, ecmp, ph, left, right);
+        let d = dist.distribute(&req).unwrap();
+        assert!(d.saturated);
+        let fx = d.left.world.force.x + d.right.world.force.x;
+        let fz = d.left.normal_force + d.right.normal_force;
+        assert!((fx - mu * fz).abs() < 1e-6 * fz, "fx {fx} fz {fz}");
+        assert!(d.residual.force.x > 1.0);
+        assert_feet_in_cones(&dist, &req, &d);
+        assert_eq!(dist.stats().solver_failures, 0);
+    }
+}
+
+/// A 0.2 s double-support window at 1 kHz, load moving from the left (trailing) foot to the
+/// right: the eCMP moves from the left to the right sole centre, the CoM follows.
+#[test]
+fn double_support_window_at_1khz_transfers_the_load_smoothly() {
+    let left = pose(0.0, 0.1, 0.0);
+    let right = pose(0.25, -0.1, 0.0);
+    let mut dist = distributor(DistributionParams::default());
+    let f_min = dist.params().min_normal_force;
+    let n = 200usize;
+    let mut prev: Option<(f64, f64)> = None;
+    let mut max_jump: f64 = 0.0;
+    let mut first = (0.0, 0.0);
+    let mut last = (0.0, 0.0);
+    for i in 0..=n {
+        let p = i as f64 / n as f64;
+        let ecmp = left.position + (right.position - left.position) * p;
+        let com = Vec3::new(ecmp.x - 0.03, ecmp.y * 0.5, COM_HEIGHT);
+        let transfer = LoadTransfer {
+            from: Side::Left,
+            progress: p,
+        };
+        let req = request(
+            com,
+            ecmp,
+            phase(FootContact::Flat, FootContact::Flat, Some(transfer)),
+            left,
+            right,
+        );
+        let d = dist.distribute(&req).unwrap();
+        assert!(matches!(d.method, DistributionMethod::Qp { .. }));
+        assert_feasible_result(&dist, &req, &d);
+        let split = (d.left.normal_force, d.right.normal_force);
+        if let Some((l, r)) = prev {
+            max_jump = max_jump.max((split.0 - l).abs()).max((split.1 - r).abs());
+        }
+        if i == 0 {
+            first = split;
+        }
+        last = split;
+        prev = Some(split);
+    }
+    // Targets move at most 1.5 (F_z − 2 f_min)/n per tick (slope of 3p² − 2p³); allow twice.
+    let fz = MASS * GRAVITY;
+    let bound = 2.0 * 1.5 * (fz - 2.0 * f_min) / n as f64;
+    assert!(
+        max_jump < bound,
+        "max jump {max_jump} N per tick, bound {bound}"
+    );
+    // Starts with the leading foot and ends with the trailing foot at the minimum force.
+    assert!((first.1 - f_min).abs() < 1e-6, "start leading {}", first.1);
+    assert!((last.0 - f_min).abs() < 1e-6, "end trailing {}", last.0);
+    assert!((last.1 - (fz - f_min)).abs() < 1e-6);
+    let s = dist.stats();
+    assert_eq!(
+        (s.solver_calls, s.solver_failures, s.fallbacks),
+        (201, 0, 0)
+    );
+}
+
+#[test]
+fn forced_solver_failure_uses_the_fallback() {
+    let params = DistributionParams {
+        max_iter: 1,
+        ..DistributionParams::default()
+    };
+    let mut dist = distributor(params);
+    // eCMP on the segment between the sole centres, 30 % of the way to the right foot: the
+    // ratio split is then exact.
+    let ecmp = Vec3::new(0.0, 0.1 - 0.3 * 0.2, 0.0);
+    let com = Vec3::new(0.02, 0.03, COM_HEIGHT);
+    let req = standing_request(com, ecmp, FootContact::Flat, FootContact::Flat);
+    let d = dist.distribute(&req).unwrap();
+    assert_eq!(d.method, DistributionMethod::Fallback);
+    let s = *dist.stats();
+    assert_eq!((s.solver_calls, s.solver_failures, s.fallbacks), (1, 1, 1));
+    assert_eq!(
+        s.last_status,
+        Some(clarabel::solver::SolverStatus::MaxIterations)
+    );
+    assert_feasible_result(&dist, &req, &d);
+    let fz = req.contact_force.z;
+    assert!((d.left.normal_force - 0.7 * fz).abs() < 1e-9);
+    assert!((d.right.normal_force - 0.3 * fz).abs() < 1e-9);
+    // eCMP outside the polygon: the fallback saturates and reports it.
+    let far = standing_request(
+        com,
+        Vec3::new(0.3, 0.0, 0.0),
+        FootContact::Flat,
+        FootContact::Flat,
+    );
+    let d = dist.distribute(&far).unwrap();
+    assert_eq!(d.method, DistributionMethod::Fallback);
+    assert!(d.saturated);
+    assert_feet_in_cones(&dist, &far, &d);
+    assert_eq!(dist.stats().fallbacks, 2);
+}
+
+#[test]
+fn bad_input_is_an_error_and_changes_nothing() {
+    let (left, right) = standing();
+    let mut dist = distributor(DistributionParams::default());
+    let good = request(
+        Vec3::new(0.0, 0.0, COM_HEIGHT),
+        Vec3::zeros(),
+        phase(FootContact::Flat, FootContact::Flat, None),
+        left,
+        right,
+    );
+    let first = dist.distribute(&good).unwrap();
+    let stats = *dist.stats();
+    let mut bad = good;
+    bad.contact_force.y = f64::NAN;
+    assert!(matches!(
+        dist.distribute(&bad),
+        Err(ContactError::NonFinite {
+            field: "contact_force",
+            ..
+        })
+    ));
+    let mut bad = good;
+    bad.phase.transfer = Some(LoadTransfer {
+        from: Side::Left,
+        progress: 1.5,
+    });
+    assert!(matches!(
+        dist.distribute(&bad),
+        Err(ContactError::InvalidParameter {
+            name: "phase.transfer.progress",
+            ..
+        })
+    ));
+    assert_eq!(*dist.stats(), stats);
+    assert_eq!(*dist.last(), first);
+    // No loaded foot: nothing distributed, everything is residual.
+    let mut flight = good;
+    flight.phase = phase(FootContact::Swing, FootContact::Swing, None);
+    let d = dist.distribute(&flight).unwrap();
+    assert_eq!(d.method, DistributionMethod::None);
+    assert!(d.saturated && (d.residual.force - good.contact_force).norm() < 1e-12);
+}
+
+#[test]
+fn parameters_are_validated() {
+    for (params, name) in [
+        (
+            DistributionParams {
+                friction: 0.0,
+                ..Default::default()
+            },
+            "friction",
+        ),
+        (
+            DistributionParams {
+                min_normal_force: -1.0,
+                ..Default::default()
+            },
+            "min_normal_force",
+        ),
+        (
+            DistributionParams {
+                slack_weight: f64::NAN,
+                ..Default::default()
+            },
+            "slack_weight",
+        ),
+        (
+            DistributionParams {
+                max_iter: 0,
+                ..Default::default()
+            },
+            "max_iter",
+        ),
+    ] {
+        match ContactDistributor::new(params, geometry(), geometry()) {
+            Err(ContactError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: expected an error, got {other:?}"),
+        }
+    }
+    let bad_foot = FootGeometry {
+        length: -0.1,
+        width: 0.1,
+    };
+    assert!(ContactDistributor::new(Default::default(), bad_foot, geometry()).is_err());
+}
