@@ -358,7 +358,7 @@ fn comes_to_rest_at_the_right_point_for_both_endings() {
                     EndingMode::BetweenFeet => (last + before) * 0.5,
                 };
                 assert!((traj.end_point() - expected).norm() < 1e-15);
-                for t in [traj.duration(), traj.duration() + 0.5, 1e6] {
+                for t in [traj.duration(), traj.duration() + 0.5, 1e6, f64::INFINITY] {
                     let s = traj.sample(t);
                     assert!((s.dcm - expected).norm() < 1e-12, "{support:?} {ending:?}");
                     assert!((s.vrp - expected).norm() < 1e-12);
@@ -373,6 +373,7 @@ fn comes_to_rest_at_the_right_point_for_both_endings() {
                 assert!((s.com_position - expected).norm() < 1e-12);
                 assert!(s.com_velocity.norm() < 1e-11);
                 assert!((traj.sample(1e300).com_position - expected).norm() < 1e-15);
+                assert_eq!(traj.sample(f64::INFINITY).com_velocity, Vec3::zeros());
             }
         }
     }

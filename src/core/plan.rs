@@ -7,13 +7,13 @@
 //! support: double            # single | double | heel_to_toe
 //! start: rest                # rest | seed
 //! ending: between_feet       # between_feet | last_foot
-//! vrp_height: 0.8            # Δz_vrp [m]
-//! double_support_duration: 0.2   # Δt_DS [s]       (double, heel_to_toe; default 0.2)
+//! vrp_height: 0.8            # Δz_vrp \[m\]
+//! double_support_duration: 0.2   # Δt_DS \[s\]       (double, heel_to_toe; default 0.2)
 //! double_support_ratio: 0.5      # α in [0, 1]     (double, heel_to_toe; default 0.5)
 //! heel_to_toe_ratio: 0.5         # α_HT in (0, 1)  (heel_to_toe; default 0.5)
-//! heel_offset: 0.06              # [m]             (heel_to_toe; default 0.06)
-//! toe_offset: 0.08               # [m]             (heel_to_toe; default 0.08)
-//! initial_com: [0.0, 0.0, 0.8]   # [m]
+//! heel_offset: 0.06              # \[m\]             (heel_to_toe; default 0.06)
+//! toe_offset: 0.08               # \[m\]             (heel_to_toe; default 0.08)
+//! initial_com: [0.0, 0.0, 0.8]   # \[m\]
 //! footsteps:
 //!   - {side: left,  position: [0.0,  0.1, 0.0], yaw: 0.0, duration: 0.6}
 //!   - {side: right, position: [0.0, -0.1, 0.0], yaw: 0.0, duration: 0.6}
@@ -48,8 +48,8 @@ pub enum SupportMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StartMode {
-    /// The robot stands at rest over `initial_com` on footsteps[0] and footsteps[1]; a
-    /// double-support transfer of footsteps[0].duration seconds brings the DCM onto the plan.
+    /// The robot stands at rest over `initial_com` on `footsteps[0]` and `footsteps[1]`; a
+    /// double-support transfer of `footsteps[0].duration` seconds brings the DCM onto the plan.
     Rest,
     /// As in the seed: footsteps are the successive supports r_f,1..r_f,N and the DCM starts
     /// at ξ_ini,1 of the backwards recursion (2.11); the CoM starts at `initial_com` with the
@@ -73,11 +73,11 @@ pub enum EndingMode {
 pub struct Footstep {
     /// Which foot stands here.
     pub side: Side,
-    /// Sole centre in the world frame [m] (z up; z is honoured: 3-D VRPs).
+    /// Sole centre in the world frame \[m\] (z up; z is honoured: 3-D VRPs).
     pub position: Vec3,
-    /// Heading of the foot about world z [rad]; 0 points the toe along world +x.
+    /// Heading of the foot about world z \[rad\]; 0 points the toe along world +x.
     pub yaw: f64,
-    /// Time [s] attached to this foothold: with `start: rest`, footsteps[0].duration is the
+    /// Time \[s\] attached to this foothold: with `start: rest`, `footsteps[0].duration` is the
     /// initial transfer and every later duration the time that foothold is the support; with
     /// `start: seed`, the step time t_step,i. The last foothold's duration is the time the
     /// robot stands after arriving.
@@ -85,7 +85,7 @@ pub struct Footstep {
 }
 
 impl Footstep {
-    /// The sole pose (centre [m], yaw [rad]) of this foothold, world frame.
+    /// The sole pose (centre \[m\], yaw \[rad\]) of this foothold, world frame.
     pub fn pose(&self) -> FootPose {
         FootPose {
             position: self.position,
@@ -120,9 +120,9 @@ pub struct Plan {
     pub start: StartMode,
     /// Where the robot comes to rest.
     pub ending: EndingMode,
-    /// VRP height above the eCMP / foot point, Δz_vrp [m] (2.6); ω = √(g/Δz_vrp).
+    /// VRP height above the eCMP / foot point, Δz_vrp \[m\] (2.6); ω = √(g/Δz_vrp).
     pub vrp_height: f64,
-    /// Length Δt_DS [s] of each double-support window (2.14); `double` and `heel_to_toe`
+    /// Length Δt_DS \[s\] of each double-support window (2.14); `double` and `heel_to_toe`
     /// only. Default 0.2 s.
     #[serde(default = "default_double_support_duration")]
     pub double_support_duration: f64,
@@ -134,15 +134,15 @@ pub struct Plan {
     /// (§2.2.3); `heel_to_toe` only. Default 0.5.
     #[serde(default = "default_heel_to_toe_ratio")]
     pub heel_to_toe_ratio: f64,
-    /// Distance [m] of the heel VRP point behind the sole centre along the foot's yaw
+    /// Distance \[m\] of the heel VRP point behind the sole centre along the foot's yaw
     /// (`heel_to_toe`). Default 0.06 m.
     #[serde(default = "default_heel_offset")]
     pub heel_offset: f64,
-    /// Distance [m] of the toe VRP point ahead of the sole centre along the foot's yaw
+    /// Distance \[m\] of the toe VRP point ahead of the sole centre along the foot's yaw
     /// (`heel_to_toe`). Default 0.08 m.
     #[serde(default = "default_toe_offset")]
     pub toe_offset: f64,
-    /// Initial CoM position x_0 [m], world frame. With `start: rest` the robot is at rest
+    /// Initial CoM position x_0 \[m\], world frame. With `start: rest` the robot is at rest
     /// there (ξ = x_0, ẋ = 0).
     pub initial_com: Vec3,
     /// The footholds, in walking order.
@@ -154,23 +154,23 @@ pub struct Plan {
 pub struct PlanLimits {
     /// Largest number of footsteps in one plan.
     pub max_footsteps: usize,
-    /// Largest horizontal distance [m] between consecutive footholds (sole centres).
+    /// Largest horizontal distance \[m\] between consecutive footholds (sole centres).
     pub max_step_reach: f64,
-    /// Largest height change |Δz| [m] between consecutive footholds.
+    /// Largest height change |Δz| \[m\] between consecutive footholds.
     pub max_step_height: f64,
-    /// Largest yaw change [rad] (wrapped to (−π, π]) between consecutive footholds.
+    /// Largest yaw change \[rad\] (wrapped to (−π, π]) between consecutive footholds.
     pub max_step_turn: f64,
-    /// Smallest footstep duration [s].
+    /// Smallest footstep duration \[s\].
     pub min_duration: f64,
-    /// Largest footstep duration [s].
+    /// Largest footstep duration \[s\].
     pub max_duration: f64,
-    /// Smallest VRP height Δz_vrp [m].
+    /// Smallest VRP height Δz_vrp \[m\].
     pub min_vrp_height: f64,
-    /// Largest VRP height Δz_vrp [m].
+    /// Largest VRP height Δz_vrp \[m\].
     pub max_vrp_height: f64,
-    /// Largest heel or toe offset [m].
+    /// Largest heel or toe offset \[m\].
     pub max_foot_offset: f64,
-    /// Largest distance [m] from `initial_com` to the midpoint of the VRPs of the first two
+    /// Largest distance \[m\] from `initial_com` to the midpoint of the VRPs of the first two
     /// footholds.
     pub max_initial_com_offset: f64,
 }
@@ -258,9 +258,9 @@ pub enum PlanError {
     DoubleSupportTooLong {
         /// Footstep index.
         footstep: usize,
-        /// The footstep's duration [s].
+        /// The footstep's duration \[s\].
         duration: f64,
-        /// Double-support time [s] that must fit strictly inside the part named by `part`.
+        /// Double-support time \[s\] that must fit strictly inside the part named by `part`.
         window: f64,
         /// Which part of the step: "step", "heel phase", "toe phase" or "final stand".
         part: &'static str,
@@ -270,9 +270,9 @@ pub enum PlanError {
     StepTooLong {
         /// Footstep index.
         footstep: usize,
-        /// Horizontal distance [m].
+        /// Horizontal distance \[m\].
         distance: f64,
-        /// Limit [m].
+        /// Limit \[m\].
         limit: f64,
     },
     /// Height change from the previous foothold exceeds [`PlanLimits::max_step_height`].
@@ -280,9 +280,9 @@ pub enum PlanError {
     StepTooHigh {
         /// Footstep index.
         footstep: usize,
-        /// Height change [m] (signed).
+        /// Height change \[m\] (signed).
         height: f64,
-        /// Limit [m].
+        /// Limit \[m\].
         limit: f64,
     },
     /// Yaw change from the previous foothold exceeds [`PlanLimits::max_step_turn`].
@@ -290,17 +290,17 @@ pub enum PlanError {
     TurnTooLarge {
         /// Footstep index.
         footstep: usize,
-        /// Wrapped yaw change [rad] (signed).
+        /// Wrapped yaw change \[rad\] (signed).
         turn: f64,
-        /// Limit [rad].
+        /// Limit \[rad\].
         limit: f64,
     },
     /// `initial_com` is too far from the first stance.
     #[error("initial_com is {distance} m from the midpoint of the first two footholds' VRPs; the limit is {limit} m")]
     InitialComTooFar {
-        /// Distance [m].
+        /// Distance \[m\].
         distance: f64,
-        /// Limit [m].
+        /// Limit \[m\].
         limit: f64,
     },
     /// A start state was given for a `start: seed` plan, whose initial DCM the recursion
@@ -384,7 +384,7 @@ fn out_of_range(
     }
 }
 
-/// Wraps an angle [rad] to (−π, π].
+/// Wraps an angle \[rad\] to (−π, π].
 fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let mut w = a.rem_euclid(two_pi);
@@ -418,12 +418,12 @@ impl Plan {
         }
     }
 
-    /// Δt_DS,ini = α Δt_DS [s], the part of a DS window before its corner (2.14).
+    /// Δt_DS,ini = α Δt_DS \[s\], the part of a DS window before its corner (2.14).
     pub fn ds_before_corner(&self) -> f64 {
         self.double_support_ratio * self.double_support_duration
     }
 
-    /// Δt_DS,end = (1 − α) Δt_DS [s], the part of a DS window after its corner (2.14).
+    /// Δt_DS,end = (1 − α) Δt_DS \[s\], the part of a DS window after its corner (2.14).
     pub fn ds_after_corner(&self) -> f64 {
         (1.0 - self.double_support_ratio) * self.double_support_duration
     }

@@ -4,8 +4,8 @@
 //! # Construction
 //!
 //! 1. **VRP skeleton** ([`VrpPhase`]): a sequence of constant-VRP phases, the single-support
-//!    model of §2.2.1. With `start: rest` the supports are footsteps[1..], with `start: seed`
-//!    footsteps[0..]. Every foothold except the last is a walking support lasting its
+//!    model of §2.2.1. With `start: rest` the supports are `footsteps[1..]`, with `start: seed`
+//!    `footsteps[0..]`. Every foothold except the last is a walking support lasting its
 //!    `duration` with the VRP r_vrp = r_f + (0, 0, Δz_vrp) (2.6) over its centre; in
 //!    `heel_to_toe` it is split into a heel phase (α_HT t_step, VRP `heel_offset` behind the
 //!    centre along the foot's yaw) and a toe phase ((1 − α_HT) t_step, `toe_offset` ahead).
@@ -23,7 +23,7 @@
 //!    (heel → toe inside one foot) are instantaneous as in the seed. `single`: no windows.
 //!    Outside the windows the DCM is exactly the single-support solution.
 //! 4. **Start.** `start: seed`: the DCM starts at ξ_ini,1 and the CoM at `initial_com` with
-//!    ẋ = ω(ξ_ini,1 − x₀) (2.2). `start: rest`: a cubic transfer over footsteps[0].duration
+//!    ẋ = ω(ξ_ini,1 − x₀) (2.2). `start: rest`: a cubic transfer over `footsteps[0].duration`
 //!    from the start state (at rest over `initial_com`, or the state given to
 //!    [`Trajectory::from_state`]) to (ξ_ini,1, ξ̇_ini,1) of the first phase: the DCM is
 //!    continuous in position and velocity at t = 0 and when it joins the plan.
@@ -54,13 +54,13 @@
 //!   foothold's heel phase, when both feet are down at their final places): both `Flat`,
 //!   `transfer: None`;
 //! * the initial transfer of `start: rest`: both `Flat`, `transfer = Some(from: footsteps[0])`,
-//!   load moving onto footsteps[1].
+//!   load moving onto `footsteps[1]`.
 //!
 //! `footstep_index` is the current support (in a transfer: the foothold being loaded; while
 //! standing at the end: the last foothold; before the start with `start: rest`: 1). Foot poses
 //! are each foot's current or last support pose; a foot takes its new pose when it touches
 //! down (start of its DS window, or its corner in `single`). With `start: seed` the foot that
-//! is not footsteps[0] has no earlier pose and is reported at footsteps[1] from the start.
+//! is not `footsteps[0]` has no earlier pose and is reported at `footsteps[1]` from the start.
 //!
 //! # Outside the plan
 //!
@@ -84,22 +84,22 @@ use super::types::{
 };
 
 /// The desired state the initial transfer of a `start: rest` plan begins from (see
-/// [`Trajectory::from_state`]). World frame, [m] and [m/s]. Must satisfy (2.9):
+/// [`Trajectory::from_state`]). World frame, \[m\] and [m/s]. Must satisfy (2.9):
 /// `com_velocity` = ω (`dcm` − `com_position`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StartState {
-    /// CoM position x [m].
+    /// CoM position x \[m\].
     pub com_position: Vec3,
     /// CoM velocity ẋ [m/s].
     pub com_velocity: Vec3,
-    /// DCM ξ [m].
+    /// DCM ξ \[m\].
     pub dcm: Vec3,
     /// DCM velocity ξ̇ [m/s].
     pub dcm_velocity: Vec3,
 }
 
 impl StartState {
-    /// At rest with the CoM (and DCM) at `point` [m].
+    /// At rest with the CoM (and DCM) at `point` \[m\].
     pub fn at_rest(point: Vec3) -> StartState {
         StartState {
             com_position: point,
@@ -135,18 +135,18 @@ pub enum VrpPoint {
 
 /// One constant-VRP phase of the single-support skeleton (2.10)–(2.12): the DCM corner
 /// points ξ_ini (`dcm_start`) and ξ_eos (`dcm_end`) of the backwards recursion (2.11).
-/// Times [s] from the plan start, points [m] in the world frame.
+/// Times \[s\] from the plan start, points \[m\] in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VrpPhase {
-    /// Start time [s] (the corner point's time).
+    /// Start time \[s\] (the corner point's time).
     pub t0: f64,
-    /// End time [s].
+    /// End time \[s\].
     pub t1: f64,
-    /// VRP r_vrp [m].
+    /// VRP r_vrp \[m\].
     pub vrp: Vec3,
-    /// ξ_ini, the DCM corner point at t0 [m] (2.11).
+    /// ξ_ini, the DCM corner point at t0 \[m\] (2.11).
     pub dcm_start: Vec3,
-    /// ξ_eos, the DCM at t1 [m] (= next phase's ξ_ini).
+    /// ξ_eos, the DCM at t1 \[m\] (= next phase's ξ_ini).
     pub dcm_end: Vec3,
     /// The foothold the phase belongs to.
     pub footstep: usize,
@@ -244,7 +244,7 @@ impl Trajectory {
         }
     }
 
-    /// Total planned time [s], from 0 to the end of the rest phase.
+    /// Total planned time \[s\], from 0 to the end of the rest phase.
     pub fn duration(&self) -> f64 {
         self.duration
     }
@@ -254,7 +254,7 @@ impl Trajectory {
         self.omega
     }
 
-    /// Δz_vrp [m].
+    /// Δz_vrp \[m\].
     pub fn vrp_height(&self) -> f64 {
         self.vrp_height
     }
@@ -269,7 +269,7 @@ impl Trajectory {
         self.start
     }
 
-    /// The end point E [m] where the DCM comes to rest (VRP height included).
+    /// The end point E \[m\] where the DCM comes to rest (VRP height included).
     pub fn end_point(&self) -> Vec3 {
         self.end_point
     }
@@ -289,7 +289,7 @@ impl Trajectory {
         &self.segments
     }
 
-    /// The desired state at time `t` [s] from the plan start. Allocation-free, O(log n).
+    /// The desired state at time `t` \[s\] from the plan start. Allocation-free, O(log n).
     pub fn sample(&self, t: f64) -> TrajectorySample {
         let (first, last) = match (self.segments.first(), self.segments.last()) {
             (Some(f), Some(l)) => (f, l),
@@ -676,8 +676,8 @@ fn build(
     })
 }
 
-/// Foot poses before the first touchdown: footsteps[0] and footsteps[1] (with `start: seed`
-/// footsteps[1] is the swing foot's target, the only pose the plan gives for it).
+/// Foot poses before the first touchdown: `footsteps[0]` and `footsteps[1]` (with `start: seed`
+/// `footsteps[1]` is the swing foot's target, the only pose the plan gives for it).
 fn initial_poses(a: &Footstep, b: &Footstep) -> [FootPose; 2] {
     let mut poses = [a.pose(), a.pose()];
     poses[side_slot(a.side)] = a.pose();

@@ -25,9 +25,9 @@ pub enum SegmentPhase {
     },
     /// `start: rest` initial transfer: both `Flat`, load moving from `from` onto `to`.
     InitialTransfer {
-        /// The foot being unloaded (footsteps[0]).
+        /// The foot being unloaded (`footsteps[0]`).
         from: usize,
-        /// The first support (footsteps[1]).
+        /// The first support (`footsteps[1]`).
         to: usize,
     },
     /// Single support on `support` (`Flat`); the other foot swings.
@@ -46,30 +46,30 @@ pub enum SegmentPhase {
 }
 
 /// One segment of the desired DCM trajectory, with its precomputed boundary values.
-/// Times [s] from the plan start; points [m] and velocities [m/s] in the world frame.
+/// Times \[s\] from the plan start; points \[m\] and velocities [m/s] in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
     /// DCM shape over the segment.
     pub kind: SegmentKind,
     /// What the feet do.
     pub phase: SegmentPhase,
-    /// Start time t0 [s].
+    /// Start time t0 \[s\].
     pub t0: f64,
-    /// End time t1 [s] (for the final `Constant` segment: the plan's end; it holds beyond).
+    /// End time t1 \[s\] (for the final `Constant` segment: the plan's end; it holds beyond).
     pub t1: f64,
-    /// DCM ξ at t0 [m].
+    /// DCM ξ at t0 \[m\].
     pub dcm_start: Vec3,
-    /// DCM ξ at t1 [m].
+    /// DCM ξ at t1 \[m\].
     pub dcm_end: Vec3,
     /// DCM velocity ξ̇ at t0 [m/s].
     pub dcm_velocity_start: Vec3,
     /// DCM velocity ξ̇ at t1 [m/s].
     pub dcm_velocity_end: Vec3,
-    /// VRP at t0 [m] (equal to `vrp_end` for `Exponential` and `Constant`).
+    /// VRP at t0 \[m\] (equal to `vrp_end` for `Exponential` and `Constant`).
     pub vrp_start: Vec3,
-    /// VRP at t1 [m].
+    /// VRP at t1 \[m\].
     pub vrp_end: Vec3,
-    /// Desired CoM at t0 [m], precomputed from the previous segments' closed forms.
+    /// Desired CoM at t0 \[m\], precomputed from the previous segments' closed forms.
     pub com_start: Vec3,
     /// Left sole pose during the segment (its current or last support pose).
     pub left_foot: FootPose,
@@ -105,12 +105,12 @@ pub(crate) fn hermite(p0: Vec3, v0: Vec3, p1: Vec3, v1: Vec3, duration: f64) -> 
 }
 
 impl Segment {
-    /// Length T = t1 − t0 [s].
+    /// Length T = t1 − t0 \[s\].
     pub fn length(&self) -> f64 {
         self.t1 - self.t0
     }
 
-    /// The desired state at local time `tau` [s] (clamped to [0, T]; `Constant` is not clamped
+    /// The desired state at local time `tau` \[s\] (clamped to [0, T]; `Constant` is not clamped
     /// above), given ω [1/s] and the CoM `com0` at τ = 0.
     pub(crate) fn eval(&self, tau: f64, omega: f64, com0: Vec3) -> Point {
         let length = self.length();

@@ -1,0 +1,75 @@
+//! The per-sample path does not allocate, and rebuilding into buffers that are already large
+//! enough does not allocate either (counted by a global allocator, per thread).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use dcm_walking::core::plan::Plan;
+use dcm_walking::core::planner::{StartState, Trajectory};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+fn plan(name: &str) -> Plan {
+    let path = format!("{}/config/plans/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
+    Plan::from_yaml_str(&std::fs::read_to_string(path).expect("read")).expect("plan")
+}
+
+#[test]
+fn sampling_and_rebuilding_do_not_allocate() {
+    let walk = plan("walk");
+    let ht = plan("heel_to_toe");
+    let mut traj = Trajectory::new(&walk).expect("walk");
+    // Grow both buffer sets to the larger plan once.
+    traj.rebuild(&ht, None).expect("ht");
+    traj.rebuild(&walk, None).expect("walk");
+    traj.rebuild(&ht, None).expect("ht");
+
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..5000 {
+        let s = traj.sample(-1.0 + k as f64 * 0.002);
+        sum += s.com_position.x + s.vrp.y;
+    }
+    assert_eq!(allocations() - before, 0, "sample() allocated");
+    assert!(sum.is_finite());
+
+    let state = StartState::from_sample(&traj.sample(1.234));
+    let before = allocations();
+    traj.rebuild(&walk, Some(&state)).expect("walk from state");
+    traj.rebuild(&ht, None).expect("ht");
+    assert_eq!(allocations() - before, 0, "rebuild() allocated");
+
+    // The counter works: a trajectory built from scratch does allocate.
+    let before = allocations();
+    let fresh = Trajectory::new(&walk).expect("walk");
+    assert!(allocations() > before);
+    drop(fresh);
+}
