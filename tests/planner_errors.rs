@@ -47,7 +47,7 @@ fn unknown_keys_and_wrong_types_are_parse_errors_with_the_parser_message() {
     let e = Plan::from_yaml_str("").expect_err("empty");
     assert!(matches!(e, PlanError::Parse { .. }));
     let mut text = read("config/plans/walk.yaml");
-    text = text.replacen("yaw: 0.000,", "yaw: 0.000, heading: 1.0,", 1);
+    text = text.replacen("duration: 0.8}", "duration: 0.8, heading: 1.0}", 1);
     match Plan::from_yaml_str(&text).expect_err("unknown footstep key") {
         PlanError::Parse { message } => assert!(message.contains("heading"), "{message}"),
         e => panic!("{e}"),
