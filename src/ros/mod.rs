@@ -12,6 +12,7 @@
 
 pub mod args;
 pub mod context;
+pub mod mock;
 pub mod msg;
 pub mod qos;
 pub mod rate;
