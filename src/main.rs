@@ -38,25 +38,25 @@ enum Command {
         /// Output PNG plot (top view with footprints, time plots per axis).
         #[arg(long)]
         plot: Option<PathBuf>,
-        /// Sampling period [s].
+        /// Sampling period \[s\].
         #[arg(long, default_value_t = 0.001)]
         dt: f64,
     },
     /// Closed-loop analysis of the DCM tracking law (2.18), (2.24c), (2.26), (2.28)–(2.29).
     Analyze {
-        /// DCM feedback gain k_ξ [1/s].
+        /// DCM feedback gain k_ξ \[1/s\].
         #[arg(long = "k-xi", allow_negative_numbers = true)]
         k_xi: f64,
-        /// VRP height Δz_vrp [m].
+        /// VRP height Δz_vrp \[m\].
         #[arg(long = "vrp-height", allow_negative_numbers = true)]
         vrp_height: f64,
-        /// Robot mass m [kg].
+        /// Robot mass m \[kg\].
         #[arg(long, allow_negative_numbers = true)]
         mass: f64,
-        /// Force-lag rate k_f of (2.27) [1/s].
+        /// Force-lag rate k_f of (2.27) \[1/s\].
         #[arg(long = "force-lag", allow_negative_numbers = true)]
         force_lag: Option<f64>,
-        /// Mass estimate m̂ used by the controller [kg].
+        /// Mass estimate m̂ used by the controller \[kg\].
         #[arg(long = "mass-estimate", allow_negative_numbers = true)]
         mass_estimate: Option<f64>,
     },
@@ -160,7 +160,7 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
     Ok(())
 }
 
-/// CSV columns: time [s]; CoM, DCM, VRP positions [m] and velocities [m/s] in the world frame;
+/// CSV columns: time \[s\]; CoM, DCM, VRP positions \[m\] and velocities \[m/s\] in the world frame;
 /// contact state per foot; DS load-transfer progress (empty outside DS); footstep index.
 const CSV_HEADER: &str = "t,com_x,com_y,com_z,dcm_x,dcm_y,dcm_z,vrp_x,vrp_y,vrp_z,\
 com_vx,com_vy,com_vz,dcm_vx,dcm_vy,dcm_vz,left_contact,right_contact,transfer_from,\

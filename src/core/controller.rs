@@ -31,11 +31,11 @@ use super::types::{FootContact, FootPose, Side, SupportPhase, TrajectorySample, 
 /// Configuration of the controller, validated by [`Controller::new`].
 #[derive(Clone, Debug)]
 pub struct ControllerConfig {
-    /// Mass estimate m̂ used by the tracking law [kg].
+    /// Mass estimate m̂ used by the tracking law \[kg\].
     pub mass: f64,
-    /// VRP height Δz_vrp above the eCMP [m] (b = √(Δz_vrp/g)).
+    /// VRP height Δz_vrp above the eCMP \[m\] (b = √(Δz_vrp/g)).
     pub vrp_height: f64,
-    /// DCM feedback gain k_ξ of (2.16) [1/s].
+    /// DCM feedback gain k_ξ of (2.16) \[1/s\].
     pub k_xi: f64,
     /// Where the left sole stands before any plan (world frame).
     pub initial_left_foot: FootPose,
@@ -47,10 +47,10 @@ pub struct ControllerConfig {
     pub distribution: DistributionParams,
     /// Limits every plan is validated against.
     pub plan_limits: PlanLimits,
-    /// How far a plan's stance footholds (footsteps[0], [1]) may be from where the feet stand,
-    /// in position [m].
+    /// How far a plan's stance footholds (`footsteps[0]`, `footsteps[1]`) may be from where the feet stand,
+    /// in position \[m\].
     pub stance_position_tolerance: f64,
-    /// The same for yaw [rad].
+    /// The same for yaw \[rad\].
     pub stance_yaw_tolerance: f64,
 }
 
@@ -97,11 +97,11 @@ pub enum ControllerState {
 /// A CoM state estimate, world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ComEstimate {
-    /// Time the estimate refers to [s], on the controller's clock.
+    /// Time the estimate refers to \[s\], on the controller's clock.
     pub time: f64,
-    /// Estimated CoM position x̂ [m].
+    /// Estimated CoM position x̂ \[m\].
     pub com_position: Vec3,
-    /// Estimated CoM velocity x̂̇ [m/s].
+    /// Estimated CoM velocity x̂̇ \[m/s\].
     pub com_velocity: Vec3,
 }
 
@@ -152,9 +152,9 @@ pub enum ControllerError {
         index: usize,
         /// Which foot.
         side: &'static str,
-        /// Position distance [m].
+        /// Position distance \[m\].
         distance: f64,
-        /// Yaw difference [rad].
+        /// Yaw difference \[rad\].
         yaw_error: f64,
     },
     /// The plan's first two footholds must be one left and one right.
@@ -173,10 +173,10 @@ pub enum ControllerError {
     NoEstimate,
 }
 
-/// Everything the controller commands at one tick. Points in the world frame [m].
+/// Everything the controller commands at one tick. Points in the world frame \[m\].
 #[derive(Clone, Copy, Debug)]
 pub struct Setpoint {
-    /// Controller time of the tick [s].
+    /// Controller time of the tick \[s\].
     pub time: f64,
     /// State during the tick.
     pub state: ControllerState,
@@ -187,12 +187,12 @@ pub struct Setpoint {
     /// Tracking law output: measured DCM, DCM error, commanded VRP and eCMP, total and contact
     /// force (2.17a), (2.19).
     pub command: TrackingCommand,
-    /// Total contact wrench setpoint about the estimated CoM: force F_c − m̂ **g** [N], torque
+    /// Total contact wrench setpoint about the estimated CoM: force F_c − m̂ **g** \[N\], torque
     /// zero (its line of action passes through the CoM and the commanded eCMP, (2.4)).
     pub contact_wrench: Wrench,
     /// The contact wrench distributed to the feet.
     pub distribution: Distribution,
-    /// Age of the estimate used, now − estimate.time [s].
+    /// Age of the estimate used, now − estimate.time \[s\].
     pub estimate_age: f64,
 }
 
@@ -205,7 +205,7 @@ pub struct Controller {
     distributor: ContactDistributor,
     trajectory: Trajectory,
     state: ControllerState,
-    /// Plan time origin on the controller clock [s].
+    /// Plan time origin on the controller clock \[s\].
     plan_start: f64,
     plan_id: u32,
     started_reported: bool,
@@ -340,7 +340,7 @@ impl Controller {
         self.distribution_errors
     }
 
-    /// Offers a plan at controller time `now` [s]. On success the plan starts at once from the
+    /// Offers a plan at controller time `now` \[s\]. On success the plan starts at once from the
     /// current desired state; on error nothing changes.
     pub fn submit_plan(
         &mut self,
@@ -426,7 +426,7 @@ impl Controller {
         self.event_len += 1;
     }
 
-    /// One control tick at controller time `now` [s] with the latest estimate, if a new one
+    /// One control tick at controller time `now` \[s\] with the latest estimate, if a new one
     /// arrived (otherwise the previous one is used). Allocation-free.
     pub fn tick(&mut self, now: f64, estimate: Option<&ComEstimate>) -> &Setpoint {
         if let Some(e) = estimate {
@@ -562,7 +562,7 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
     }
 }
 
-/// Angle wrapped into (−π, π] [rad].
+/// Angle wrapped into (−π, π] \[rad\].
 fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let mut w = a.rem_euclid(two_pi);
