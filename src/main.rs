@@ -93,7 +93,7 @@ fn main() {
 
 fn run_analyze(params: AnalysisParams) -> Result<()> {
     let analysis = GainAnalysis::new(params)?;
-    print!("{analysis}");
+    println!("{}", analysis.to_string().trim_end());
     Ok(())
 }
 
@@ -113,9 +113,13 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
     if rows > 10_000_000 {
         bail!("--dt {dt} s over a {duration} s plan gives {rows} rows; choose a larger dt");
     }
-    let samples: Vec<TrajectorySample> = (0..rows)
+    let mut samples: Vec<TrajectorySample> = (0..rows)
         .map(|k| trajectory.sample(k as f64 * dt))
         .collect();
+    // Through the end of the plan: a last row at the end time when dt does not divide it.
+    if duration - (rows - 1) as f64 * dt > 1e-9 {
+        samples.push(trajectory.sample(duration));
+    }
 
     let mut csv = String::with_capacity(rows * 256);
     csv.push_str(CSV_HEADER);
@@ -151,7 +155,7 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
         "planned {} footsteps over {:.3} s: {} rows to {}{}",
         plan.footsteps.len(),
         duration,
-        rows,
+        samples.len(),
         csv_path.display(),
         plot_path
             .map(|p| format!(", plot {}", p.display()))
