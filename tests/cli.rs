@@ -143,21 +143,17 @@ fn unknown_keys_missing_files_and_bad_dt_are_refused() {
     }
 }
 
+/// `dcm_walking analyze` for the example biped (k_ξ = 4 1/s, Δz_vrp = 0.8 m, m = 36 kg) plus
+/// the given extra arguments.
+fn analyze(extra: &str) -> Output {
+    run(tool()
+        .args("analyze --k-xi 4 --vrp-height 0.8 --mass 36".split(' '))
+        .args(extra.split_whitespace()))
+}
+
 #[test]
 fn analyze_prints_eigenvalues_verdict_and_static_errors() {
-    let out = run(tool().args([
-        "analyze",
-        "--k-xi",
-        "4",
-        "--vrp-height",
-        "0.8",
-        "--mass",
-        "36",
-        "--force-lag",
-        "20",
-        "--mass-estimate",
-        "34",
-    ]));
+    let out = analyze("--force-lag 20 --mass-estimate 34");
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     for needle in [
@@ -170,21 +166,10 @@ fn analyze_prints_eigenvalues_verdict_and_static_errors() {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
     }
     // Force lag below the bound k_ξ/(1 + b k_ξ) = 1.867 1/s: unstable.
-    let out = run(tool().args([
-        "analyze",
-        "--k-xi",
-        "4",
-        "--vrp-height",
-        "0.8",
-        "--mass",
-        "36",
-        "--force-lag",
-        "1.5",
-    ]));
+    let out = analyze("--force-lag 1.5");
     assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stdout)
-        .to_lowercase()
-        .contains("unstable"));
+    let text = String::from_utf8_lossy(&out.stdout).to_lowercase();
+    assert!(text.contains("unstable"), "{text}");
     let out = run(tool().args([
         "analyze",
         "--k-xi",
