@@ -25,6 +25,7 @@ use super::contact::{
 };
 use super::plan::{EndingMode, Footstep, Plan, PlanError, PlanLimits, StartMode, SupportMode};
 use super::planner::{StartState, Trajectory};
+use super::robot::RobotModel;
 use super::tracking::{TrackingCommand, TrackingError, TrackingLaw, TrackingParams};
 use super::types::{FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3, Wrench};
 
@@ -79,6 +80,36 @@ impl Default for ControllerConfig {
             plan_limits: PlanLimits::default(),
             stance_position_tolerance: 0.02,
             stance_yaw_tolerance: 0.05,
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// The configuration for a robot model: m̂ = the model's mass, Δz_vrp = its nominal CoM
+    /// height above the soles, the soles' rectangle, and the initial stance where the soles
+    /// stand at the nominal configuration, placed in the world with the sole midpoint at the
+    /// origin on z = 0 and the feet facing +x (the root frame's yaw is taken as the world's).
+    /// Everything else as in [`ControllerConfig::default`].
+    pub fn for_robot(model: &RobotModel) -> ControllerConfig {
+        let mid = model.sole_midpoint();
+        let stance = |side: Side| {
+            let sole = model.sole(side);
+            let forward = sole.rotation * Vec3::x();
+            FootPose {
+                position: Vec3::new(sole.position.x - mid.x, sole.position.y - mid.y, 0.0),
+                yaw: forward.y.atan2(forward.x),
+            }
+        };
+        ControllerConfig {
+            mass: model.mass(),
+            vrp_height: model.nominal_com_height(),
+            initial_left_foot: stance(Side::Left),
+            initial_right_foot: stance(Side::Right),
+            foot: FootGeometry {
+                length: model.foot_length(),
+                width: model.foot_width(),
+            },
+            ..ControllerConfig::default()
         }
     }
 }
@@ -570,4 +601,55 @@ fn wrap_angle(a: f64) -> f64 {
         w -= two_pi;
     }
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::robot::RobotConfig;
+
+    fn biped() -> RobotModel {
+        let root = env!("CARGO_MANIFEST_DIR");
+        let urdf = std::fs::read_to_string(format!("{root}/config/robot/biped.urdf")).unwrap();
+        let yaml = std::fs::read_to_string(format!("{root}/config/robot/biped.yaml")).unwrap();
+        let config: RobotConfig = serde_yaml::from_str(&yaml).unwrap();
+        RobotModel::from_urdf_str(&urdf, &config).unwrap()
+    }
+
+    #[test]
+    fn the_default_configuration_is_the_example_biped() {
+        let model = biped();
+        let from_robot = ControllerConfig::for_robot(&model);
+        let default = ControllerConfig::default();
+        assert!((from_robot.mass - default.mass).abs() < 1e-9);
+        assert!((from_robot.vrp_height - default.vrp_height).abs() < 1e-3);
+        assert_eq!(from_robot.foot, default.foot);
+        // The biped's soles are 0.18 m apart, the default stance (that of walk.yaml) 0.20 m:
+        // within the stance tolerance, so walk.yaml is accepted by both.
+        for (a, b) in [
+            (from_robot.initial_left_foot, default.initial_left_foot),
+            (from_robot.initial_right_foot, default.initial_right_foot),
+        ] {
+            assert!((a.position - b.position).norm() <= default.stance_position_tolerance);
+            assert!(a.yaw.abs() < 1e-12);
+        }
+        assert!(Controller::new(from_robot).is_ok());
+    }
+
+    #[test]
+    fn wrap_angle_maps_into_minus_pi_pi() {
+        use std::f64::consts::PI;
+        for (a, w) in [
+            (0.0, 0.0),
+            (3.0 * PI, PI),
+            (-3.0 * PI, PI),
+            (PI / 2.0 + 2.0 * PI, PI / 2.0),
+        ] {
+            assert!(
+                (wrap_angle(a) - w).abs() < 1e-12,
+                "{a} -> {}",
+                wrap_angle(a)
+            );
+        }
+    }
 }
