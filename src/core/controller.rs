@@ -3,8 +3,10 @@
 //! States ([`ControllerState`]):
 //! * `WaitingForEstimate` — no CoM estimate has arrived yet; nothing is commanded.
 //! * `Standing` — the desired DCM is held at rest over the stance (at first the configured
-//!   initial stance: midpoint of the two soles, Δz_vrp above them; after a walk, the final
-//!   state of that walk).
+//!   initial stance: midpoint of the two soles, Δz_vrp above them, CoM at rest there; after
+//!   a walk, the end point E of that walk, with the desired CoM continuing on the walk's
+//!   closed-form tail (2.9) as it converges onto E, so that it does not jump when the walk
+//!   ends).
 //! * `Walking` — a plan is being executed: the desired state is sampled from its
 //!   [`Trajectory`], built from the desired state at the instant the plan was accepted, so the
 //!   desired DCM is continuous in position and velocity when a walk begins.
@@ -15,9 +17,15 @@
 //!
 //! Plans: accepted or rejected as a whole. A plan is rejected (nothing changes) when it is
 //! invalid ([`PlanError`]), when it uses `start: seed` (its initial DCM ξ_ini,1 is not the
-//! robot's state, so the desired DCM would jump), when its two stance footholds are not where
-//! the feet stand, or while another plan is being walked (no replanning during a walk: the
-//! seed leaves it open and a silent replacement would be unsafe).
+//! robot's state, so the desired DCM would jump), when its VRP height is not the controller's
+//! (the plan's DCM dynamics (2.7) would use another ω than the tracking law (2.17a), which
+//! then commands an eCMP away from the planned one), when its two stance footholds are not
+//! where the feet stand, or while another plan is being walked (no replanning during a walk:
+//! the seed leaves it open and a silent replacement would be unsafe). The plan's
+//! `initial_com` is validated but not used: the walk starts from the desired state.
+//!
+//! Time: a non-finite `now` is refused by [`Controller::submit_plan`] and ignored by
+//! [`Controller::tick`] (which then returns the previous setpoint unchanged).
 
 use super::contact::{
     ContactDistributor, ContactError, ContactRequest, Distribution, DistributionParams,
@@ -171,6 +179,20 @@ pub enum ControllerError {
     /// No estimate yet: the robot state is unknown.
     #[error("plan rejected: no CoM estimate has arrived yet")]
     NoEstimate,
+    /// The plan's Δz_vrp differs from the controller's.
+    #[error("plan rejected: vrp_height = {plan} m differs from the controller's {controller} m")]
+    VrpHeightMismatch {
+        /// The plan's Δz_vrp \[m\].
+        plan: f64,
+        /// The controller's Δz_vrp \[m\].
+        controller: f64,
+    },
+    /// The submission time is NaN or infinite.
+    #[error("plan rejected: submission time now = {value} s is not finite")]
+    NonFiniteTime {
+        /// The offending time \[s\].
+        value: f64,
+    },
 }
 
 /// Everything the controller commands at one tick. Points in the world frame \[m\].
@@ -209,8 +231,12 @@ pub struct Controller {
     plan_start: f64,
     plan_id: u32,
     started_reported: bool,
-    /// Desired state while standing.
+    /// Desired state while standing (after a walk: its final rest, feet at their last
+    /// footholds).
     standing: TrajectorySample,
+    /// After a walk: the desired CoM while standing follows the walk's tail
+    /// (`trajectory.sample(now − plan_start)`), which converges onto `standing`.
+    standing_on_tail: bool,
     estimate: Option<ComEstimate>,
     setpoint: Setpoint,
     events: [Option<PlanEvent>; EVENT_CAPACITY],
@@ -295,6 +321,7 @@ impl Controller {
             plan_id: 0,
             started_reported: false,
             standing,
+            standing_on_tail: false,
             estimate: None,
             setpoint,
             events: [None; EVENT_CAPACITY],
@@ -348,6 +375,9 @@ impl Controller {
         plan_id: u32,
         now: f64,
     ) -> Result<(), ControllerError> {
+        if !now.is_finite() {
+            return Err(ControllerError::NonFiniteTime { value: now });
+        }
         plan.validate(&self.config.plan_limits)?;
         match self.state {
             ControllerState::WaitingForEstimate => return Err(ControllerError::NoEstimate),
@@ -361,15 +391,17 @@ impl Controller {
         if plan.start == StartMode::Seed {
             return Err(ControllerError::SeedStart);
         }
+        let height_tolerance = 1e-9 * self.config.vrp_height.max(1.0);
+        if (plan.vrp_height - self.config.vrp_height).abs() > height_tolerance {
+            return Err(ControllerError::VrpHeightMismatch {
+                plan: plan.vrp_height,
+                controller: self.config.vrp_height,
+            });
+        }
         self.check_stance(plan)?;
-        let desired = &self.standing;
-        let start = StartState {
-            com_position: desired.com_position,
-            com_velocity: desired.com_velocity,
-            dcm: desired.dcm,
-            dcm_velocity: desired.dcm_velocity,
-        };
+        let start = StartState::from_sample(&self.standing_desired(now));
         self.trajectory.rebuild(plan, Some(&start))?;
+        self.standing_on_tail = false;
         self.plan_start = now;
         self.plan_id = plan_id;
         self.started_reported = false;
@@ -403,6 +435,17 @@ impl Controller {
         Ok(())
     }
 
+    /// The desired state while standing at controller time `now` \[s\].
+    fn standing_desired(&self, now: f64) -> TrajectorySample {
+        if self.standing_on_tail {
+            let mut s = self.trajectory.sample(now - self.plan_start);
+            s.time = 0.0;
+            s
+        } else {
+            self.standing
+        }
+    }
+
     /// Next plan event, oldest first.
     pub fn poll_event(&mut self) -> Option<PlanEvent> {
         if self.event_len == 0 {
@@ -429,6 +472,9 @@ impl Controller {
     /// One control tick at controller time `now` \[s\] with the latest estimate, if a new one
     /// arrived (otherwise the previous one is used). Allocation-free.
     pub fn tick(&mut self, now: f64, estimate: Option<&ComEstimate>) -> &Setpoint {
+        if !now.is_finite() {
+            return &self.setpoint;
+        }
         if let Some(e) = estimate {
             let finite = e.time.is_finite()
                 && e.com_position.iter().all(|v| v.is_finite())
@@ -457,9 +503,10 @@ impl Controller {
                 }
                 let sample = self.trajectory.sample(t);
                 if t > self.trajectory.duration() {
-                    // Back to standing, holding the plan's final state.
+                    // Back to standing at the plan's final rest, the desired CoM on its tail.
                     self.standing = self.trajectory.sample(f64::INFINITY);
                     self.standing.time = 0.0;
+                    self.standing_on_tail = true;
                     self.state = ControllerState::Standing;
                     self.push_event(PlanEvent::Finished {
                         plan_id: self.plan_id,
@@ -467,7 +514,7 @@ impl Controller {
                 }
                 sample
             }
-            _ => self.standing,
+            _ => self.standing_desired(now),
         };
 
         let command = self.tracking.command(
