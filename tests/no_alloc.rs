@@ -233,18 +233,17 @@ fn rebuilding_and_submitting_into_grown_buffers_allocate_nothing() {
     let (count, fresh) = counted(|| Trajectory::new(&walk));
     assert!(count > 0 && fresh.is_ok());
 
-    // The controller: a walk from where the previous one ended (walk.yaml turned by its
-    // final heading onto its final stance), after two walks of the same size.
+    // The controller: its buffers are reserved in Controller::new, so no submission allocates,
+    // including the first; each walk starts where the previous one ended (walk.yaml turned by
+    // its final heading onto its final stance).
     let mut lp = Loop::ideal();
     lp.run(0.01);
     let mut next = walk.clone();
-    for (id, expect_free) in [(1, false), (2, false), (3, true)] {
+    for id in 1..=3 {
         let now = lp.now();
         let (count, result) = counted(|| lp.controller.submit_plan(&next, id, now));
         result.expect("plan accepted");
-        if expect_free {
-            assert_eq!(count, 0, "submission {id} allocated {count} times");
-        }
+        assert_eq!(count, 0, "submission {id} allocated {count} times");
         while lp.controller.state() == ControllerState::Walking {
             lp.tick();
         }

@@ -73,3 +73,41 @@ fn sampling_and_rebuilding_do_not_allocate() {
     assert!(allocations() > before);
     drop(fresh);
 }
+
+/// A straight walk of `n` footholds, 0.2 m steps, in the given support mode.
+fn long_plan(support: &str, n: usize) -> Plan {
+    let mut yaml = format!(
+        "support: {support}\nstart: rest\nending: between_feet\nvrp_height: 0.8\n\
+         initial_com: [0.0, 0.0, 0.8]\nfootsteps:\n"
+    );
+    for k in 0..n {
+        let (side, y) = if k % 2 == 0 {
+            ("left", 0.1)
+        } else {
+            ("right", -0.1)
+        };
+        let x = 0.2 * k.saturating_sub(1) as f64;
+        yaml.push_str(&format!(
+            "  - {{side: {side}, position: [{x}, {y}, 0.0], yaw: 0.0, duration: 0.6}}\n"
+        ));
+    }
+    Plan::from_yaml_str(&yaml).expect("long plan")
+}
+
+#[test]
+fn reserve_sizes_the_buffers_for_any_mode() {
+    for support in ["single", "double", "heel_to_toe"] {
+        let plan = long_plan(support, 100);
+        let mut traj = Trajectory::new(&long_plan(support, 2)).expect("stance");
+        traj.reserve(100);
+        let before = allocations();
+        traj.rebuild(&plan, None).expect("first rebuild");
+        traj.rebuild(&plan, None).expect("second rebuild");
+        assert_eq!(
+            allocations() - before,
+            0,
+            "{support}: rebuild after reserve(100) allocated"
+        );
+        assert!(traj.duration() > 50.0);
+    }
+}

@@ -251,6 +251,10 @@ pub struct Setpoint {
 
 const EVENT_CAPACITY: usize = 8;
 
+/// Plans of up to this many footsteps (or the plan limit, if lower) are planned into buffers
+/// allocated by [`Controller::new`]; larger ones allocate once when submitted.
+pub const RESERVED_FOOTSTEPS: usize = 1000;
+
 /// The walking controller. See the module docs.
 pub struct Controller {
     config: ControllerConfig,
@@ -324,8 +328,11 @@ impl Controller {
             &config.initial_right_foot,
             config.vrp_height,
         );
-        // A trajectory object to rebuild into later (its buffers are reused by every plan).
-        let trajectory = Trajectory::new(&stance_plan(&standing, config.vrp_height))?;
+        // A trajectory object to rebuild into later: its buffers are sized once here for the
+        // largest accepted plan (up to RESERVED_FOOTSTEPS), so submitting a plan does not
+        // allocate.
+        let mut trajectory = Trajectory::new(&stance_plan(&standing, config.vrp_height))?;
+        trajectory.reserve(config.plan_limits.max_footsteps.min(RESERVED_FOOTSTEPS));
         let zero_command = tracking.command(
             &standing.com_position,
             &Vec3::zeros(),

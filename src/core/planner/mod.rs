@@ -227,6 +227,24 @@ impl Trajectory {
         Ok(())
     }
 
+    /// Reserves room in both buffer sets for plans of up to `footsteps` footholds, so that
+    /// every later [`Trajectory::rebuild`] of such a plan allocates nothing (the controller
+    /// calls it once with its plan limit). A foothold gives at most two VRP phases (heel and
+    /// toe) and at most four segments (exponentials, a DS window, the initial transfer or the
+    /// rest).
+    pub fn reserve(&mut self, footsteps: usize) {
+        fn room<T>(buffer: &mut Vec<T>, len: usize) {
+            buffer.reserve(len.saturating_sub(buffer.len()));
+        }
+        let (phases, segments) = (2 * footsteps + 2, 4 * footsteps + 4);
+        room(&mut self.footsteps, footsteps);
+        room(&mut self.spare_footsteps, footsteps);
+        room(&mut self.phases, phases);
+        room(&mut self.spare_phases, phases);
+        room(&mut self.segments, segments);
+        room(&mut self.spare_segments, segments);
+    }
+
     fn empty() -> Trajectory {
         Trajectory {
             omega: 1.0,
