@@ -313,6 +313,35 @@ fn too_much_tangential_force_saturates_in_both_phases() {
     }
 }
 
+/// One double-support tick of a load transfer from the left (trailing) foot to the right, both
+/// flat: the eCMP a fraction `lambda` of the way from the left to the right sole centre, the
+/// CoM `behind` [m] behind it. Checks it is a QP result meeting the request in the cones.
+fn transfer_tick(
+    dist: &mut ContactDistributor,
+    (left, right): (&FootPose, &FootPose),
+    progress: f64,
+    lambda: f64,
+    behind: f64,
+) -> (ContactRequest, Distribution) {
+    let ecmp = left.position + (right.position - left.position) * lambda;
+    let com = Vec3::new(ecmp.x - behind, ecmp.y * 0.5, COM_HEIGHT);
+    let transfer = LoadTransfer {
+        from: Side::Left,
+        progress,
+    };
+    let req = request(
+        com,
+        ecmp,
+        phase(FootContact::Flat, FootContact::Flat, Some(transfer)),
+        *left,
+        *right,
+    );
+    let d = dist.distribute(&req).unwrap();
+    assert!(matches!(d.method, DistributionMethod::Qp { .. }));
+    assert_feasible_result(dist, &req, &d);
+    (req, d)
+}
+
 /// A 0.2 s double-support window at 1 kHz, load moving from the left (trailing) foot to the
 /// right: the eCMP moves from the left to the right sole centre, the CoM follows.
 #[test]
@@ -328,22 +357,7 @@ fn double_support_window_at_1khz_transfers_the_load_smoothly() {
     let mut last = (0.0, 0.0);
     for i in 0..=n {
         let p = i as f64 / n as f64;
-        let ecmp = left.position + (right.position - left.position) * p;
-        let com = Vec3::new(ecmp.x - 0.03, ecmp.y * 0.5, COM_HEIGHT);
-        let transfer = LoadTransfer {
-            from: Side::Left,
-            progress: p,
-        };
-        let req = request(
-            com,
-            ecmp,
-            phase(FootContact::Flat, FootContact::Flat, Some(transfer)),
-            left,
-            right,
-        );
-        let d = dist.distribute(&req).unwrap();
-        assert!(matches!(d.method, DistributionMethod::Qp { .. }));
-        assert_feasible_result(&dist, &req, &d);
+        let (_, d) = transfer_tick(&mut dist, (&left, &right), p, p, 0.03);
         let split = (d.left.normal_force, d.right.normal_force);
         if let Some((l, r)) = prev {
             max_jump = max_jump.max((split.0 - l).abs()).max((split.1 - r).abs());
@@ -496,4 +510,29 @@ fn parameters_are_validated() {
         width: 0.1,
     };
     assert!(ContactDistributor::new(Default::default(), bad_foot, geometry()).is_err());
+}
+
+/// Touchdown of the leading (right) foot while the eCMP is still 15 % of the way towards it:
+/// the transfer target gives the new foot only the minimum force, so the moment the shares
+/// leave open must come from CoPs. Weighted per newton of expected load, the loaded trailing
+/// foot takes it; the lightly loaded foot's CoP stays near its sole centre, the sum is exact.
+#[test]
+fn lightly_loaded_foot_keeps_its_cop_near_the_centre_at_touchdown() {
+    let left = pose(0.0, 0.1, 0.0);
+    let right = pose(0.25, -0.1, 0.05);
+    let mut dist = distributor(DistributionParams::default());
+    let f_min = dist.params().min_normal_force;
+    for (progress, lambda) in [(0.0, 0.15), (0.02, 0.1), (0.0, 0.05)] {
+        let (req, d) = transfer_tick(&mut dist, (&left, &right), progress, lambda, 0.02);
+        let (x, y) = sole_cop(&d.right);
+        // Within 5 mm of the centre of the 22 × 12 cm sole (a constant torque weight put it in
+        // the corner, (0.11, −0.06) m, in the first case).
+        assert!(
+            x.hypot(y) < 0.005,
+            "light foot CoP ({x}, {y}) m, f_z {}",
+            d.right.normal_force
+        );
+        // The light foot carries about its target, the loaded one the rest.
+        assert!(d.right.normal_force < f_min + 0.1 * req.contact_force.z);
+    }
 }

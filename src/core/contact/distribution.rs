@@ -35,10 +35,16 @@ pub struct DistributionParams {
     /// Quadratic weight [1/N², 1/(N·m)²] of the net-wrench slack σ (all six components), > 0.
     pub slack_weight: f64,
     /// Linear (L1) weight [1/N, 1/(N·m)] of |σ|, > 0. An exact penalty: a feasible request is
-    /// met to solver accuracy once this exceeds the constraint multipliers.
+    /// met to solver accuracy once this exceeds the constraint multipliers. The default 1e4
+    /// leaves a margin over the multipliers when the moment can only come from a lightly
+    /// loaded foot's torque (weight `cop_weight / min_normal_force²`, e.g. two line contacts
+    /// on one line); 1e3 was exceeded there.
     pub slack_l1_weight: f64,
-    /// Weight [1/(N·m)²] of the foot torques (sole frame, about each contact centre), > 0.
-    pub torque_weight: f64,
+    /// Weight [1/m²] of each foot's torque (sole frame, about its contact centre) divided by
+    /// the foot's expected normal force n_k (its load-transfer target, at least
+    /// `min_normal_force` and 1 N): the CoP offset from the contact centre, and the yaw
+    /// torque's lever, the foot would have at that load. > 0.
+    pub cop_weight: f64,
     /// Weight [1/N²] of the tangential foot forces, > 0 (makes the split unique).
     pub tangential_weight: f64,
     /// Weight [1/N²] of the normal-force tracking of the load-transfer targets, ≥ 0.
@@ -56,8 +62,8 @@ impl Default for DistributionParams {
             pyramid: Pyramid::Inscribed,
             min_normal_force: 10.0,
             slack_weight: 1e2,
-            slack_l1_weight: 1e3,
-            torque_weight: 1e-2,
+            slack_l1_weight: 1e4,
+            cop_weight: 1e3,
             tangential_weight: 1e-4,
             transfer_weight: 1e-3,
             max_iter: 50,
@@ -73,7 +79,7 @@ impl DistributionParams {
         check_non_negative("min_normal_force", self.min_normal_force)?;
         check_positive("slack_weight", self.slack_weight)?;
         check_positive("slack_l1_weight", self.slack_l1_weight)?;
-        check_positive("torque_weight", self.torque_weight)?;
+        check_positive("cop_weight", self.cop_weight)?;
         check_positive("tangential_weight", self.tangential_weight)?;
         check_non_negative("transfer_weight", self.transfer_weight)?;
         check_positive("saturation_tolerance", self.saturation_tolerance)?;
@@ -313,9 +319,16 @@ fn add(a: &Wrench, b: &Wrench) -> Wrench {
 // Costs:
 //   slack_weight ‖σ⁺ − σ⁻‖² + slack_l1_weight 1ᵀ(σ⁺ + σ⁻)    (heavy; L1 = exact penalty)
 //   + transfer_weight Σ_k (f_z,k − t_k)²    t_k: load-transfer target of foot k
-//   + torque_weight Σ_k ‖τ_k‖² + tangential_weight Σ_k (f_x,k² + f_y,k²)
+//   + cop_weight Σ_k ‖τ_k‖² / n_k²        n_k = max(t_k, f_min, NORMAL_FORCE_FLOOR)
+//   + tangential_weight Σ_k (f_x,k² + f_y,k²)
 //   Targets t_k = f_min + share_k (F_z − 2 f_min), share = (1 − s(p), s(p)) for (trailing,
 //   leading) with s = smooth_transfer_share; standing (no transfer): the eCMP ratio split.
+//   τ_k / n_k is the CoP offset from the contact centre (and the yaw torque's lever) [m] the
+//   foot would have at its expected load. Departs from a constant torque weight: with one, a
+//   lightly loaded foot (at touchdown or lift-off) pays as little for a torque as the loaded
+//   one, so when the transfer shares disagree with the eCMP it takes half the moment and its
+//   CoP is pushed to its sole edge; weighted per newton of expected load, the moment goes to
+//   the loaded foot. The weights change per tick, so P is updated (fixed pattern).
 // Constraints:
 //   (zero cone, 6)  G_L w_L + G_R w_R + σ⁺ − σ⁻ = (F, 0)   net wrench about the CoM c,
 //                   G_k = [[R_k, 0], [[r_k − c]× R_k, R_k]]
@@ -323,13 +336,17 @@ fn add(a: &Wrench, b: &Wrench) -> Wrench {
 //   (nonneg, 2)     f_z,k ≥ f_min                            minimum normal force
 //   (nonneg, 12)    σ⁺, σ⁻ ≥ 0
 // The sparsity pattern is fixed (G_k and A_k blocks stored dense, zeros included), so one
-// solver is built once and only A, q, b are updated per tick; P is constant.
+// solver is built once and P, A, q, b are updated per tick.
 // ---------------------------------------------------------------------------------------
 
 /// Relative tolerance (see [`ContactWrenchCone::contains`]) below which a single-support
 /// request counts as inside its cone. Needed for line contacts (heel / toe), whose cone has
 /// an empty interior: a request through the edge is inside only up to rounding.
 const DIRECT_TOLERANCE: f64 = 1e-10;
+
+/// Smallest expected normal force \[N\] by which a foot torque is divided in the CoP cost,
+/// so the weight stays bounded when both the target and `min_normal_force` are zero.
+const NORMAL_FORCE_FLOOR: f64 = 1.0;
 
 const NV: usize = 24;
 const NC: usize = 52;
@@ -352,13 +369,15 @@ fn a_pattern(row: usize, col: usize) -> bool {
     }
 }
 
-/// Workspace of the double-support QP: dense staging of A, its stored values in CSC order,
-/// q and b. Allocated once.
+/// Workspace of the double-support QP: dense staging of A, the stored values of A and P in
+/// CSC order, q and b. Allocated once.
 struct QpData {
     a_dense: [[f64; NV]; NC],
     /// (row, column) of each stored entry of A, in CSC order.
     a_entries: Vec<(usize, usize)>,
     a_values: Vec<f64>,
+    /// Stored values of the upper-triangular P in CSC order (see [`p_pattern`]).
+    p_values: Vec<f64>,
     q: Vec<f64>,
     b: Vec<f64>,
 }
@@ -378,6 +397,7 @@ impl QpData {
             a_dense: [[0.0; NV]; NC],
             a_entries,
             a_values: vec![0.0; nnz],
+            p_values: vec![0.0; P_NNZ],
             q: vec![0.0; NV],
             b: vec![0.0; NC],
         }
@@ -427,6 +447,22 @@ impl QpData {
             }
             self.q[col0 + 2] = -2.0 * params.transfer_weight * targets[k];
         }
+        let torque_weights = targets.map(|t| {
+            let n = t.max(params.min_normal_force).max(NORMAL_FORCE_FLOOR);
+            params.cop_weight / (n * n)
+        });
+        for (v, (row, col)) in self.p_values.iter_mut().zip(p_pattern()) {
+            *v = 2.0
+                * match (row, col) {
+                    (r, c) if r != c => -params.slack_weight,
+                    (_, c) if c >= V_SP => params.slack_weight,
+                    (_, c) => match c % 6 {
+                        0 | 1 => params.tangential_weight,
+                        2 => params.transfer_weight,
+                        _ => torque_weights[c / 6],
+                    },
+                };
+        }
         for j in 0..12 {
             self.q[V_SP + j] = params.slack_l1_weight;
         }
@@ -453,30 +489,32 @@ impl QpData {
     }
 }
 
-/// The constant, upper-triangular P of the QP.
-fn p_matrix(params: &DistributionParams) -> CscMatrix<f64> {
-    let mut colptr = vec![0usize];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for col in 0..NV {
-        if col >= V_SM {
-            // Off-diagonal (σ⁺_i, σ⁻_i) entry above the diagonal.
-            rowval.push(col - 6);
-            nzval.push(-2.0 * params.slack_weight);
+/// Stored entries of P's upper triangle, (row, column) in CSC order: the diagonal, and the
+/// (σ⁺_i, σ⁻_i) coupling above it in the σ⁻ columns.
+fn p_pattern() -> impl Iterator<Item = (usize, usize)> {
+    (0..NV).flat_map(|col| {
+        let coupling = (col >= V_SM).then(|| (col - 6, col));
+        coupling.into_iter().chain(std::iter::once((col, col)))
+    })
+}
+
+/// Number of stored entries of P.
+const P_NNZ: usize = NV + 6;
+
+impl QpData {
+    /// The upper-triangular P with the current values.
+    fn p_matrix(&self) -> CscMatrix<f64> {
+        let mut colptr = vec![0usize; NV + 1];
+        let mut rowval = Vec::with_capacity(P_NNZ);
+        for (r, c) in p_pattern() {
+            colptr[c + 1] += 1;
+            rowval.push(r);
         }
-        let diag = match col {
-            c if c < 12 => match c % 6 {
-                0 | 1 => 2.0 * params.tangential_weight,
-                2 => 2.0 * params.transfer_weight,
-                _ => 2.0 * params.torque_weight,
-            },
-            _ => 2.0 * params.slack_weight,
-        };
-        rowval.push(col);
-        nzval.push(diag);
-        colptr.push(rowval.len());
+        for c in 0..NV {
+            colptr[c + 1] += colptr[c];
+        }
+        CscMatrix::new(NV, NV, colptr, rowval, self.p_values.clone())
     }
-    CscMatrix::new(NV, NV, colptr, rowval, nzval)
 }
 
 /// Splits the commanded contact force over the feet (see the module documentation).
@@ -570,6 +608,13 @@ impl ContactDistributor {
             verbose: false,
             presolve_enable: false,
             input_sparse_dropzeros: false,
+            // Iterative refinement off: on this small problem it cost ~40 % of the solve
+            // time (a KKT product and error norm per linear solve, even when no refinement
+            // step is taken) for no change in accuracy or iteration count (measured in the
+            // `walking` bench and on 3000 random feasible requests: net-wrench error ≤ 5e-8
+            // both ways). The interior-point residuals are computed with the unregularised
+            // data, so the static regularisation does not bias the result.
+            iterative_refinement_enable: false,
             ..DefaultSettings::default()
         };
         let cones_spec = [
@@ -577,7 +622,7 @@ impl ContactDistributor {
             SupportedConeT::NonnegativeConeT(NC - N_EQ),
         ];
         let solver = DefaultSolver::new(
-            &p_matrix(&params),
+            &qp.p_matrix(),
             &qp.q,
             &qp.a_matrix(),
             &qp.b,
@@ -805,7 +850,8 @@ impl ContactDistributor {
         self.stats.solver_calls += 1;
         let updated = self
             .solver
-            .update_A(&self.qp.a_values)
+            .update_P(&self.qp.p_values)
+            .and_then(|_| self.solver.update_A(&self.qp.a_values))
             .and_then(|_| self.solver.update_q(&self.qp.q))
             .and_then(|_| self.solver.update_b(&self.qp.b));
         let status = if updated.is_ok() {
