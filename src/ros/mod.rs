@@ -7,12 +7,16 @@
 //!   publishers that never block and count what they drop.
 //! * [`args`] — `--ros-args` (`-p`, `--params-file`, `-r`, `__node`, `__ns`) and parameters.
 //! * [`rate`] — the fixed-rate loop clock with absolute deadlines.
+//! * [`plan_msg`] — `FootstepPlan` messages ⇄ plans, validated like plan files.
+//! * [`node`] — the `dcm_walking` node: the controller at a fixed rate over DDS.
 //!
 //! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
 
 pub mod args;
 pub mod context;
 pub mod msg;
+pub mod node;
+pub mod plan_msg;
 pub mod qos;
 pub mod rate;
 
