@@ -25,17 +25,18 @@ use super::contact::{
 };
 use super::plan::{EndingMode, Footstep, Plan, PlanError, PlanLimits, StartMode, SupportMode};
 use super::planner::{StartState, Trajectory};
+use super::robot::RobotModel;
 use super::tracking::{TrackingCommand, TrackingError, TrackingLaw, TrackingParams};
 use super::types::{FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3, Wrench};
 
 /// Configuration of the controller, validated by [`Controller::new`].
 #[derive(Clone, Debug)]
 pub struct ControllerConfig {
-    /// Mass estimate m̂ used by the tracking law [kg].
+    /// Mass estimate m̂ used by the tracking law \[kg\].
     pub mass: f64,
-    /// VRP height Δz_vrp above the eCMP [m] (b = √(Δz_vrp/g)).
+    /// VRP height Δz_vrp above the eCMP \[m\] (b = √(Δz_vrp/g)).
     pub vrp_height: f64,
-    /// DCM feedback gain k_ξ of (2.16) [1/s].
+    /// DCM feedback gain k_ξ of (2.16) \[1/s\].
     pub k_xi: f64,
     /// Where the left sole stands before any plan (world frame).
     pub initial_left_foot: FootPose,
@@ -47,10 +48,10 @@ pub struct ControllerConfig {
     pub distribution: DistributionParams,
     /// Limits every plan is validated against.
     pub plan_limits: PlanLimits,
-    /// How far a plan's stance footholds (footsteps[0], [1]) may be from where the feet stand,
-    /// in position [m].
+    /// How far a plan's stance footholds (`footsteps[0]`, `footsteps[1]`) may be from where the feet stand,
+    /// in position \[m\].
     pub stance_position_tolerance: f64,
-    /// The same for yaw [rad].
+    /// The same for yaw \[rad\].
     pub stance_yaw_tolerance: f64,
 }
 
@@ -83,6 +84,36 @@ impl Default for ControllerConfig {
     }
 }
 
+impl ControllerConfig {
+    /// The configuration for a robot model: m̂ = the model's mass, Δz_vrp = its nominal CoM
+    /// height above the soles, the soles' rectangle, and the initial stance where the soles
+    /// stand at the nominal configuration, placed in the world with the sole midpoint at the
+    /// origin on z = 0 and the feet facing +x (the root frame's yaw is taken as the world's).
+    /// Everything else as in [`ControllerConfig::default`].
+    pub fn for_robot(model: &RobotModel) -> ControllerConfig {
+        let mid = model.sole_midpoint();
+        let stance = |side: Side| {
+            let sole = model.sole(side);
+            let forward = sole.rotation * Vec3::x();
+            FootPose {
+                position: Vec3::new(sole.position.x - mid.x, sole.position.y - mid.y, 0.0),
+                yaw: forward.y.atan2(forward.x),
+            }
+        };
+        ControllerConfig {
+            mass: model.mass(),
+            vrp_height: model.nominal_com_height(),
+            initial_left_foot: stance(Side::Left),
+            initial_right_foot: stance(Side::Right),
+            foot: FootGeometry {
+                length: model.foot_length(),
+                width: model.foot_width(),
+            },
+            ..ControllerConfig::default()
+        }
+    }
+}
+
 /// What the controller is doing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControllerState {
@@ -97,11 +128,11 @@ pub enum ControllerState {
 /// A CoM state estimate, world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ComEstimate {
-    /// Time the estimate refers to [s], on the controller's clock.
+    /// Time the estimate refers to \[s\], on the controller's clock.
     pub time: f64,
-    /// Estimated CoM position x̂ [m].
+    /// Estimated CoM position x̂ \[m\].
     pub com_position: Vec3,
-    /// Estimated CoM velocity x̂̇ [m/s].
+    /// Estimated CoM velocity x̂̇ \[m/s\].
     pub com_velocity: Vec3,
 }
 
@@ -152,9 +183,9 @@ pub enum ControllerError {
         index: usize,
         /// Which foot.
         side: &'static str,
-        /// Position distance [m].
+        /// Position distance \[m\].
         distance: f64,
-        /// Yaw difference [rad].
+        /// Yaw difference \[rad\].
         yaw_error: f64,
     },
     /// The plan's first two footholds must be one left and one right.
@@ -173,10 +204,10 @@ pub enum ControllerError {
     NoEstimate,
 }
 
-/// Everything the controller commands at one tick. Points in the world frame [m].
+/// Everything the controller commands at one tick. Points in the world frame \[m\].
 #[derive(Clone, Copy, Debug)]
 pub struct Setpoint {
-    /// Controller time of the tick [s].
+    /// Controller time of the tick \[s\].
     pub time: f64,
     /// State during the tick.
     pub state: ControllerState,
@@ -187,12 +218,12 @@ pub struct Setpoint {
     /// Tracking law output: measured DCM, DCM error, commanded VRP and eCMP, total and contact
     /// force (2.17a), (2.19).
     pub command: TrackingCommand,
-    /// Total contact wrench setpoint about the estimated CoM: force F_c − m̂ **g** [N], torque
+    /// Total contact wrench setpoint about the estimated CoM: force F_c − m̂ **g** \[N\], torque
     /// zero (its line of action passes through the CoM and the commanded eCMP, (2.4)).
     pub contact_wrench: Wrench,
     /// The contact wrench distributed to the feet.
     pub distribution: Distribution,
-    /// Age of the estimate used, now − estimate.time [s].
+    /// Age of the estimate used, now − estimate.time \[s\].
     pub estimate_age: f64,
 }
 
@@ -205,7 +236,7 @@ pub struct Controller {
     distributor: ContactDistributor,
     trajectory: Trajectory,
     state: ControllerState,
-    /// Plan time origin on the controller clock [s].
+    /// Plan time origin on the controller clock \[s\].
     plan_start: f64,
     plan_id: u32,
     started_reported: bool,
@@ -340,7 +371,7 @@ impl Controller {
         self.distribution_errors
     }
 
-    /// Offers a plan at controller time `now` [s]. On success the plan starts at once from the
+    /// Offers a plan at controller time `now` \[s\]. On success the plan starts at once from the
     /// current desired state; on error nothing changes.
     pub fn submit_plan(
         &mut self,
@@ -426,7 +457,7 @@ impl Controller {
         self.event_len += 1;
     }
 
-    /// One control tick at controller time `now` [s] with the latest estimate, if a new one
+    /// One control tick at controller time `now` \[s\] with the latest estimate, if a new one
     /// arrived (otherwise the previous one is used). Allocation-free.
     pub fn tick(&mut self, now: f64, estimate: Option<&ComEstimate>) -> &Setpoint {
         if let Some(e) = estimate {
@@ -562,7 +593,7 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
     }
 }
 
-/// Angle wrapped into (−π, π] [rad].
+/// Angle wrapped into (−π, π] \[rad\].
 fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let mut w = a.rem_euclid(two_pi);
@@ -570,4 +601,55 @@ fn wrap_angle(a: f64) -> f64 {
         w -= two_pi;
     }
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::robot::RobotConfig;
+
+    fn biped() -> RobotModel {
+        let root = env!("CARGO_MANIFEST_DIR");
+        let urdf = std::fs::read_to_string(format!("{root}/config/robot/biped.urdf")).unwrap();
+        let yaml = std::fs::read_to_string(format!("{root}/config/robot/biped.yaml")).unwrap();
+        let config: RobotConfig = serde_yaml::from_str(&yaml).unwrap();
+        RobotModel::from_urdf_str(&urdf, &config).unwrap()
+    }
+
+    #[test]
+    fn the_default_configuration_is_the_example_biped() {
+        let model = biped();
+        let from_robot = ControllerConfig::for_robot(&model);
+        let default = ControllerConfig::default();
+        assert!((from_robot.mass - default.mass).abs() < 1e-9);
+        assert!((from_robot.vrp_height - default.vrp_height).abs() < 1e-3);
+        assert_eq!(from_robot.foot, default.foot);
+        // The biped's soles are 0.18 m apart, the default stance (that of walk.yaml) 0.20 m:
+        // within the stance tolerance, so walk.yaml is accepted by both.
+        for (a, b) in [
+            (from_robot.initial_left_foot, default.initial_left_foot),
+            (from_robot.initial_right_foot, default.initial_right_foot),
+        ] {
+            assert!((a.position - b.position).norm() <= default.stance_position_tolerance);
+            assert!(a.yaw.abs() < 1e-12);
+        }
+        assert!(Controller::new(from_robot).is_ok());
+    }
+
+    #[test]
+    fn wrap_angle_maps_into_minus_pi_pi() {
+        use std::f64::consts::PI;
+        for (a, w) in [
+            (0.0, 0.0),
+            (3.0 * PI, PI),
+            (-3.0 * PI, PI),
+            (PI / 2.0 + 2.0 * PI, PI / 2.0),
+        ] {
+            assert!(
+                (wrap_angle(a) - w).abs() < 1e-12,
+                "{a} -> {}",
+                wrap_angle(a)
+            );
+        }
+    }
 }
