@@ -14,6 +14,7 @@
 
 pub mod args;
 pub mod context;
+pub mod mock;
 pub mod msg;
 pub mod node;
 pub mod plan_msg;
