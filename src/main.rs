@@ -9,6 +9,7 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -18,6 +19,10 @@ use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::core::{FootContact, TrajectorySample};
 use dcm_walking::plot::{plot_walk, WalkPlot};
+use dcm_walking::ros::context::DdsConfig;
+use dcm_walking::ros::demo::{self, DemoError, DemoOptions};
+use dcm_walking::ros::msg::PlanStatus;
+use dcm_walking::ros::publish;
 
 #[derive(Parser)]
 #[command(name = "dcm_walking", version, about = "DCM walking controller tools")]
@@ -60,6 +65,38 @@ enum Command {
         #[arg(long = "mass-estimate", allow_negative_numbers = true)]
         mass_estimate: Option<f64>,
     },
+    /// Walk a plan over loopback DDS: node, mock estimator, plan publisher and recorder as
+    /// separate participants; prints a per-step table and writes DIR/demo.png. Exits 0 only
+    /// when the walk finished with a DCM error below the bound.
+    Demo {
+        /// Footstep plan file (YAML); default: the built-in config/plans/walk.yaml.
+        #[arg(long)]
+        plan: Option<PathBuf>,
+        /// Directory for demo.png.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// ROS domain id (default: $ROS_DOMAIN_ID, else 0).
+        #[arg(long)]
+        domain: Option<u16>,
+        /// Largest acceptable DCM error \[m\].
+        #[arg(long = "max-dcm-error", default_value_t = dcm_walking::ros::demo::DEFAULT_MAX_DCM_ERROR)]
+        max_dcm_error: f64,
+    },
+    /// Send a plan file to a running dcm_walking_node (domain $ROS_DOMAIN_ID) and print its
+    /// answer. Exits non-zero when the plan is rejected or no answer comes.
+    PublishPlan {
+        /// Footstep plan file (YAML).
+        plan: PathBuf,
+        /// Longest wait for the node and then its answer \[s\].
+        #[arg(long, default_value_t = 10.0)]
+        timeout: f64,
+        /// Plan id (default: from the clock).
+        #[arg(long)]
+        id: Option<u32>,
+        /// Frame of the plan's positions (the node's `world_frame`).
+        #[arg(long, default_value = "world")]
+        frame: String,
+    },
 }
 
 fn main() {
@@ -84,10 +121,112 @@ fn main() {
             force_lag,
             mass_estimate,
         }),
+        Command::Demo {
+            plan,
+            out,
+            domain,
+            max_dcm_error,
+        } => run_demo(plan.as_deref(), &out, domain, max_dcm_error),
+        Command::PublishPlan {
+            plan,
+            timeout,
+            id,
+            frame,
+        } => run_publish_plan(&plan, timeout, id, &frame),
     };
     if let Err(error) = result {
         eprintln!("dcm_walking: error: {error:#}");
         std::process::exit(1);
+    }
+}
+
+/// The built-in demo plan.
+const DEFAULT_DEMO_PLAN: &str = include_str!("../config/plans/walk.yaml");
+
+fn read_plan(path: &Path) -> Result<Plan> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read plan file {}", path.display()))?;
+    Plan::from_yaml_str(&text).with_context(|| format!("invalid plan file {}", path.display()))
+}
+
+/// The domain of `--domain`, else of `ROS_DOMAIN_ID`; always loopback-only.
+fn loopback_domain(domain: Option<u16>) -> Result<DdsConfig> {
+    let id = match domain {
+        Some(id) => id,
+        None => DdsConfig::from_env()?.domain_id,
+    };
+    Ok(DdsConfig::loopback(id)?)
+}
+
+fn run_demo(
+    plan_path: Option<&Path>,
+    out: &Path,
+    domain: Option<u16>,
+    max_dcm_error: f64,
+) -> Result<()> {
+    if !(max_dcm_error.is_finite() && max_dcm_error > 0.0) {
+        bail!("--max-dcm-error must be a positive length in m, got {max_dcm_error}");
+    }
+    let (plan, name) = match plan_path {
+        Some(p) => (read_plan(p)?, p.display().to_string()),
+        None => (
+            Plan::from_yaml_str(DEFAULT_DEMO_PLAN).context("the built-in demo plan")?,
+            "config/plans/walk.yaml".to_owned(),
+        ),
+    };
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create directory {}", out.display()))?;
+    let dds = loopback_domain(domain)?;
+    let mut options = DemoOptions::new(dds, plan, &name);
+    options.plan_id = publish::fresh_plan_id();
+    options.max_dcm_error = max_dcm_error;
+    options.plot = Some(out.join("demo.png"));
+    println!(
+        "demo: walking {name} ({} footsteps) on ROS domain {} (loopback); node at {} Hz, mock estimator at {} Hz",
+        options.plan.footsteps.len(),
+        dds.domain_id,
+        options.node.rate,
+        options.mock.rate
+    );
+    match demo::run(&options) {
+        Ok(report) => {
+            print!("{report}");
+            println!(
+                "demo: walk finished, max DCM error {:.2} mm <= {:.1} mm",
+                report.max_dcm_error * 1e3,
+                report.dcm_error_bound * 1e3
+            );
+            Ok(())
+        }
+        Err(DemoError::WalkFailed { reason, report }) => {
+            print!("{report}");
+            bail!("demo failed: {reason}")
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+fn run_publish_plan(path: &Path, timeout: f64, id: Option<u32>, frame: &str) -> Result<()> {
+    if !(timeout.is_finite() && timeout > 0.0 && timeout <= 3600.0) {
+        bail!("--timeout must be in (0, 3600] s, got {timeout}");
+    }
+    let plan = read_plan(path)?;
+    let dds = DdsConfig::from_env()?;
+    let plan_id = id.unwrap_or_else(publish::fresh_plan_id);
+    let answer = publish::publish_plan(
+        &dds,
+        &plan,
+        plan_id,
+        frame,
+        Duration::from_secs_f64(timeout),
+    )?;
+    let name = PlanStatus::status_name(answer.status);
+    if answer.status == PlanStatus::ACCEPTED {
+        println!("plan {plan_id}: {name}");
+        Ok(())
+    } else {
+        println!("plan {plan_id}: {name}: {}", answer.reason);
+        bail!("plan {plan_id} was {name}")
     }
 }
 

@@ -9,15 +9,19 @@
 //! * [`rate`] — the fixed-rate loop clock with absolute deadlines.
 //! * [`plan_msg`] — `FootstepPlan` messages ⇄ plans, validated like plan files.
 //! * [`node`] — the `dcm_walking` node: the controller at a fixed rate over DDS.
+//! * [`publish`] — sending a plan to a running node and reading its answer.
+//! * [`demo`] — node, mock estimator, plan publisher and recorder walking a plan on loopback.
 //!
 //! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
 
 pub mod args;
 pub mod context;
+pub mod demo;
 pub mod mock;
 pub mod msg;
 pub mod node;
 pub mod plan_msg;
+pub mod publish;
 pub mod qos;
 pub mod rate;
 
