@@ -143,3 +143,149 @@ impl Drop for PythonChild {
         }
     }
 }
+
+/// The node and the mock estimator running on threads of their own (separate participants)
+/// on one loopback domain; dropping it stops both and waits for them.
+pub struct Running {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    node: Option<std::thread::JoinHandle<Result<dcm_walking::ros::node::NodeReport, String>>>,
+    mock: Option<std::thread::JoinHandle<Result<dcm_walking::ros::mock::MockReport, String>>>,
+}
+
+impl Running {
+    /// Starts the node (default configuration) and the mock estimator (default) on `domain`.
+    pub fn start(domain: u16) -> Running {
+        use dcm_walking::ros::context::DdsConfig;
+        use std::sync::atomic::AtomicBool;
+        use std::sync::Arc;
+        let dds = DdsConfig::loopback(domain).unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let node_stop = Arc::clone(&stop);
+        let node = std::thread::spawn(move || {
+            dcm_walking::ros::node::run(
+                &dds,
+                dcm_walking::ros::node::NodeConfig::default(),
+                &node_stop,
+            )
+            .map_err(|e| e.to_string())
+        });
+        let mock_stop = Arc::clone(&stop);
+        let mock = std::thread::spawn(move || {
+            dcm_walking::ros::mock::run(
+                &dds,
+                dcm_walking::ros::mock::MockConfig::default(),
+                &mock_stop,
+            )
+            .map_err(|e| e.to_string())
+        });
+        Running {
+            stop,
+            node: Some(node),
+            mock: Some(mock),
+        }
+    }
+
+    /// Panics with the node's or mock's error if either has already stopped.
+    pub fn assert_alive(&mut self) {
+        for (what, finished) in [
+            ("node", self.node.as_ref().is_some_and(|h| h.is_finished())),
+            (
+                "mock estimator",
+                self.mock.as_ref().is_some_and(|h| h.is_finished()),
+            ),
+        ] {
+            if finished {
+                let (n, m) = self.stop_both();
+                panic!("the {what} stopped early: node {n:?}, mock {m:?}");
+            }
+        }
+    }
+
+    fn stop_both(
+        &mut self,
+    ) -> (
+        Option<Result<dcm_walking::ros::node::NodeReport, String>>,
+        Option<Result<dcm_walking::ros::mock::MockReport, String>>,
+    ) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        let n = self
+            .node
+            .take()
+            .map(|h| h.join().unwrap_or_else(|_| Err("node panicked".into())));
+        let m = self
+            .mock
+            .take()
+            .map(|h| h.join().unwrap_or_else(|_| Err("mock panicked".into())));
+        (n, m)
+    }
+
+    /// Stops both and returns the node's report (panics if either failed).
+    pub fn stop(mut self) -> dcm_walking::ros::node::NodeReport {
+        let (n, m) = self.stop_both();
+        m.expect("mock estimator joined")
+            .expect("mock estimator ran");
+        n.expect("node joined").expect("node ran")
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        let _ = self.stop_both();
+    }
+}
+
+/// A recorder participant subscribed to `/dcm/setpoint`.
+pub struct SetpointRecorder {
+    subscription: ros2_client::Subscription<dcm_walking::ros::msg::Setpoint>,
+    _node: ros2_client::Node,
+    _context: ros2_client::Context,
+}
+
+impl SetpointRecorder {
+    /// A recorder on `domain`.
+    pub fn new(domain: u16) -> SetpointRecorder {
+        use dcm_walking::ros::context::{loopback_context, new_node, DdsConfig};
+        use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
+        let context = loopback_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
+        let mut node = new_node(&context, "/", "test_setpoint_recorder", false).unwrap();
+        let subscription = create_subscription(
+            &mut node,
+            dcm_walking::ros::topics::SETPOINT,
+            reliable_subscription_qos(),
+        )
+        .unwrap();
+        SetpointRecorder {
+            subscription,
+            _node: node,
+            _context: context,
+        }
+    }
+
+    /// Every setpoint that arrives within `span` (polled every millisecond).
+    pub fn record_for(&self, span: Duration) -> Vec<dcm_walking::ros::msg::Setpoint> {
+        let end = Instant::now() + span;
+        let mut out = Vec::new();
+        while Instant::now() < end {
+            while let Ok(Some((s, _))) = self.subscription.take() {
+                out.push(s);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        out
+    }
+
+    /// Waits (at most `timeout`) for a first setpoint; panics naming the topic otherwise.
+    pub fn wait_first(&self, timeout: Duration) -> dcm_walking::ros::msg::Setpoint {
+        let end = Instant::now() + timeout;
+        loop {
+            if let Ok(Some((s, _))) = self.subscription.take() {
+                return s;
+            }
+            assert!(
+                Instant::now() < end,
+                "no setpoint on /dcm/setpoint within {timeout:?} (node and mock estimator not talking)"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}

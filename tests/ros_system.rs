@@ -1,0 +1,166 @@
+//! System tests over real DDS on loopback: the node, the mock estimator, a plan publisher and a
+//! recorder as separate participants (threads of this process, each with its own context).
+//! Every test has its own ROS domain (143–160 belong to these tests and tests/ros_interop.rs);
+//! every wait is bounded and says what never arrived.
+
+mod ros_support;
+
+use std::time::{Duration, Instant};
+
+use dcm_walking::core::plan::Plan;
+use dcm_walking::core::planner::Trajectory;
+use dcm_walking::ros::context::DdsConfig;
+use dcm_walking::ros::demo::{self, DemoOptions};
+use dcm_walking::ros::msg::{PlanStatus, Setpoint, Time};
+use dcm_walking::ros::plan_msg::plan_to_msg;
+use dcm_walking::ros::publish::{publish_plan, PlanClient};
+use ros_support::{Running, SetpointRecorder};
+
+const DOMAIN_WALK: u16 = 143;
+const DOMAIN_REJECT: u16 = 144;
+
+/// Two steps from the default stance (feet at y = ±0.1 m), 2.2 s in all.
+const SHORT_PLAN: &str = "
+support: double
+start: rest
+ending: between_feet
+vrp_height: 0.8
+double_support_duration: 0.2
+double_support_ratio: 0.5
+initial_com: [0.0, 0.0, 0.8]
+footsteps:
+  - {side: left,  position: [0.0,  0.1, 0.0], yaw: 0.0, duration: 0.6}
+  - {side: right, position: [0.0, -0.1, 0.0], yaw: 0.0, duration: 0.6}
+  - {side: left,  position: [0.2,  0.1, 0.0], yaw: 0.0, duration: 0.6}
+  - {side: right, position: [0.2, -0.1, 0.0], yaw: 0.0, duration: 0.4}
+";
+
+#[test]
+fn node_walks_a_plan_to_the_end_at_the_configured_rate() {
+    let plan = Plan::from_yaml_str(SHORT_PLAN).unwrap();
+    let duration = Trajectory::new(&plan).unwrap().duration();
+    let mut options = DemoOptions::new(DdsConfig::loopback(DOMAIN_WALK).unwrap(), plan, "short");
+    options.plan_id = 17;
+    options.finish_margin = Duration::from_secs(5);
+    let report = match demo::run(&options) {
+        Ok(r) => r,
+        Err(e) => panic!(
+            "the walk failed: {e}\n{}",
+            match &e {
+                demo::DemoError::WalkFailed { report, .. } => report.to_string(),
+                _ => String::new(),
+            }
+        ),
+    };
+    // Status sequence, in order and complete.
+    assert_eq!(
+        report.statuses,
+        vec![
+            PlanStatus::ACCEPTED,
+            PlanStatus::STARTED,
+            PlanStatus::FINISHED
+        ],
+        "{report}"
+    );
+    // Setpoints at the configured rate: the recorded walk spans the plan's duration in real
+    // time and at least 95 % of its 1 kHz ticks reached the subscriber.
+    let span = report.executed.last().unwrap().time - report.executed.first().unwrap().time;
+    assert!(
+        (span - duration).abs() < 0.05,
+        "walk spans {span} s, plan {duration} s"
+    );
+    assert!(
+        report.received_fraction() >= 0.95,
+        "only {} of {} ticks seen\n{report}",
+        report.received,
+        report.expected
+    );
+    // Bounded DCM error (the bound the demo uses) and every footstep walked.
+    assert!(
+        report.max_dcm_error < demo::DEFAULT_MAX_DCM_ERROR,
+        "{report}"
+    );
+    let indices: Vec<usize> = report.steps.iter().map(|s| s.index).collect();
+    assert_eq!(indices, vec![1, 2, 3], "{report}");
+    // The robot ends between its last two feet (x = 0.2 m), at rest.
+    let last = report.executed.last().unwrap();
+    assert!((last.com_position.x - 0.2).abs() < 0.01, "{last:?}");
+    assert!(last.com_position.y.abs() < 0.01, "{last:?}");
+    let node = report.node.as_ref().unwrap();
+    assert_eq!((node.plans_accepted, node.plans_rejected), (1, 0));
+    assert_eq!(node.distribution_errors, 0);
+    assert!(
+        node.publishers.iter().all(|t| t.stats.failed == 0),
+        "{node}"
+    );
+}
+
+#[test]
+fn rejected_plans_are_answered_with_their_reason_and_the_robot_keeps_standing() {
+    let mut running = Running::start(DOMAIN_REJECT);
+    let recorder = SetpointRecorder::new(DOMAIN_REJECT);
+    let first = recorder.wait_first(Duration::from_secs(10));
+    assert_eq!(first.state, Setpoint::STATE_STANDING);
+    running.assert_alive();
+
+    // A plan whose stance is not where the feet stand.
+    let dds = DdsConfig::loopback(DOMAIN_REJECT).unwrap();
+    let text = SHORT_PLAN.replace("[0.0,  0.1, 0.0]", "[0.0,  0.3, 0.0]");
+    let wide = Plan::from_yaml_str(&text).unwrap();
+    let answer = publish_plan(&dds, &wide, 5, "world", Duration::from_secs(10)).unwrap();
+    assert_eq!(answer.status, PlanStatus::REJECTED, "{answer:?}");
+    assert!(
+        answer.reason.contains("footsteps[0] (left)")
+            && answer.reason.contains("where the left foot stands"),
+        "{}",
+        answer.reason
+    );
+
+    // A malformed message (unknown side) and one in another frame.
+    let client = PlanClient::new(&dds, "test_bad_plans", "world").unwrap();
+    client.wait_for_node(Duration::from_secs(10)).unwrap();
+    let good = Plan::from_yaml_str(SHORT_PLAN).unwrap();
+    let mut bad = plan_to_msg(&good, 6, "world", Time::now());
+    bad.footsteps[2].side = 7;
+    client.send_message(bad).unwrap();
+    let answer = client.wait_answer(6, Duration::from_secs(10)).unwrap();
+    assert_eq!(answer.status, PlanStatus::REJECTED);
+    assert!(
+        answer.reason.contains("footsteps[2].side"),
+        "{}",
+        answer.reason
+    );
+    client
+        .send_message(plan_to_msg(&good, 7, "odom", Time::now()))
+        .unwrap();
+    let answer = client.wait_answer(7, Duration::from_secs(10)).unwrap();
+    assert_eq!(answer.status, PlanStatus::REJECTED);
+    assert!(answer.reason.contains("odom"), "{}", answer.reason);
+
+    // Nothing changed: the robot stands over its stance, holding its DCM.
+    let standing = recorder.record_for(Duration::from_millis(500));
+    assert!(
+        standing.len() > 300,
+        "only {} setpoints in 0.5 s",
+        standing.len()
+    );
+    for s in &standing {
+        assert_eq!(s.state, Setpoint::STATE_STANDING);
+        assert_eq!(s.plan_id, 0);
+        let e = (s.dcm_error.x.powi(2) + s.dcm_error.y.powi(2) + s.dcm_error.z.powi(2)).sqrt();
+        assert!(e < 1e-3, "DCM error {e} m while standing");
+        assert!(s.dcm.x.abs() < 1e-9 && s.dcm.y.abs() < 1e-9, "{:?}", s.dcm);
+    }
+    // No status other than the three rejections was sent for these ids.
+    let deadline = Instant::now() + Duration::from_millis(200);
+    for id in [5, 6, 7] {
+        assert!(
+            client.next_status(id, deadline).is_none(),
+            "plan {id} got a second status"
+        );
+    }
+    drop(client);
+    running.assert_alive();
+    let node = running.stop();
+    assert_eq!((node.plans_accepted, node.plans_rejected), (0, 3), "{node}");
+}
