@@ -11,16 +11,20 @@ mod ros_support;
 use std::time::{Duration, Instant};
 
 use dcm_walking::ros::context::{loopback_context, new_node, DdsConfig};
-use dcm_walking::ros::msg::{FootstepPlan, Header, Point, PointStamped, Time};
+use dcm_walking::ros::msg::{
+    FootstepPlan, Header, PlanStatus, Point, PointStamped, Setpoint, Time,
+};
 use dcm_walking::ros::qos::{
     create_publisher, create_subscription, reliable_subscription_qos, stream_publisher_qos,
 };
 use dcm_walking::ros::topics;
-use ros_support::{interop_script, PythonChild};
+use ros_support::{interop_script, PythonChild, Running, SetpointRecorder};
 
 /// Domain ids of this file (distinct from every other DDS test in the suite).
 const DOMAIN_POINT_STAMPED: u16 = 141;
 const DOMAIN_FOOTSTEP_PLAN: u16 = 142;
+const DOMAIN_NODE_PLAN: u16 = 145;
+const DOMAIN_NODE_VRP: u16 = 146;
 
 #[test]
 fn cyclone_subscriber_decodes_point_stamped_from_rust() {
@@ -207,4 +211,103 @@ fn rust_decodes_footstep_plan_from_cyclone_publisher() {
     drop(subscription);
     drop(node);
     drop(context);
+}
+
+#[test]
+fn node_accepts_and_walks_a_footstep_plan_from_a_cyclone_publisher() {
+    use dcm_walking::ros::publish::PlanClient;
+    let dds = DdsConfig::loopback(DOMAIN_NODE_PLAN).unwrap();
+    let mut running = Running::start(DOMAIN_NODE_PLAN);
+    let recorder = SetpointRecorder::new(DOMAIN_NODE_PLAN);
+    recorder.wait_first(Duration::from_secs(10));
+    // A status reader (transient local: it also gets statuses sent before it matched).
+    let statuses = PlanClient::new(&dds, "interop_status_reader", "world").unwrap();
+    let child = PythonChild::spawn(
+        DOMAIN_NODE_PLAN,
+        &interop_script("pub_footstep_plan.py"),
+        &[topics::FOOTSTEP_PLAN, "42", "20"],
+    );
+    let out = child.finish();
+    assert!(out.stdout.contains("sent 42"), "{}", out.stdout);
+    // The plan of pub_footstep_plan.py lasts 0.7 + 0.7 + 0.65 s.
+    let deadline = Instant::now() + Duration::from_secs(15);
+    let mut seen = Vec::new();
+    while seen.last() != Some(&PlanStatus::FINISHED) {
+        let Some(status) = statuses.next_status(42, deadline) else {
+            panic!(
+                "plan 42 from the Cyclone publisher: statuses {:?} on {} within 15 s, FINISHED never arrived",
+                seen.iter().map(|s| PlanStatus::status_name(*s)).collect::<Vec<_>>(),
+                statuses.status_topic()
+            );
+        };
+        assert_ne!(
+            status.status,
+            PlanStatus::REJECTED,
+            "rejected: {}",
+            status.reason
+        );
+        seen.push(status.status);
+    }
+    assert_eq!(
+        seen,
+        vec![
+            PlanStatus::ACCEPTED,
+            PlanStatus::STARTED,
+            PlanStatus::FINISHED
+        ]
+    );
+    // It was walked: the robot now stands past the first stance, between the last two feet.
+    let after = recorder.record_for(Duration::from_millis(100));
+    let last = after.last().expect("setpoints after the walk");
+    assert_eq!((last.state, last.plan_id), (Setpoint::STATE_STANDING, 42));
+    assert!((last.dcm.x - 0.1).abs() < 0.02, "{:?}", last.dcm);
+    drop(statuses);
+    running.assert_alive();
+    let node = running.stop();
+    assert_eq!((node.plans_accepted, node.plans_rejected), (1, 0), "{node}");
+}
+
+#[test]
+fn cyclone_subscriber_decodes_the_nodes_vrp() {
+    let mut running = Running::start(DOMAIN_NODE_VRP);
+    let recorder = SetpointRecorder::new(DOMAIN_NODE_VRP);
+    recorder.wait_first(Duration::from_secs(10));
+    let wanted = 200;
+    let child = PythonChild::spawn(
+        DOMAIN_NODE_VRP,
+        &interop_script("sub_point_stamped.py"),
+        &[topics::VRP, &wanted.to_string(), "20"],
+    );
+    let out = child.finish();
+    running.assert_alive();
+    let node = running.stop();
+    let samples: Vec<Vec<&str>> = out
+        .stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("sample "))
+        .map(|l| l.split(' ').collect())
+        .collect();
+    assert!(samples.len() >= wanted, "{}", out.stdout);
+    let now = Time::now().sec;
+    for fields in &samples {
+        let [frame, sec, _nanosec, x, y, z] = fields[..] else {
+            panic!("malformed line {fields:?}");
+        };
+        assert_eq!(frame, "world");
+        // Stamped with ROS time (the system clock) of the tick.
+        let sec: i32 = sec.parse().unwrap();
+        assert!((now - sec).abs() <= 60, "stamp {sec} vs now {now}");
+        // Standing over the default stance: the commanded VRP is the DCM, Δz_vrp above the
+        // midpoint of the soles.
+        let (x, y, z): (f64, f64, f64) =
+            (x.parse().unwrap(), y.parse().unwrap(), z.parse().unwrap());
+        assert!(x.abs() < 1e-3 && y.abs() < 1e-3, "VRP ({x}, {y})");
+        assert!((z - 0.8).abs() < 1e-3, "VRP z {z}");
+    }
+    let vrp = node
+        .publishers
+        .iter()
+        .find(|t| t.topic == topics::VRP)
+        .unwrap();
+    assert!(vrp.stats.sent >= wanted as u64, "{node}");
 }
