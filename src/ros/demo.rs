@@ -629,7 +629,8 @@ fn judge(
             report,
         );
     }
-    if !(report.max_dcm_error <= options.max_dcm_error) {
+    // A NaN error fails too.
+    if report.max_dcm_error.is_nan() || report.max_dcm_error > options.max_dcm_error {
         return fail(
             format!(
                 "DCM error reached {:.2} mm (bound {:.1} mm)",

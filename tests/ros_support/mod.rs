@@ -144,12 +144,17 @@ impl Drop for PythonChild {
     }
 }
 
+/// How the node thread ended.
+pub type NodeOutcome = Result<dcm_walking::ros::node::NodeReport, String>;
+/// How the mock estimator thread ended.
+pub type MockOutcome = Result<dcm_walking::ros::mock::MockReport, String>;
+
 /// The node and the mock estimator running on threads of their own (separate participants)
 /// on one loopback domain; dropping it stops both and waits for them.
 pub struct Running {
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
-    node: Option<std::thread::JoinHandle<Result<dcm_walking::ros::node::NodeReport, String>>>,
-    mock: Option<std::thread::JoinHandle<Result<dcm_walking::ros::mock::MockReport, String>>>,
+    node: Option<std::thread::JoinHandle<NodeOutcome>>,
+    mock: Option<std::thread::JoinHandle<MockOutcome>>,
 }
 
 impl Running {
@@ -201,12 +206,7 @@ impl Running {
         }
     }
 
-    fn stop_both(
-        &mut self,
-    ) -> (
-        Option<Result<dcm_walking::ros::node::NodeReport, String>>,
-        Option<Result<dcm_walking::ros::mock::MockReport, String>>,
-    ) {
+    fn stop_both(&mut self) -> (Option<NodeOutcome>, Option<MockOutcome>) {
         self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
         let n = self
             .node
