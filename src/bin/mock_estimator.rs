@@ -25,7 +25,11 @@ const EXIT_USAGE: u8 = 2;
 const EXIT_RUNTIME: u8 = 1;
 
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    // RustDDS logs every discovery event at info and warn; keep the node's own log readable.
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=error"),
+    )
+    .init();
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err((code, message)) => {
