@@ -1,5 +1,6 @@
 # What the node did with a footstep plan. Every plan is answered ACCEPTED or REJECTED; an accepted
-# plan later reports STARTED and FINISHED (or REPLACED when a newer plan takes over).
+# plan later reports STARTED and FINISHED. REPLACED is reserved for replanning during a walk:
+# this version rejects a plan that arrives while another is walked, so it never sends it.
 
 uint8 ACCEPTED=0
 uint8 REJECTED=1
