@@ -12,55 +12,20 @@
 //! be set up or the loop died.
 
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
-use dcm_walking::ros::args::RosArgs;
 use dcm_walking::ros::context::DdsConfig;
+use dcm_walking::ros::exe::{self, usage, Failure, EXIT_RUNTIME};
 use dcm_walking::ros::node::{run, NodeConfig, NodeError};
 
-/// Exit status for a bad command line, parameter or environment variable.
-const EXIT_USAGE: u8 = 2;
-/// Exit status when DDS could not be set up or the loop died.
-const EXIT_RUNTIME: u8 = 1;
-
 fn main() -> ExitCode {
-    // RustDDS logs every discovery event at info and warn; keep the node's own log readable.
-    env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=error"),
-    )
-    .init();
-    match start() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("dcm_walking_node: {message}");
-            ExitCode::from(code)
-        }
-    }
+    exe::main_with("dcm_walking_node", start)
 }
 
-fn start() -> Result<(), (u8, String)> {
-    let usage = |e: &dyn std::fmt::Display| (EXIT_USAGE, e.to_string());
-    let args = RosArgs::parse(std::env::args().skip(1)).map_err(|e| usage(&e))?;
-    if let Some(extra) = args.other.first() {
-        return Err((
-            EXIT_USAGE,
-            format!("unexpected argument {extra:?} (only --ros-args ... is accepted)"),
-        ));
-    }
+fn start() -> Result<(), Failure> {
+    let args = exe::ros_args()?;
     let config = NodeConfig::from_ros_args(&args).map_err(|e| usage(&e))?;
     let dds = DdsConfig::from_env().map_err(|e| usage(&e))?;
-
-    let shutdown = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&shutdown);
-    // With the `termination` feature this handles SIGINT, SIGTERM and SIGHUP.
-    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)).map_err(|e| {
-        (
-            EXIT_RUNTIME,
-            format!("cannot install the signal handler: {e}"),
-        )
-    })?;
-
+    let shutdown = exe::shutdown_on_signal()?;
     match run(&dds, config, &shutdown) {
         Ok(report) => {
             log::info!("stopped: {}", report.to_string().trim_end());

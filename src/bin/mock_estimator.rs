@@ -11,43 +11,18 @@
 //! clean stop, 2 on a bad command line or parameter, 1 when DDS cannot be set up.
 
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
-use dcm_walking::ros::args::RosArgs;
 use dcm_walking::ros::context::DdsConfig;
+use dcm_walking::ros::exe::{self, usage, Failure, EXIT_RUNTIME};
 use dcm_walking::ros::mock::{run_with, MockConfig, MockEndpoints, MockError, DEFAULT_NODE_NAME};
 use dcm_walking::ros::topics;
 
-/// Exit status for a bad command line, parameter or environment variable.
-const EXIT_USAGE: u8 = 2;
-/// Exit status when DDS could not be set up.
-const EXIT_RUNTIME: u8 = 1;
-
 fn main() -> ExitCode {
-    // RustDDS logs every discovery event at info and warn; keep the node's own log readable.
-    env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=error"),
-    )
-    .init();
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("mock_estimator: {message}");
-            ExitCode::from(code)
-        }
-    }
+    exe::main_with("mock_estimator", run)
 }
 
-fn run() -> Result<(), (u8, String)> {
-    let usage = |e: &dyn std::fmt::Display| (EXIT_USAGE, e.to_string());
-    let args = RosArgs::parse(std::env::args().skip(1)).map_err(|e| usage(&e))?;
-    if let Some(extra) = args.other.first() {
-        return Err((
-            EXIT_USAGE,
-            format!("unexpected argument {extra:?} (only --ros-args ... is accepted)"),
-        ));
-    }
+fn run() -> Result<(), Failure> {
+    let args = exe::ros_args()?;
     let node_name = args.node_name_or(DEFAULT_NODE_NAME).to_owned();
     let params = args
         .load_parameters(&args.fully_qualified_name(DEFAULT_NODE_NAME))
@@ -61,15 +36,7 @@ fn run() -> Result<(), (u8, String)> {
         node_name,
     };
 
-    let shutdown = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&shutdown);
-    // With the `termination` feature this handles SIGINT, SIGTERM and SIGHUP.
-    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)).map_err(|e| {
-        (
-            EXIT_RUNTIME,
-            format!("cannot install the signal handler: {e}"),
-        )
-    })?;
+    let shutdown = exe::shutdown_on_signal()?;
 
     match run_with(&dds, config, &endpoints, &shutdown) {
         Ok(report) => {

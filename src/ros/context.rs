@@ -1,7 +1,7 @@
 //! The DDS context: domain id and discovery range from the ROS 2 environment variables, and a
 //! participant that is always restricted to the loopback interface.
 //!
-//! `ros2_client::Context::new()` ignores `ROS_DOMAIN_ID` and sends discovery multicast out of
+//! ros2-client's default context constructor ignores `ROS_DOMAIN_ID` and sends discovery multicast out of
 //! every interface, so it is never used. [`loopback_context`] builds the participant with
 //! `DomainParticipantBuilder::with_only_networks([127.0.0.1])`: only the loopback interface is
 //! used for multicast and advertised in discovery, and RustDDS also unicasts its discovery to

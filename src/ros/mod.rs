@@ -10,6 +10,7 @@
 //! * [`plan_msg`] — `FootstepPlan` messages ⇄ plans, validated like plan files.
 //! * [`node`] — the `dcm_walking` node: the controller at a fixed rate over DDS.
 //! * [`publish`] — sending a plan to a running node and reading its answer.
+//! * [`exe`] — what the executables share (logging, `--ros-args`, signals, exit statuses).
 //! * [`demo`] — node, mock estimator, plan publisher and recorder walking a plan on loopback.
 //!
 //! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
@@ -17,6 +18,7 @@
 pub mod args;
 pub mod context;
 pub mod demo;
+pub mod exe;
 pub mod mock;
 pub mod msg;
 pub mod node;
