@@ -61,6 +61,10 @@ pub struct ControllerConfig {
     pub stance_position_tolerance: f64,
     /// The same for yaw \[rad\].
     pub stance_yaw_tolerance: f64,
+    /// An estimate older than this \[s\] at a tick is stale: the tick still runs on it (there
+    /// is nothing newer) but the setpoint says so ([`Setpoint::estimate_stale`]) and the
+    /// stale ticks are counted, for the node to report.
+    pub max_estimate_age: f64,
 }
 
 impl Default for ControllerConfig {
@@ -88,6 +92,7 @@ impl Default for ControllerConfig {
             plan_limits: PlanLimits::default(),
             stance_position_tolerance: 0.02,
             stance_yaw_tolerance: 0.05,
+            max_estimate_age: 0.05,
         }
     }
 }
@@ -247,6 +252,8 @@ pub struct Setpoint {
     pub distribution: Distribution,
     /// Age of the estimate used, now − estimate.time \[s\].
     pub estimate_age: f64,
+    /// The estimate is older than [`ControllerConfig::max_estimate_age`].
+    pub estimate_stale: bool,
 }
 
 const EVENT_CAPACITY: usize = 8;
@@ -279,6 +286,7 @@ pub struct Controller {
     event_len: usize,
     dropped_events: u64,
     distribution_errors: u64,
+    stale_ticks: u64,
 }
 
 impl Controller {
@@ -290,6 +298,7 @@ impl Controller {
                 config.stance_position_tolerance,
             ),
             ("stance_yaw_tolerance", config.stance_yaw_tolerance),
+            ("max_estimate_age", config.max_estimate_age),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ControllerError::InvalidParameter {
@@ -348,6 +357,7 @@ impl Controller {
             contact_wrench: Wrench::zero(),
             distribution: Distribution::default(),
             estimate_age: 0.0,
+            estimate_stale: false,
         };
         Ok(Controller {
             config,
@@ -367,6 +377,7 @@ impl Controller {
             event_len: 0,
             dropped_events: 0,
             distribution_errors: 0,
+            stale_ticks: 0,
         })
     }
 
@@ -403,6 +414,11 @@ impl Controller {
     /// Ticks whose contact request the distributor refused (nothing was sent to the feet).
     pub fn distribution_errors(&self) -> u64 {
         self.distribution_errors
+    }
+
+    /// Ticks that ran on a stale estimate (see [`ControllerConfig::max_estimate_age`]).
+    pub fn stale_ticks(&self) -> u64 {
+        self.stale_ticks
     }
 
     /// Offers a plan at controller time `now` \[s\]. On success the plan starts at once from the
@@ -555,6 +571,11 @@ impl Controller {
             _ => self.standing_desired(now),
         };
 
+        let estimate_age = now - estimate.time;
+        let estimate_stale = estimate_age > self.config.max_estimate_age;
+        if estimate_stale {
+            self.stale_ticks += 1;
+        }
         let command = self.tracking.command(
             &estimate.com_position,
             &estimate.com_velocity,
@@ -590,7 +611,8 @@ impl Controller {
                 torque: Vec3::zeros(),
             },
             distribution,
-            estimate_age: now - estimate.time,
+            estimate_age,
+            estimate_stale,
         };
         &self.setpoint
     }
@@ -688,6 +710,40 @@ mod tests {
             assert!(a.yaw.abs() < 1e-12);
         }
         assert!(Controller::new(from_robot).is_ok());
+    }
+
+    #[test]
+    fn an_old_estimate_is_flagged_stale_and_counted() {
+        let mut c = Controller::new(ControllerConfig::default()).unwrap();
+        let estimate = ComEstimate {
+            time: 1.0,
+            com_position: Vec3::new(0.0, 0.0, 0.8),
+            com_velocity: Vec3::zeros(),
+        };
+        let sp = *c.tick(1.01, Some(&estimate));
+        assert!(!sp.estimate_stale && (sp.estimate_age - 0.01).abs() < 1e-12);
+        assert!(!c.tick(1.049, None).estimate_stale);
+        let sp = *c.tick(1.0501, None);
+        assert!(sp.estimate_stale && (sp.estimate_age - 0.0501).abs() < 1e-12);
+        assert_eq!(c.stale_ticks(), 1);
+        // A fresh estimate clears it.
+        let fresh = ComEstimate {
+            time: 1.06,
+            ..estimate
+        };
+        assert!(!c.tick(1.061, Some(&fresh)).estimate_stale);
+        assert_eq!(c.stale_ticks(), 1);
+        let bad = ControllerConfig {
+            max_estimate_age: f64::NAN,
+            ..ControllerConfig::default()
+        };
+        assert!(matches!(
+            Controller::new(bad),
+            Err(ControllerError::InvalidParameter {
+                field: "max_estimate_age",
+                ..
+            })
+        ));
     }
 
     #[test]
