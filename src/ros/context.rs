@@ -6,6 +6,9 @@
 //! `DomainParticipantBuilder::with_only_networks([127.0.0.1])`: only the loopback interface is
 //! used for multicast and advertised in discovery, and RustDDS also unicasts its discovery to
 //! 127.0.0.1, so participants on one machine find each other with or without loopback multicast.
+//! RustDDS 0.15 still binds its listening sockets to 0.0.0.0: a remote peer that unicasts to
+//! this machine's DDS ports could be discovered and answered. The project's tests therefore run
+//! in a network namespace with only `lo` (`scripts/test-all` as root, and CI).
 //!
 //! This crate builds loopback participants only (all its tests, demos and benchmarks stay on
 //! 127.0.0.0/8). `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_LOCALHOST_ONLY` are read and validated
