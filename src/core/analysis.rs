@@ -74,7 +74,8 @@
 //! equality the loop has the imaginary pair ±i √a₁. The roots are computed in closed form
 //! ([`cubic_roots`]: Cardano with one real root, the trigonometric form with three), not with a
 //! generic eigenvalue solver. As k_f → ∞ they tend to those of the lag-free loop. The static
-//! errors above hold with the lag too (at rest F = 0, so the lag state carries no error).
+//! errors above hold with the lag too: at steady state Ḟ = 0, so the lagged force equals its
+//! command and the lag adds no error.
 
 use std::fmt;
 

@@ -94,6 +94,9 @@ impl Footstep {
     }
 }
 
+/// Shortest double-support window Δt_DS \[s\] any plan may have (see [`Plan::check_structure`]).
+pub const MIN_DOUBLE_SUPPORT_DURATION: f64 = 1e-3;
+
 fn default_double_support_duration() -> f64 {
     0.2
 }
@@ -429,7 +432,7 @@ impl Plan {
     }
 
     /// Checks everything the planner's mathematics needs: at least two footsteps, finite
-    /// numbers, Δz_vrp > 0, durations > 0, Δt_DS > 0 and α ∈ [0, 1] (double, heel_to_toe),
+    /// numbers, Δz_vrp > 0, durations > 0, Δt_DS ≥ [`MIN_DOUBLE_SUPPORT_DURATION`] and α ∈ [0, 1] (double, heel_to_toe),
     /// α_HT ∈ (0, 1) and offsets ≥ 0 (heel_to_toe), alternating feet, and DS windows that
     /// fit strictly inside the step parts that contain them. Does not apply [`PlanLimits`].
     pub fn check_structure(&self) -> Result<(), PlanError> {
@@ -480,12 +483,14 @@ impl Plan {
             }
         }
         if self.support != SupportMode::Single {
-            if self.double_support_duration <= 0.0 {
+            // The window's cubic (2.15) divides by Δt_DS³: below a millisecond it is a corner in
+            // all but name and its coefficients overflow, so it is refused here, limits or not.
+            if self.double_support_duration < MIN_DOUBLE_SUPPORT_DURATION {
                 return Err(out_of_range(
                     None,
                     "double_support_duration",
                     self.double_support_duration,
-                    "> 0".into(),
+                    format!(">= {MIN_DOUBLE_SUPPORT_DURATION} (use support: single for none)"),
                 ));
             }
             if !(0.0..=1.0).contains(&self.double_support_ratio) {
@@ -686,6 +691,37 @@ footsteps:
   - {side: right, position: [0.0, -0.1, 0.0], yaw: 0.0, duration: 0.6}
   - {side: left,  position: [0.2,  0.1, 0.0], yaw: 0.0, duration: 0.6}
 ";
+
+    #[test]
+    fn a_vanishing_double_support_window_is_refused_not_planned_as_nan() {
+        for dt in [1e-120, 5e-4] {
+            let text = EXAMPLE.replace(
+                "double_support_duration: 0.2",
+                &format!("double_support_duration: {dt:e}"),
+            );
+            match Plan::from_yaml_str(&text) {
+                Err(PlanError::OutOfRange { field, value, .. }) => {
+                    assert_eq!(field, "double_support_duration");
+                    assert_eq!(value, dt);
+                }
+                other => panic!("Δt_DS = {dt}: {other:?}"),
+            }
+        }
+        let text = EXAMPLE.replace(
+            "double_support_duration: 0.2",
+            "double_support_duration: 1e-3",
+        );
+        let plan = Plan::from_yaml_str(&text).expect("a 1 ms window is valid");
+        let trajectory = crate::core::planner::Trajectory::new(&plan).expect("plans");
+        for k in 0..=400 {
+            let s = trajectory.sample(k as f64 * 0.005);
+            assert!(s
+                .com_position
+                .iter()
+                .chain(s.dcm.iter())
+                .all(|v| v.is_finite()));
+        }
+    }
 
     #[test]
     fn parses_the_issue_example() {
