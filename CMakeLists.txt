@@ -1,6 +1,7 @@
 # dcm_walking: one ROS 2 package that defines its messages (rosidl, CMake only) and ships Rust
 # executables built with cargo (they speak DDS through ros2-client and need no ROS libraries).
-cmake_minimum_required(VERSION 3.16)
+# 3.18: find_program(... REQUIRED).
+cmake_minimum_required(VERSION 3.18)
 project(dcm_walking NONE)
 enable_language(C CXX)
 
@@ -18,7 +19,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 
-# The Rust executables, built in release mode into the build tree by cargo.
+# The Rust executables, built in release mode into the build tree by cargo. The target runs on
+# every build (cargo itself decides, incrementally, whether anything changed): a custom
+# command with OUTPUTs and no DEPENDS would never rerun after a Rust source changed. BYPRODUCTS
+# names the binaries for the install rule and for Ninja.
 find_program(CARGO_EXECUTABLE cargo REQUIRED)
 set(_cargo_target_dir "${CMAKE_CURRENT_BINARY_DIR}/cargo")
 set(_rust_bins dcm_walking_node mock_estimator dcm_walking)
@@ -26,17 +30,16 @@ set(_rust_outputs "")
 foreach(_bin IN LISTS _rust_bins)
   list(APPEND _rust_outputs "${_cargo_target_dir}/release/${_bin}")
 endforeach()
-add_custom_command(
-  OUTPUT ${_rust_outputs}
+add_custom_target(${PROJECT_NAME}_rust ALL
   COMMAND "${CARGO_EXECUTABLE}" build --release --locked --bins
           --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
           --target-dir "${_cargo_target_dir}"
+  BYPRODUCTS ${_rust_outputs}
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-  COMMENT "cargo build --release (dcm_walking executables)"
+  COMMENT "cargo build --release (dcm_walking executables; incremental)"
   USES_TERMINAL
   VERBATIM
 )
-add_custom_target(${PROJECT_NAME}_rust ALL DEPENDS ${_rust_outputs})
 
 # ros2 run / launch_ros look for executables in lib/<package>.
 install(PROGRAMS ${_rust_outputs} DESTINATION lib/${PROJECT_NAME})

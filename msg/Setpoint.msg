@@ -52,3 +52,8 @@ float64 transfer_progress
 # True when the commanded VRP or the force distribution had to be limited (clipped to the
 # support polygon or the friction cones) this tick.
 bool saturated
+
+# Age of the CoM estimate this tick ran on, tick time - estimate stamp [s], and whether it is
+# older than the node's max_estimate_age parameter (the estimator stopped or lags).
+float64 estimate_age
+bool estimate_stale

@@ -1,7 +1,8 @@
 //! Interop with an independent DDS implementation (Eclipse Cyclone DDS from PyPI, Python
 //! scripts in tests/interop/) over loopback, with ROS 2 naming: `rt/<topic>` and
 //! `<pkg>::msg::dds_::<Type>_`. Each test has its own ROS_DOMAIN_ID; every wait is bounded
-//! and says what never arrived.
+//! and says what never arrived. The tests run one at a time ([`ros_support::serial_dds_test`]):
+//! node and estimator loops of parallel tests would starve each other on a small machine.
 //!
 //! The Python is `$DCM_WALKING_PYTHON`, default `.venv/bin/python` (made by scripts/setup).
 //! A missing interpreter fails the test: it is never skipped.
@@ -18,7 +19,7 @@ use dcm_walking::ros::qos::{
     create_publisher, create_subscription, reliable_subscription_qos, stream_publisher_qos,
 };
 use dcm_walking::ros::topics;
-use ros_support::{interop_script, PythonChild, Running, SetpointRecorder};
+use ros_support::{interop_script, serial_dds_test, PythonChild, Running, SetpointRecorder};
 
 /// Domain ids of this file (distinct from every other DDS test in the suite).
 const DOMAIN_POINT_STAMPED: u16 = 141;
@@ -28,6 +29,7 @@ const DOMAIN_NODE_VRP: u16 = 146;
 
 #[test]
 fn cyclone_subscriber_decodes_point_stamped_from_rust() {
+    let _serial = serial_dds_test();
     let wanted = 20;
     let mut child = PythonChild::spawn(
         DOMAIN_POINT_STAMPED,
@@ -108,6 +110,7 @@ fn sample_point(k: u32) -> PointStamped {
 
 #[test]
 fn rust_decodes_footstep_plan_from_cyclone_publisher() {
+    let _serial = serial_dds_test();
     let context = loopback_context(&DdsConfig::loopback(DOMAIN_FOOTSTEP_PLAN).unwrap()).unwrap();
     let mut node = new_node(&context, "/", "interop_plan_listener", false).unwrap();
     let subscription = create_subscription::<FootstepPlan>(
@@ -215,6 +218,7 @@ fn rust_decodes_footstep_plan_from_cyclone_publisher() {
 
 #[test]
 fn node_accepts_and_walks_a_footstep_plan_from_a_cyclone_publisher() {
+    let _serial = serial_dds_test();
     use dcm_walking::ros::publish::PlanClient;
     let dds = DdsConfig::loopback(DOMAIN_NODE_PLAN).unwrap();
     let mut running = Running::start(DOMAIN_NODE_PLAN);
@@ -269,6 +273,7 @@ fn node_accepts_and_walks_a_footstep_plan_from_a_cyclone_publisher() {
 
 #[test]
 fn cyclone_subscriber_decodes_the_nodes_vrp() {
+    let _serial = serial_dds_test();
     let mut running = Running::start(DOMAIN_NODE_VRP);
     let recorder = SetpointRecorder::new(DOMAIN_NODE_VRP);
     recorder.wait_first(Duration::from_secs(10));

@@ -1,6 +1,10 @@
 //! The mock estimator over real DDS on loopback: a test participant commands contact forces
 //! and reads back the published CoM states. Each test has its own domain (161–170); every wait
-//! is bounded and says what never arrived.
+//! is bounded and says what never arrived. The DDS tests run one at a time
+//! ([`ros_support::serial_dds_test`]): parallel 1 kHz loops would starve each other on a small
+//! machine.
+
+mod ros_support;
 
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -17,6 +21,7 @@ use dcm_walking::ros::qos::stream_publisher_qos;
 use dcm_walking::ros::qos::{create_publisher, create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
 use ros2_client::{Context, Node, Subscription};
+use ros_support::{join_within, serial_dds_test, STOP_TIMEOUT};
 
 const DOMAIN_CONSTANT_FORCE: u16 = 161;
 const DOMAIN_NO_COMMAND: u16 = 162;
@@ -49,18 +54,11 @@ impl MockThread {
     fn stop(mut self) -> MockReport {
         self.shutdown.store(true, Ordering::Relaxed);
         let handle = self.handle.take().unwrap();
-        let deadline = Instant::now() + Duration::from_secs(5);
-        while !handle.is_finished() {
-            assert!(
-                Instant::now() < deadline,
-                "the mock estimator did not stop within 5 s of the shutdown flag"
-            );
-            std::thread::sleep(Duration::from_millis(5));
+        match join_within(handle, STOP_TIMEOUT, "mock estimator thread") {
+            Ok(Ok(report)) => report,
+            Ok(Err(e)) => panic!("the mock estimator failed: {e}"),
+            Err(e) => panic!("{e} of the shutdown flag"),
         }
-        handle
-            .join()
-            .expect("mock thread panicked")
-            .expect("mock failed")
     }
 }
 
@@ -68,7 +66,9 @@ impl Drop for MockThread {
     fn drop(&mut self) {
         self.shutdown.store(true, Ordering::Relaxed);
         if let Some(h) = self.handle.take() {
-            let _ = h.join();
+            if let Err(e) = join_within(h, STOP_TIMEOUT, "mock estimator thread") {
+                eprintln!("{e} of the shutdown flag (left running)");
+            }
         }
     }
 }
@@ -134,6 +134,7 @@ fn wall_now() -> f64 {
 
 #[test]
 fn constant_force_surplus_accelerates_the_com_at_f_over_m() {
+    let _serial = serial_dds_test();
     let mass = MockConfig::default().mass;
     let surplus = 10.0;
     let observer = Observer::new(
@@ -214,6 +215,7 @@ fn constant_force_surplus_accelerates_the_com_at_f_over_m() {
 
 #[test]
 fn without_a_command_the_com_stays_put() {
+    let _serial = serial_dds_test();
     let mut params = Parameters::default();
     params.set("rate", ParamValue::Integer(500));
     params.set("world_frame", ParamValue::String("odom".into()));
@@ -253,6 +255,7 @@ fn without_a_command_the_com_stays_put() {
 
 #[test]
 fn a_push_changes_the_velocity_by_its_impulse_over_the_mass() {
+    let _serial = serial_dds_test();
     let (force_y, start, duration, mass) = (18.0, 1.0, 0.1, 36.0);
     let mut params = Parameters::default();
     params.set("rate", ParamValue::Integer(200));
@@ -437,6 +440,7 @@ fn binary_refuses_bad_parameters_with_one_line() {
 
 #[test]
 fn binary_publishes_on_the_remapped_topic_and_stops_on_sigint() {
+    let _serial = serial_dds_test();
     let observer = Observer::new(DOMAIN_BINARY, "mock_test_observer", "/mock/com");
     let mut child = Command::new(env!("CARGO_BIN_EXE_mock_estimator"))
         .args([

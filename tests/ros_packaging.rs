@@ -69,9 +69,17 @@ fn cmake_generates_every_msg_and_installs_executables_where_ros2_run_looks() {
         "DESTINATION lib/${PROJECT_NAME}",
         "install(DIRECTORY launch config DESTINATION share/${PROJECT_NAME})",
         "ament_package()",
+        // find_program(REQUIRED) needs 3.18.
+        "cmake_minimum_required(VERSION 3.18)",
+        // cargo runs on every build (it is incremental), so a Rust change is always rebuilt.
+        "add_custom_target(${PROJECT_NAME}_rust ALL\n  COMMAND \"${CARGO_EXECUTABLE}\" build",
     ] {
         assert!(cmake.contains(needed), "CMakeLists.txt lacks {needed:?}");
     }
+    assert!(
+        !cmake.contains("add_custom_command("),
+        "a custom command with outputs and no DEPENDS never reruns after a Rust change"
+    );
     // The launch file at least compiles (launch_ros itself is not installed here).
     run_python(&[
         "-c",
@@ -247,6 +255,8 @@ fn cases() -> Vec<(String, Vec<u8>, Value)> {
             transfer_from: Footstep::SIDE_RIGHT,
             transfer_progress: 0.375,
             saturated: true,
+            estimate_age: 0.0625,
+            estimate_stale: false,
         }),
     ]
 }

@@ -35,6 +35,7 @@ fn the_params_file_states_the_node_defaults() {
         (f.stance_position_tolerance, f.stance_yaw_tolerance),
         (d.stance_position_tolerance, d.stance_yaw_tolerance)
     );
+    assert_eq!(f.max_estimate_age, d.max_estimate_age);
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! System tests over real DDS on loopback: the node, the mock estimator, a plan publisher and a
 //! recorder as separate participants (threads of this process, each with its own context).
 //! Every test has its own ROS domain (143–160 belong to these tests and tests/ros_interop.rs);
-//! every wait is bounded and says what never arrived.
+//! every wait is bounded and says what never arrived. The tests run one at a time
+//! ([`ros_support::serial_dds_test`]): two 1 kHz loops at once on a loaded 2-core machine would
+//! starve each other.
 
 mod ros_support;
 
@@ -10,14 +12,18 @@ use std::time::{Duration, Instant};
 use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::ros::context::DdsConfig;
+use dcm_walking::ros::context::{loopback_context, new_node};
 use dcm_walking::ros::demo::{self, DemoOptions};
-use dcm_walking::ros::msg::{PlanStatus, Setpoint, Time};
+use dcm_walking::ros::msg::{DiagnosticArray, DiagnosticStatus, PlanStatus, Setpoint, Time};
 use dcm_walking::ros::plan_msg::plan_to_msg;
 use dcm_walking::ros::publish::{publish_plan, PlanClient};
-use ros_support::{Running, SetpointRecorder};
+use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
+use dcm_walking::ros::topics;
+use ros_support::{serial_dds_test, Running, SetpointRecorder};
 
 const DOMAIN_WALK: u16 = 143;
 const DOMAIN_REJECT: u16 = 144;
+const DOMAIN_STALE: u16 = 147;
 
 /// Two steps from the default stance (feet at y = ±0.1 m), 2.2 s in all.
 const SHORT_PLAN: &str = "
@@ -37,6 +43,7 @@ footsteps:
 
 #[test]
 fn node_walks_a_plan_to_the_end_at_the_configured_rate() {
+    let _serial = serial_dds_test();
     let plan = Plan::from_yaml_str(SHORT_PLAN).unwrap();
     let duration = Trajectory::new(&plan).unwrap().duration();
     let mut options = DemoOptions::new(DdsConfig::loopback(DOMAIN_WALK).unwrap(), plan, "short");
@@ -97,6 +104,7 @@ fn node_walks_a_plan_to_the_end_at_the_configured_rate() {
 
 #[test]
 fn rejected_plans_are_answered_with_their_reason_and_the_robot_keeps_standing() {
+    let _serial = serial_dds_test();
     let mut running = Running::start(DOMAIN_REJECT);
     let recorder = SetpointRecorder::new(DOMAIN_REJECT);
     let first = recorder.wait_first(Duration::from_secs(10));
@@ -163,4 +171,93 @@ fn rejected_plans_are_answered_with_their_reason_and_the_robot_keeps_standing() 
     running.assert_alive();
     let node = running.stop();
     assert_eq!((node.plans_accepted, node.plans_rejected), (0, 3), "{node}");
+}
+
+#[test]
+fn setpoints_are_flagged_stale_when_the_estimator_stops() {
+    let _serial = serial_dds_test();
+    let mut running = Running::start(DOMAIN_STALE);
+    let recorder = SetpointRecorder::new(DOMAIN_STALE);
+    let context = loopback_context(&DdsConfig::loopback(DOMAIN_STALE).unwrap()).unwrap();
+    let mut node = new_node(&context, "/", "test_diagnostics_reader", false).unwrap();
+    let diagnostics = create_subscription::<DiagnosticArray>(
+        &mut node,
+        topics::DIAGNOSTICS,
+        reliable_subscription_qos(),
+    )
+    .unwrap();
+    // 50 ms: the node's default max_estimate_age.
+    let max_age = 0.05;
+
+    // Standing on fresh estimates.
+    let fresh = recorder.wait_for(
+        "a standing setpoint on a fresh estimate",
+        Duration::from_secs(10),
+        |s| s.state == Setpoint::STATE_STANDING && !s.estimate_stale,
+    );
+    assert!(fresh.estimate_age <= max_age, "{}", fresh.estimate_age);
+    running.assert_alive();
+
+    // The estimator stops: the node keeps publishing on the last estimate, flagged stale.
+    let mock = running.stop_mock();
+    assert!(mock.steps > 0, "{mock:?}");
+    let stale = recorder.wait_for(
+        "a setpoint flagged stale after the estimator stopped",
+        Duration::from_secs(5),
+        |s| s.estimate_stale,
+    );
+    assert!(stale.estimate_age > max_age, "{}", stale.estimate_age);
+    assert_eq!(stale.state, Setpoint::STATE_STANDING);
+    // From then on every setpoint is stale, with an age growing with the tick stamps.
+    let later = recorder.record_for(Duration::from_millis(200));
+    assert!(later.len() > 50, "only {} setpoints in 0.2 s", later.len());
+    for pair in later.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        assert!(a.estimate_stale && b.estimate_stale, "{a:?}");
+        let dt = b.header.stamp.as_secs_f64() - a.header.stamp.as_secs_f64();
+        assert!(
+            (b.estimate_age - a.estimate_age - dt).abs() < 1e-3,
+            "age {} -> {} over {dt} s",
+            a.estimate_age,
+            b.estimate_age
+        );
+    }
+
+    // /diagnostics says ERROR, and why (published about once a second).
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let error = loop {
+        if let Ok(Some((array, _))) = diagnostics.take() {
+            if let Some(s) = array
+                .status
+                .into_iter()
+                .find(|s| s.level == DiagnosticStatus::ERROR)
+            {
+                break s;
+            }
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no ERROR on /diagnostics within 5 s of the estimator stopping"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    assert!(error.message.contains("stale"), "{}", error.message);
+    let value = |key: &str| {
+        error
+            .values
+            .iter()
+            .find(|kv| kv.key == key)
+            .map(|kv| kv.value.clone())
+    };
+    assert_eq!(value("estimate_stale").as_deref(), Some("true"));
+    drop(diagnostics);
+    drop(node);
+    drop(context);
+
+    let report = running.stop();
+    assert!(report.stale_ticks >= later.len() as u64, "{report}");
+    assert_eq!(
+        report.final_state,
+        dcm_walking::core::controller::ControllerState::Standing
+    );
 }

@@ -330,6 +330,21 @@ struct Recorded {
     setpoint: msg::Setpoint,
 }
 
+/// At most this many setpoints are reserved before the walk (65.5 s at 1 kHz, about 40 MB at
+/// some 600 bytes per record); a longer walk grows the buffer while recording. Reserving the
+/// whole walk up front could mean tens of GB for a long valid plan.
+const MAX_INITIAL_RECORDS: usize = 1 << 16;
+
+/// The initial capacity of the record buffer for `expected` records (any float, even NaN).
+fn initial_record_capacity(expected: f64) -> usize {
+    if expected.is_finite() && expected > 0.0 {
+        // In range after the clamp, so the cast is exact up to rounding.
+        expected.min(MAX_INITIAL_RECORDS as f64) as usize
+    } else {
+        0
+    }
+}
+
 /// Sends the plan, records the walk, returns the report (no node reports yet).
 fn walk(
     options: &DemoOptions,
@@ -371,8 +386,10 @@ fn walk(
     client.send(&options.plan, options.plan_id)?;
     let mut statuses = Vec::new();
     let mut rejection = None;
-    let mut recorded: Vec<Recorded> =
-        Vec::with_capacity((trajectory.duration() * options.node.rate * 1.2) as usize + 1000);
+    // Room for the expected ticks plus 20 %, but at most MAX_INITIAL_RECORDS up front: a long
+    // (valid) plan at a high rate would otherwise reserve gigabytes; beyond that it grows.
+    let expected_records = trajectory.duration() * options.node.rate * 1.2 + 1000.0;
+    let mut recorded: Vec<Recorded> = Vec::with_capacity(initial_record_capacity(expected_records));
     let walk_deadline = Instant::now()
         + options.startup_timeout
         + Duration::from_secs_f64(trajectory.duration())
@@ -641,4 +658,21 @@ fn judge(
         );
     }
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_record_buffer_reserves_at_most_the_cap() {
+        assert_eq!(initial_record_capacity(3400.0), 3400);
+        assert_eq!(initial_record_capacity(1e12), MAX_INITIAL_RECORDS);
+        for bad in [f64::NAN, f64::INFINITY, -1.0] {
+            assert_eq!(initial_record_capacity(bad), 0, "{bad}");
+        }
+        // The cap is what the constant's doc says it is in memory (well under 100 MB).
+        let bytes = MAX_INITIAL_RECORDS * std::mem::size_of::<Recorded>();
+        assert!(bytes < 100 << 20, "{bytes} bytes");
+    }
 }

@@ -11,7 +11,7 @@
 //! allocates while serializing, so publishing is not allocation-free in any case (a departure
 //! from the house rule that the adapter cannot avoid with this library).
 //!
-//! `tests/ros_msgs.rs` checks that every struct serializes to the same CDR bytes as `rosbags`
+//! `tests/ros_packaging.rs` checks that every struct serializes to the same CDR bytes as `rosbags`
 //! does from the `.msg` definitions, which pins the field order.
 
 use ros2_client::MessageTypeName;
@@ -617,6 +617,10 @@ pub struct Setpoint {
     pub transfer_progress: f64,
     /// The commanded VRP or force distribution was limited this tick.
     pub saturated: bool,
+    /// Age of the CoM estimate the tick ran on, tick time − estimate stamp \[s\].
+    pub estimate_age: f64,
+    /// `estimate_age` exceeds the node's `max_estimate_age`: the tick ran on an old estimate.
+    pub estimate_stale: bool,
 }
 ros_message!(Setpoint, "dcm_walking", "Setpoint");
 

@@ -26,7 +26,10 @@
 //!    (ROS time: the system clock). Publishing never blocks (`WhenFull::Fail`); what could not be
 //!    sent is counted per topic ([`NodeReport::publishers`]).
 //! 5. about once a second, `/diagnostics` (`DiagnosticArray`): tick statistics, overruns,
-//!    drops, solver fallbacks.
+//!    drops, solver fallbacks, stale ticks. Level `ERROR` while the tick runs on a stale
+//!    estimate (older than `max_estimate_age`: the estimator stopped or lags), `WARN` while
+//!    waiting for the first estimate or after new overruns, lost sends, fallbacks or stale
+//!    ticks in the last second, else `OK`.
 //!
 //! # Clocks
 //!
@@ -170,7 +173,7 @@ impl Default for NodeConfig {
 }
 
 /// Every parameter the node declares.
-pub const PARAMETER_NAMES: [&str; 13] = [
+pub const PARAMETER_NAMES: [&str; 15] = [
     "rate",
     "world_frame",
     "mass",
@@ -184,6 +187,9 @@ pub const PARAMETER_NAMES: [&str; 13] = [
     "min_normal_force",
     "stance_position_tolerance",
     "stance_yaw_tolerance",
+    "max_estimate_age",
+    // Accepted by every ROS 2 node (launch files may set it); only `false` is supported.
+    "use_sim_time",
 ];
 
 fn pose_param(params: &Parameters, name: &str, default: &FootPose) -> Result<FootPose, ArgsError> {
@@ -224,11 +230,16 @@ impl NodeConfig {
     /// | `min_normal_force` | double | N | least normal force per loaded foot in double support (10) |
     /// | `stance_position_tolerance` | double | m | plan stance vs feet, position (0.02) |
     /// | `stance_yaw_tolerance` | double | rad | plan stance vs feet, yaw (0.05) |
+    /// | `max_estimate_age` | double | s | an older CoM estimate makes the tick stale (0.05) |
+    /// | `use_sim_time` | bool | | accepted for launch files; only `false` (the node runs on the system clock) |
     ///
     /// Unknown names, wrong types and out-of-range values are errors; the controller's own
     /// checks run here too, so a configuration that passes starts.
     pub fn from_parameters(params: &Parameters) -> Result<NodeConfig, NodeError> {
         params.refuse_unknown(&PARAMETER_NAMES)?;
+        if params.bool_or("use_sim_time", false)? {
+            return Err(NodeError::SimTime);
+        }
         let mut config = NodeConfig::default();
         config.rate = params.f64_in("rate", config.rate, RATE_RANGE_HZ.0, RATE_RANGE_HZ.1)?;
         config.world_frame = params.string_or("world_frame", &config.world_frame)?;
@@ -256,6 +267,7 @@ impl NodeConfig {
         c.stance_position_tolerance =
             params.f64_or("stance_position_tolerance", c.stance_position_tolerance)?;
         c.stance_yaw_tolerance = params.f64_or("stance_yaw_tolerance", c.stance_yaw_tolerance)?;
+        c.max_estimate_age = params.f64_or("max_estimate_age", c.max_estimate_age)?;
         Controller::new(config.controller.clone())?;
         Ok(config)
     }
@@ -291,6 +303,9 @@ pub enum NodeError {
     /// A publisher or subscription could not be created.
     #[error(transparent)]
     Endpoint(#[from] EndpointError),
+    /// `use_sim_time` is true: the node runs on the system clock only.
+    #[error("parameter use_sim_time = true is not supported: the node runs on the system clock")]
+    SimTime,
     /// The loop thread could not be started or died.
     #[error("control loop thread: {0}")]
     Thread(String),
@@ -328,6 +343,9 @@ pub struct NodeReport {
     pub distribution_errors: u64,
     /// Plan events lost because the controller's queue overflowed.
     pub dropped_events: u64,
+    /// Ticks that ran on an estimate older than `max_estimate_age`
+    /// ([`Controller::stale_ticks`]).
+    pub stale_ticks: u64,
     /// Controller state at exit.
     pub final_state: ControllerState,
 }
@@ -355,11 +373,12 @@ impl fmt::Display for NodeReport {
         )?;
         writeln!(
             f,
-            "plans accepted {}, rejected {}; estimates received {}, rejected {}",
+            "plans accepted {}, rejected {}; estimates received {}, rejected {}; stale ticks {}",
             self.plans_accepted,
             self.plans_rejected,
             self.estimates_received,
-            self.estimates_rejected
+            self.estimates_rejected,
+            self.stale_ticks
         )?;
         writeln!(
             f,
@@ -463,7 +482,9 @@ fn run_loop(
     shutdown: &AtomicBool,
 ) -> Result<NodeReport, NodeError> {
     let mut controller = Controller::new(config.controller.clone())?;
-    let mut rate = FixedRate::new(config.rate)?;
+    // Checked before DDS is set up; the clock itself starts after the setup (below), or the
+    // first wait would count the setup time as overruns and missed ticks.
+    FixedRate::new(config.rate)?;
     let context = loopback_context(dds)?;
     let mut node = new_node(&context, &config.namespace, &config.node_name, false)?;
     let t = &config.topics;
@@ -494,6 +515,7 @@ fn run_loop(
     );
 
     let start = Instant::now();
+    let mut rate = FixedRate::starting_at(config.rate, start)?;
     let mut counters = Counters::default();
     // About once a second.
     let diagnostics_every = (config.rate.round() as u64).max(1);
@@ -539,6 +561,7 @@ fn run_loop(
                 rate: rate.stats(),
                 lost: out.lost(),
                 fallbacks: controller.distributor().stats().fallbacks,
+                stale_ticks: controller.stale_ticks(),
             };
             out.diagnostics.publish(diagnostics(
                 &config,
@@ -563,6 +586,7 @@ fn run_loop(
         solver: *controller.distributor().stats(),
         distribution_errors: controller.distribution_errors(),
         dropped_events: controller.dropped_events(),
+        stale_ticks: controller.stale_ticks(),
         final_state: controller.state(),
     };
     // Endpoints first, then the node, then the context (peers see the participant leave).
@@ -776,6 +800,8 @@ pub fn setpoint_msg(s: &Setpoint, world_frame: &str, stamp: Time) -> msg::Setpoi
             .unwrap_or(side_to_u8(Side::Left)),
         transfer_progress: transfer.map(|t| t.progress).unwrap_or(0.0),
         saturated: s.distribution.saturated,
+        estimate_age: s.estimate_age,
+        estimate_stale: s.estimate_stale,
     }
 }
 
@@ -800,6 +826,7 @@ struct DiagSnapshot {
     rate: RateStats,
     lost: u64,
     fallbacks: u64,
+    stale_ticks: u64,
 }
 
 fn diagnostics(
@@ -815,16 +842,26 @@ fn diagnostics(
     let new_overruns = now.rate.overruns - before.rate.overruns;
     let new_lost = now.lost - before.lost;
     let new_fallbacks = now.fallbacks - before.fallbacks;
+    let new_stale = now.stale_ticks - before.stale_ticks;
     let (level, message) = if controller.state() == ControllerState::WaitingForEstimate {
         (
             DiagnosticStatus::WARN,
             "waiting for the first CoM estimate".to_owned(),
         )
-    } else if new_overruns > 0 || new_lost > 0 || new_fallbacks > 0 {
+    } else if setpoint.estimate_stale {
+        (
+            DiagnosticStatus::ERROR,
+            format!(
+                "CoM estimate is {:.0} ms old (max_estimate_age {:.0} ms): running on a stale estimate",
+                setpoint.estimate_age * 1e3,
+                config.controller.max_estimate_age * 1e3
+            ),
+        )
+    } else if new_overruns > 0 || new_lost > 0 || new_fallbacks > 0 || new_stale > 0 {
         (
             DiagnosticStatus::WARN,
             format!(
-                "in the last second: {new_overruns} overruns, {new_lost} lost sends, {new_fallbacks} solver fallbacks"
+                "in the last second: {new_overruns} overruns, {new_lost} lost sends, {new_fallbacks} solver fallbacks, {new_stale} stale ticks"
             ),
         )
     } else {
@@ -864,6 +901,8 @@ fn diagnostics(
                     "estimate_age_ms",
                     format!("{:.3}", setpoint.estimate_age * 1e3),
                 ),
+                kv("estimate_stale", setpoint.estimate_stale.to_string()),
+                kv("stale_ticks", now.stale_ticks.to_string()),
                 kv(
                     "estimates_received",
                     counters.estimates_received.to_string(),
@@ -940,6 +979,93 @@ mod tests {
             NodeConfig::from_parameters(&p),
             Err(NodeError::Controller(_))
         ));
+    }
+
+    #[test]
+    fn max_estimate_age_and_use_sim_time_parameters() {
+        let mut p = Parameters::default();
+        p.set("max_estimate_age", ParamValue::Double(0.02));
+        p.set("use_sim_time", ParamValue::Bool(false));
+        let c = NodeConfig::from_parameters(&p).unwrap();
+        assert_eq!(c.controller.max_estimate_age, 0.02);
+        let mut p = Parameters::default();
+        p.set("use_sim_time", ParamValue::Bool(true));
+        assert!(matches!(
+            NodeConfig::from_parameters(&p),
+            Err(NodeError::SimTime)
+        ));
+        let mut p = Parameters::default();
+        p.set("max_estimate_age", ParamValue::Double(-0.1));
+        assert!(matches!(
+            NodeConfig::from_parameters(&p),
+            Err(NodeError::Controller(ControllerError::InvalidParameter {
+                field: "max_estimate_age",
+                ..
+            }))
+        ));
+    }
+
+    #[test]
+    fn diagnostics_are_an_error_while_the_estimate_is_stale() {
+        let config = NodeConfig::default();
+        let mut controller = Controller::new(config.controller.clone()).unwrap();
+        let estimate = ComEstimate {
+            time: 1.0,
+            com_position: Vec3::new(0.0, 0.0, 0.8),
+            com_velocity: Vec3::zeros(),
+        };
+        let counters = Counters::default();
+        let before = DiagSnapshot::default();
+        let status = |controller: &Controller, setpoint: &Setpoint| {
+            let now = DiagSnapshot {
+                stale_ticks: controller.stale_ticks(),
+                ..DiagSnapshot::default()
+            };
+            let array = diagnostics(
+                &config,
+                controller,
+                setpoint,
+                &counters,
+                &now,
+                &before,
+                Time::default(),
+            );
+            array.status.into_iter().next().unwrap()
+        };
+        let value = |s: &DiagnosticStatus, key: &str| {
+            s.values
+                .iter()
+                .find(|kv| kv.key == key)
+                .map(|kv| kv.value.clone())
+        };
+        let fresh = *controller.tick(1.01, Some(&estimate));
+        let s = status(&controller, &fresh);
+        assert_eq!(
+            (s.level, s.message.as_str()),
+            (DiagnosticStatus::OK, "running")
+        );
+        assert_eq!(value(&s, "estimate_stale").as_deref(), Some("false"));
+        // 60 ms without an estimate: older than the 50 ms default.
+        let stale = *controller.tick(1.06, None);
+        let s = status(&controller, &stale);
+        assert_eq!(s.level, DiagnosticStatus::ERROR, "{}", s.message);
+        assert!(s.message.contains("60 ms old"), "{}", s.message);
+        assert_eq!(value(&s, "estimate_stale").as_deref(), Some("true"));
+        assert_eq!(value(&s, "stale_ticks").as_deref(), Some("1"));
+        assert_eq!(value(&s, "estimate_age_ms").as_deref(), Some("60.000"));
+        // Fresh again: the stale tick of the last second is still a warning.
+        let again = *controller.tick(
+            1.07,
+            Some(&ComEstimate {
+                time: 1.07,
+                ..estimate
+            }),
+        );
+        let s = status(&controller, &again);
+        assert_eq!(s.level, DiagnosticStatus::WARN, "{}", s.message);
+        assert!(s.message.contains("1 stale ticks"), "{}", s.message);
+        let m = setpoint_msg(&stale, "world", Time::default());
+        assert!(m.estimate_stale && (m.estimate_age - 0.06).abs() < 1e-12);
     }
 
     #[test]

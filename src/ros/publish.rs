@@ -258,11 +258,29 @@ impl PlanClient {
     }
 }
 
+/// How long dropping a [`PlanClient`] waits for its spinner thread to stop.
+pub const SPINNER_STOP_TIMEOUT: Duration = Duration::from_secs(5);
+
 impl Drop for PlanClient {
+    /// Stops the spinner and waits for its thread at most [`SPINNER_STOP_TIMEOUT`]; a thread
+    /// that does not stop by then is left running (detached) and logged, naming it.
     fn drop(&mut self) {
         self.node.stop_spinner();
         if let Some(handle) = self.spinner.take() {
-            let _ = handle.join();
+            let deadline = Instant::now() + SPINNER_STOP_TIMEOUT;
+            while !handle.is_finished() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            if handle.is_finished() {
+                let _ = handle.join();
+            } else {
+                log::error!(
+                    "the spinner thread of plan client {:?} (domain {}) did not stop within {:?}; left running",
+                    handle.thread().name().unwrap_or("?"),
+                    self.domain_id,
+                    SPINNER_STOP_TIMEOUT
+                );
+            }
         }
     }
 }

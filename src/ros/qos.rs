@@ -8,11 +8,12 @@
 //!
 //! | topic | direction | reliability | durability | history |
 //! |---|---|---|---|---|
-//! | `/dcm/com`, `/dcm/dcm`, `/dcm/vrp`, `/dcm/contact_wrench[/left\|/right]`, `/dcm/setpoint` | node publishes | reliable, never blocks (`WhenFull::Fail`) | volatile | keep last 10 |
+//! | `/dcm/com`, `/dcm/dcm`, `/dcm/vrp`, `/dcm/contact_wrench[/left\|/right]`, `/dcm/setpoint` | node publishes | reliable, never blocks (`WhenFull::Fail`) | volatile | keep last 100 |
 //! | `/dcm/plan_status` | node publishes | reliable, never blocks | transient local | keep last 10 |
 //! | `/dcm/footstep_plan` | node subscribes | reliable | volatile | keep last 10 |
 //! | `/dcm/com_state` | node subscribes | best effort | volatile | keep last 1 |
-//! | `/dcm/com_state` | mock estimator publishes | reliable, never blocks | volatile | keep last 10 |
+//! | `/diagnostics` | node publishes | reliable, never blocks | volatile | keep last 100 |
+//! | `/dcm/com_state` | mock estimator publishes | reliable, never blocks | volatile | keep last 100 |
 //! | `/dcm/footstep_plan` | `publish-plan` publishes | reliable (waits ≤ 1 s when full) | volatile | keep last 10 |
 //!
 //! So a default `rclcpp`/`rclpy` subscriber receives every stream, a default publisher of
@@ -28,6 +29,15 @@
 //! RustDDS's reliable writers wait up to 100 ms by default when the history is full of
 //! unacknowledged samples. The loop's publishers use `WhenFull::Fail`: a full window makes the
 //! write fail at once, the sample is dropped and [`CountingPublisher`] counts it.
+//!
+//! The send window of a reliable writer is its history depth, counted from the oldest sample
+//! that **any** matched reliable reader has not acknowledged (RustDDS keeps the minimum
+//! acknowledgement over all reliable readers). So one slow reliable subscriber — a loaded
+//! `ros2 topic echo`, a recorder that polls late — limits the writer for **all** its readers:
+//! once `depth` samples wait for its acknowledgement, every new sample is dropped for everyone.
+//! The streams therefore keep [`STREAM_DEPTH`] = 100 samples, 0.1 s of headroom at 1 kHz,
+//! instead of ROS 2's 10 (10 ms, less than one scheduler hiccup on a loaded machine). A reader
+//! that cannot keep up should subscribe best effort: it then never holds the writer back.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -38,22 +48,33 @@ use ros2_client::{Name, Node, Publisher, QosProfile, Subscription, WriteError};
 
 use super::msg::RosMessage;
 
-/// Depth of the keep-last history of the streams (as ROS 2's default profile) \[samples\].
+/// Depth of the keep-last history of plans and statuses (as ROS 2's default profile)
+/// \[samples\].
 pub const DEFAULT_DEPTH: usize = 10;
 
-/// Reliable, volatile, keep last 10, never blocking: every stream the control loop publishes.
+/// Depth of the keep-last history, and so of the reliable send window, of the streams
+/// published every tick \[samples\]: 0.1 s at 1 kHz (see the module docs).
+pub const STREAM_DEPTH: usize = 100;
+
+/// Reliable, volatile, keep last [`STREAM_DEPTH`], never blocking: every stream the control
+/// loop publishes.
 pub fn stream_publisher_qos() -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::Fail)
         .durability(Durability::Volatile)
         .history(History::KeepLast {
-            depth: DEFAULT_DEPTH,
+            depth: STREAM_DEPTH,
         })
 }
 
-/// Reliable, transient local, keep last 10, never blocking: `/dcm/plan_status`.
+/// Reliable, transient local, keep last 10, never blocking: `/dcm/plan_status` (a late
+/// joiner gets the last 10 statuses).
 pub fn status_publisher_qos() -> QosProfile {
-    stream_publisher_qos().durability(Durability::TransientLocal)
+    stream_publisher_qos()
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast {
+            depth: DEFAULT_DEPTH,
+        })
 }
 
 /// Reliable, volatile, keep last 10: subscriptions to plans and statuses (matches default
@@ -79,7 +100,12 @@ pub fn latest_only_subscription_qos() -> QosProfile {
 /// Reliable, volatile, keep last 10, waiting at most `max_wait` when full: one-shot publishers
 /// outside the loop (the plan publisher), where waiting a little is better than dropping.
 pub fn one_shot_publisher_qos(max_wait: Duration) -> QosProfile {
-    stream_publisher_qos().reliability_reliable(WhenFull::Wait(max_wait))
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Wait(max_wait))
+        .durability(Durability::Volatile)
+        .history(History::KeepLast {
+            depth: DEFAULT_DEPTH,
+        })
 }
 
 /// Creating a topic, publisher or subscription failed.
@@ -274,14 +300,14 @@ mod tests {
 
     #[test]
     fn loop_publishers_never_block() {
-        for q in [stream_publisher_qos(), status_publisher_qos()] {
+        for (q, depth) in [(stream_publisher_qos(), 100), (status_publisher_qos(), 10)] {
             assert_eq!(
                 q.reliability,
                 Reliability::Reliable {
                     when_full: WhenFull::Fail
                 }
             );
-            assert_eq!(q.history, History::KeepLast { depth: 10 });
+            assert_eq!(q.history, History::KeepLast { depth });
         }
         assert_eq!(stream_publisher_qos().durability, Durability::Volatile);
         assert_eq!(
@@ -297,6 +323,10 @@ mod tests {
             Reliability::Reliable {
                 when_full: WhenFull::Wait(Duration::from_secs(1))
             }
+        );
+        assert_eq!(
+            one_shot_publisher_qos(Duration::from_secs(1)).history,
+            History::KeepLast { depth: 10 }
         );
     }
 

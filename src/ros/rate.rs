@@ -89,6 +89,24 @@ impl FixedRate {
     /// the latest passed one is returned at once, with its lateness.
     pub fn wait(&mut self) -> Tick {
         let now = Instant::now();
+        let (index, deadline) = self.next_due(now);
+        if deadline > now {
+            std::thread::sleep(deadline - now);
+        }
+        let lateness = Instant::now().saturating_duration_since(deadline);
+        self.stats.max_lateness = self.stats.max_lateness.max(lateness);
+        Tick {
+            index,
+            deadline,
+            lateness,
+        }
+    }
+
+    /// The tick to run when the clock reads `now`: the next one, or, if its deadline and at
+    /// least one after it have passed, the most recent passed one (the older ones are skipped
+    /// and counted). Counts the tick; does not sleep, so the tests can drive it with any
+    /// clock readings.
+    fn next_due(&mut self, now: Instant) -> (u64, Instant) {
         let mut index = self.next_index;
         let mut deadline = self.deadline(index);
         if now >= deadline {
@@ -101,18 +119,10 @@ impl FixedRate {
                 index = index.saturating_add(skip);
                 deadline = self.deadline(index);
             }
-        } else {
-            std::thread::sleep(deadline - now);
         }
-        let lateness = Instant::now().saturating_duration_since(deadline);
-        self.stats.max_lateness = self.stats.max_lateness.max(lateness);
         self.stats.ticks += 1;
         self.next_index = index.saturating_add(1);
-        Tick {
-            index,
-            deadline,
-            lateness,
-        }
+        (index, deadline)
     }
 
     /// The counters so far.
@@ -145,26 +155,47 @@ mod tests {
     }
 
     #[test]
-    fn keeps_the_rate_and_skips_after_an_overrun() {
-        let mut r = FixedRate::new(500.0).unwrap(); // 2 ms
+    fn keeps_the_phase_and_skips_after_an_overrun() {
+        // Driven with chosen clock readings: no timing luck involved.
         let t0 = Instant::now();
-        for k in 0..20 {
-            let tick = r.wait();
-            assert_eq!(tick.index, k);
-        }
-        // 20 ticks are due at 0, 2, ..., 38 ms: the wait cannot be shorter than 38 ms.
-        assert!(t0.elapsed() >= Duration::from_millis(38));
+        let ms = Duration::from_millis;
+        let mut r = FixedRate::starting_at(500.0, t0).unwrap(); // 2 ms
+                                                                // On time or early: the next tick, due on its grid point.
+        assert_eq!(r.next_due(t0), (0, t0));
+        assert_eq!(r.next_due(t0 + ms(1)), (1, t0 + ms(2)));
+        // Late by less than a period: still the next tick, no overrun.
+        assert_eq!(r.next_due(t0 + ms(5)), (2, t0 + ms(4)));
         assert_eq!(r.stats().overruns, 0);
-        // Stall for ~5 periods: the next wait skips the passed deadlines but the latest.
-        std::thread::sleep(Duration::from_millis(11));
-        let tick = r.wait();
-        assert!(tick.index >= 24, "index {}", tick.index);
+        // Stalled until 17 ms: ticks 3..=7 (due 6..=14 ms) are skipped, tick 8 (16 ms) runs.
+        assert_eq!(r.next_due(t0 + ms(17)), (8, t0 + ms(16)));
         let stats = r.stats();
-        assert_eq!(stats.overruns, 1);
-        assert_eq!(stats.missed_ticks, tick.index - 20);
-        assert!(tick.lateness < Duration::from_millis(2));
+        assert_eq!((stats.ticks, stats.overruns, stats.missed_ticks), (4, 1, 5));
+        // Exactly on a later deadline: that one runs, the one before is skipped.
+        assert_eq!(r.next_due(t0 + ms(20)), (10, t0 + ms(20)));
+        assert_eq!((r.stats().overruns, r.stats().missed_ticks), (2, 6));
         // And then it is back on its grid.
-        let next = r.wait();
-        assert_eq!(next.index, tick.index + 1);
+        assert_eq!(r.next_due(t0 + ms(20)), (11, t0 + ms(22)));
+    }
+
+    #[test]
+    fn wait_never_returns_before_the_deadline() {
+        // Only what holds however the thread is scheduled: no early return, indices increase,
+        // counts add up (skips depend on the load, so their number is not asserted).
+        let mut r = FixedRate::new(1000.0).unwrap();
+        let mut last = None;
+        for _ in 0..5 {
+            let tick = r.wait();
+            assert!(Instant::now() >= tick.deadline);
+            assert_eq!(tick.deadline, r.deadline(tick.index));
+            assert!(
+                last.is_none_or(|l| tick.index > l),
+                "{last:?} then {}",
+                tick.index
+            );
+            last = Some(tick.index);
+        }
+        let stats = r.stats();
+        assert_eq!(stats.ticks, 5);
+        assert_eq!(last, Some(4 + stats.missed_ticks));
     }
 }

@@ -1,11 +1,46 @@
-//! Helpers shared by the ROS/DDS integration tests: the interop Python and its child processes.
+//! Helpers shared by the ROS/DDS integration tests: the interop Python and its child processes,
+//! the node and mock estimator on threads, a setpoint recorder, and the lock that runs the DDS
+//! tests of one test binary one at a time.
 
 #![allow(dead_code)] // each test file uses a subset
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+
+static DDS_TESTS: Mutex<()> = Mutex::new(());
+
+/// Takes the lock that serialises the DDS tests of this test binary; hold the guard for the
+/// whole test (bind it first, so it is dropped last). The tests of a binary run in parallel
+/// threads, and two 1 kHz node + estimator pairs on a loaded 2-core machine starve each other's
+/// loops, so rate checks such as "95 % of the ticks arrived" would fail for reasons unrelated
+/// to the code. A test that failed while holding the lock poisons it; the next test takes it
+/// anyway (the protected state is nothing).
+pub fn serial_dds_test() -> MutexGuard<'static, ()> {
+    DDS_TESTS.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Joins `handle` if its thread ends within `timeout` (polled every 5 ms); otherwise leaves it
+/// running (detached) and returns an error naming `what` did not stop. A panic in the thread
+/// is an error naming `what` too.
+pub fn join_within<T>(handle: JoinHandle<T>, timeout: Duration, what: &str) -> Result<T, String> {
+    let deadline = Instant::now() + timeout;
+    while !handle.is_finished() {
+        if Instant::now() >= deadline {
+            return Err(format!("the {what} did not stop within {timeout:?}"));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    handle.join().map_err(|_| format!("the {what} panicked"))
+}
+
+/// How long a node or mock thread may take to stop after its shutdown flag is set (each
+/// checks the flag every tick; dropping the participant takes a few milliseconds).
+pub const STOP_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// The Python of the interop tests: `$DCM_WALKING_PYTHON`, else `.venv/bin/python` of the
 /// crate. Panics with what to do when it does not exist (the tests must fail, not skip).
@@ -150,47 +185,44 @@ pub type NodeOutcome = Result<dcm_walking::ros::node::NodeReport, String>;
 pub type MockOutcome = Result<dcm_walking::ros::mock::MockReport, String>;
 
 /// The node and the mock estimator running on threads of their own (separate participants)
-/// on one loopback domain; dropping it stops both and waits for them.
+/// on one loopback domain; dropping it stops both and waits (bounded) for them.
 pub struct Running {
-    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
-    node: Option<std::thread::JoinHandle<NodeOutcome>>,
-    mock: Option<std::thread::JoinHandle<MockOutcome>>,
+    node_stop: Arc<AtomicBool>,
+    mock_stop: Arc<AtomicBool>,
+    node: Option<JoinHandle<NodeOutcome>>,
+    mock: Option<JoinHandle<MockOutcome>>,
 }
+
+const NODE_THREAD: &str = "node thread (dcm_walking::ros::node::run)";
+const MOCK_THREAD: &str = "mock estimator thread (dcm_walking::ros::mock::run)";
 
 impl Running {
     /// Starts the node (default configuration) and the mock estimator (default) on `domain`.
     pub fn start(domain: u16) -> Running {
         use dcm_walking::ros::context::DdsConfig;
-        use std::sync::atomic::AtomicBool;
-        use std::sync::Arc;
         let dds = DdsConfig::loopback(domain).unwrap();
-        let stop = Arc::new(AtomicBool::new(false));
-        let node_stop = Arc::clone(&stop);
+        let node_stop = Arc::new(AtomicBool::new(false));
+        let mock_stop = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&node_stop);
         let node = std::thread::spawn(move || {
-            dcm_walking::ros::node::run(
-                &dds,
-                dcm_walking::ros::node::NodeConfig::default(),
-                &node_stop,
-            )
-            .map_err(|e| e.to_string())
+            dcm_walking::ros::node::run(&dds, dcm_walking::ros::node::NodeConfig::default(), &flag)
+                .map_err(|e| e.to_string())
         });
-        let mock_stop = Arc::clone(&stop);
+        let flag = Arc::clone(&mock_stop);
         let mock = std::thread::spawn(move || {
-            dcm_walking::ros::mock::run(
-                &dds,
-                dcm_walking::ros::mock::MockConfig::default(),
-                &mock_stop,
-            )
-            .map_err(|e| e.to_string())
+            dcm_walking::ros::mock::run(&dds, dcm_walking::ros::mock::MockConfig::default(), &flag)
+                .map_err(|e| e.to_string())
         });
         Running {
-            stop,
+            node_stop,
+            mock_stop,
             node: Some(node),
             mock: Some(mock),
         }
     }
 
-    /// Panics with the node's or mock's error if either has already stopped.
+    /// Panics with the node's or mock's error if either has already stopped (a mock stopped
+    /// by [`Running::stop_mock`] does not count).
     pub fn assert_alive(&mut self) {
         for (what, finished) in [
             ("node", self.node.as_ref().is_some_and(|h| h.is_finished())),
@@ -206,25 +238,47 @@ impl Running {
         }
     }
 
+    /// Stops the mock estimator alone (the node keeps running without estimates) and returns
+    /// its report; panics if it did not stop within [`STOP_TIMEOUT`] or failed.
+    pub fn stop_mock(&mut self) -> dcm_walking::ros::mock::MockReport {
+        self.mock_stop.store(true, Ordering::Relaxed);
+        let handle = self
+            .mock
+            .take()
+            .expect("the mock estimator was already stopped");
+        match join_within(handle, STOP_TIMEOUT, MOCK_THREAD).and_then(|r| r) {
+            Ok(report) => report,
+            Err(e) => panic!("mock estimator: {e}"),
+        }
+    }
+
+    /// Sets both shutdown flags and joins both threads, each within [`STOP_TIMEOUT`]; one that
+    /// did not stop (left detached) or panicked is an `Err` naming it.
     fn stop_both(&mut self) -> (Option<NodeOutcome>, Option<MockOutcome>) {
-        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.node_stop.store(true, Ordering::Relaxed);
+        self.mock_stop.store(true, Ordering::Relaxed);
         let n = self
             .node
             .take()
-            .map(|h| h.join().unwrap_or_else(|_| Err("node panicked".into())));
+            .map(|h| join_within(h, STOP_TIMEOUT, NODE_THREAD).and_then(|r| r));
         let m = self
             .mock
             .take()
-            .map(|h| h.join().unwrap_or_else(|_| Err("mock panicked".into())));
+            .map(|h| join_within(h, STOP_TIMEOUT, MOCK_THREAD).and_then(|r| r));
         (n, m)
     }
 
-    /// Stops both and returns the node's report (panics if either failed).
+    /// Stops both and returns the node's report (panics if either failed or did not stop).
     pub fn stop(mut self) -> dcm_walking::ros::node::NodeReport {
         let (n, m) = self.stop_both();
-        m.expect("mock estimator joined")
-            .expect("mock estimator ran");
-        n.expect("node joined").expect("node ran")
+        if let Some(Err(e)) = m {
+            panic!("mock estimator: {e}");
+        }
+        match n {
+            Some(Ok(report)) => report,
+            Some(Err(e)) => panic!("node: {e}"),
+            None => panic!("node: already stopped"),
+        }
     }
 }
 
@@ -276,16 +330,35 @@ impl SetpointRecorder {
 
     /// Waits (at most `timeout`) for a first setpoint; panics naming the topic otherwise.
     pub fn wait_first(&self, timeout: Duration) -> dcm_walking::ros::msg::Setpoint {
+        self.wait_for(
+            "any setpoint (node and mock estimator not talking)",
+            timeout,
+            |_| true,
+        )
+    }
+
+    /// Waits (at most `timeout`) for a setpoint for which `wanted` holds and returns it;
+    /// panics naming `what` never arrived (and the last setpoint seen) otherwise.
+    pub fn wait_for(
+        &self,
+        what: &str,
+        timeout: Duration,
+        wanted: impl Fn(&dcm_walking::ros::msg::Setpoint) -> bool,
+    ) -> dcm_walking::ros::msg::Setpoint {
         let end = Instant::now() + timeout;
+        let mut last = None;
         loop {
-            if let Ok(Some((s, _))) = self.subscription.take() {
-                return s;
+            while let Ok(Some((s, _))) = self.subscription.take() {
+                if wanted(&s) {
+                    return s;
+                }
+                last = Some(s);
             }
             assert!(
                 Instant::now() < end,
-                "no setpoint on /dcm/setpoint within {timeout:?} (node and mock estimator not talking)"
+                "no setpoint on /dcm/setpoint within {timeout:?}: {what}; last seen: {last:?}"
             );
-            std::thread::sleep(Duration::from_millis(2));
+            std::thread::sleep(Duration::from_millis(1));
         }
     }
 }
