@@ -21,7 +21,7 @@ use dcm_walking::ros::qos::stream_publisher_qos;
 use dcm_walking::ros::qos::{create_publisher, create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
 use ros2_client::{Context, Node, Subscription};
-use ros_support::{join_within, serial_dds_test, STOP_TIMEOUT};
+use ros_support::{assert_refuses_parameter, join_within, serial_dds_test, STOP_TIMEOUT};
 
 const DOMAIN_CONSTANT_FORCE: u16 = 161;
 const DOMAIN_NO_COMMAND: u16 = 162;
@@ -416,24 +416,17 @@ fn bad_parameters_are_typed_errors() {
 
 #[test]
 fn binary_refuses_bad_parameters_with_one_line() {
-    for (arg, needle) in [
+    for (param, needle) in [
         ("mass:=-1", "mass"),
         ("bogus:=1", "bogus"),
         ("initial_com:=[0, 1]", "initial_com"),
     ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_mock_estimator"))
-            .args(["--ros-args", "-p", arg])
-            .env("ROS_DOMAIN_ID", "169")
-            .env("RUST_LOG", "off")
-            .stdin(Stdio::null())
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{arg}: {stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{arg}: {stderr}");
-        assert!(
-            stderr.starts_with("mock_estimator: ") && stderr.contains(needle),
-            "{arg}: {stderr}"
+        assert_refuses_parameter(
+            env!("CARGO_BIN_EXE_mock_estimator"),
+            "mock_estimator",
+            param,
+            needle,
+            169,
         );
     }
 }

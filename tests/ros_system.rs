@@ -19,7 +19,7 @@ use dcm_walking::ros::plan_msg::plan_to_msg;
 use dcm_walking::ros::publish::{publish_plan, PlanClient};
 use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
-use ros_support::{serial_dds_test, Running, SetpointRecorder};
+use ros_support::{assert_refuses_parameter, serial_dds_test, Running, SetpointRecorder};
 
 const DOMAIN_WALK: u16 = 143;
 const DOMAIN_REJECT: u16 = 144;
@@ -260,4 +260,20 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
         report.final_state,
         dcm_walking::core::controller::ControllerState::Standing
     );
+}
+
+#[test]
+fn node_binary_refuses_sim_time_and_bad_estimate_age_with_one_line() {
+    for (param, needle) in [
+        ("use_sim_time:=true", "use_sim_time"),
+        ("max_estimate_age:=-0.1", "max_estimate_age"),
+    ] {
+        assert_refuses_parameter(
+            env!("CARGO_BIN_EXE_dcm_walking_node"),
+            "dcm_walking_node",
+            param,
+            needle,
+            148,
+        );
+    }
 }

@@ -31,9 +31,12 @@ fn start() -> Result<(), Failure> {
             log::info!("stopped: {}", report.to_string().trim_end());
             Ok(())
         }
-        Err(e @ (NodeError::Args(_) | NodeError::Controller(_) | NodeError::Rate(_))) => {
-            Err(usage(&e))
-        }
+        Err(
+            e @ (NodeError::Args(_)
+            | NodeError::Controller(_)
+            | NodeError::Rate(_)
+            | NodeError::SimTime),
+        ) => Err(usage(&e)),
         Err(e) => Err((EXIT_RUNTIME, e.to_string())),
     }
 }

@@ -38,6 +38,26 @@ pub fn join_within<T>(handle: JoinHandle<T>, timeout: Duration, what: &str) -> R
     handle.join().map_err(|_| format!("the {what} panicked"))
 }
 
+/// Runs the executable `exe` (named `name` in its messages) with `--ros-args -p param`
+/// and asserts it refuses it: exit status 2 and one line on stderr, `name: ...`, containing
+/// `needle`. It must stop before DDS; `ROS_DOMAIN_ID` is set to `domain` in case it does not.
+pub fn assert_refuses_parameter(exe: &str, name: &str, param: &str, needle: &str, domain: u16) {
+    let out = Command::new(exe)
+        .args(["--ros-args", "-p", param])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("RUST_LOG", "off")
+        .stdin(Stdio::null())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {exe}: {e}"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{param}: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{param}: {stderr}");
+    assert!(
+        stderr.starts_with(&format!("{name}: ")) && stderr.contains(needle),
+        "{param}: {stderr}"
+    );
+}
+
 /// How long a node or mock thread may take to stop after its shutdown flag is set (each
 /// checks the flag every tick; dropping the participant takes a few milliseconds).
 pub const STOP_TIMEOUT: Duration = Duration::from_secs(10);
