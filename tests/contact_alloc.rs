@@ -55,6 +55,8 @@ fn distribution_does_not_allocate_outside_the_solver() {
             transfer: Some(LoadTransfer {
                 from: Side::Left,
                 progress: p,
+                start_share: 0.0,
+                end_share: 1.0,
             }),
         };
         let req = request(ds, Vec3::new(0.2 * p, 0.1 - 0.2 * p, 0.0));

@@ -2,8 +2,8 @@
 //! saturated, a 1 kHz double-support window with a continuous load transfer, the fallback.
 
 use dcm_walking::core::contact::{
-    ContactDistributor, ContactError, ContactRequest, Distribution, DistributionMethod,
-    DistributionParams, FootGeometry, FootWrenchResult,
+    ratio_share, transfer_share, ContactDistributor, ContactError, ContactRequest, Distribution,
+    DistributionMethod, DistributionParams, FootGeometry, FootWrenchResult,
 };
 use dcm_walking::core::{
     FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench, GRAVITY,
@@ -177,6 +177,8 @@ proptest! {
             transfer.map(|(l, progress)| LoadTransfer {
                 from: if l { Side::Left } else { Side::Right },
                 progress,
+                start_share: 0.0,
+                end_share: 1.0,
             }),
         );
         let a = region_point(&left, ph.left, lu, lv);
@@ -328,6 +330,8 @@ fn transfer_tick(
     let transfer = LoadTransfer {
         from: Side::Left,
         progress,
+        start_share: 0.0,
+        end_share: 1.0,
     };
     let req = request(
         com,
@@ -375,10 +379,12 @@ fn double_support_window_at_1khz_transfers_the_load_smoothly() {
         max_jump < bound,
         "max jump {max_jump} N per tick, bound {bound}"
     );
-    // Starts with the leading foot and ends with the trailing foot at the minimum force.
-    assert!((first.1 - f_min).abs() < 1e-6, "start leading {}", first.1);
-    assert!((last.0 - f_min).abs() < 1e-6, "end trailing {}", last.0);
-    assert!((last.1 - (fz - f_min)).abs() < 1e-6);
+    // Starts with the leading foot and ends with the trailing foot at the minimum force, their
+    // target there; the targets' weight leaves the CoP cost some mN (measured 1.8e-3 N at
+    // the start, 1.1e-2 N at the end).
+    assert!((first.1 - f_min).abs() < 5e-2, "start leading {}", first.1);
+    assert!((last.0 - f_min).abs() < 5e-2, "end trailing {}", last.0);
+    assert!((last.1 - (fz - f_min)).abs() < 5e-2);
     let s = dist.stats();
     assert_eq!(
         (s.solver_calls, s.solver_failures, s.fallbacks),
@@ -450,6 +456,8 @@ fn bad_input_is_an_error_and_changes_nothing() {
     bad.phase.transfer = Some(LoadTransfer {
         from: Side::Left,
         progress: 1.5,
+        start_share: 0.0,
+        end_share: 1.0,
     });
     assert!(matches!(
         dist.distribute(&bad),
@@ -458,6 +466,23 @@ fn bad_input_is_an_error_and_changes_nothing() {
             ..
         })
     ));
+    for (start_share, end_share, name) in [
+        (-0.2, 1.0, "phase.transfer.start_share"),
+        (0.0, f64::NAN, "phase.transfer.end_share"),
+    ] {
+        let mut bad = good;
+        bad.phase.transfer = Some(LoadTransfer {
+            from: Side::Left,
+            progress: 0.5,
+            start_share,
+            end_share,
+        });
+        let err = dist.distribute(&bad).expect_err("bad share");
+        assert!(
+            matches!(err, ContactError::InvalidParameter { name: n, .. } if n == name),
+            "{err:?}"
+        );
+    }
     assert_eq!(*dist.stats(), stats);
     assert_eq!(*dist.last(), first);
     // No loaded foot: nothing distributed, everything is residual.
@@ -535,4 +560,72 @@ fn lightly_loaded_foot_keeps_its_cop_near_the_centre_at_touchdown() {
         // The light foot carries about its target, the loaded one the rest.
         assert!(d.right.normal_force < f_min + 0.1 * req.contact_force.z);
     }
+}
+
+#[test]
+fn transfer_share_runs_from_the_start_to_the_end_share() {
+    let at = |progress: f64| {
+        transfer_share(&LoadTransfer {
+            from: Side::Left,
+            progress,
+            start_share: 0.2,
+            end_share: 1.0,
+        })
+    };
+    // s(p) = 3p² − 2p³: s(0.25) = 0.15625, s(0.5) = 0.5.
+    for (p, expected) in [(0.0, 0.2), (0.25, 0.325), (0.5, 0.6), (1.0, 1.0)] {
+        assert!((at(p) - expected).abs() < 1e-15, "p = {p}: {}", at(p));
+    }
+    let (a, b) = (Vec3::zeros(), Vec3::new(0.2, 0.0, 0.0));
+    assert!((ratio_share(&Vec3::new(0.05, 0.3, 0.0), &a, &b) - 0.25).abs() < 1e-15);
+    assert_eq!(ratio_share(&Vec3::new(0.5, 0.0, 0.0), &a, &b), 1.0);
+    assert_eq!(ratio_share(&Vec3::new(-0.5, 0.0, 0.0), &a, &b), 0.0);
+    assert_eq!(ratio_share(&Vec3::new(-0.5, 0.0, 0.0), &a, &a), 0.5);
+}
+
+#[test]
+fn a_transfer_starting_at_the_standing_share_continues_the_standing_split() {
+    // Standing on both feet with the eCMP a quarter of the way from the left to the right
+    // sole, then a transfer from the left foot starting at that share: same split.
+    let mut dist = distributor(DistributionParams::default());
+    let (l, r) = standing();
+    let ecmp = Vec3::new(0.01, 0.05, 0.0);
+    let com = Vec3::new(0.0, 0.05, COM_HEIGHT);
+    let stand = dist
+        .distribute(&standing_request(
+            com,
+            ecmp,
+            FootContact::Flat,
+            FootContact::Flat,
+        ))
+        .unwrap();
+    let share = ratio_share(&ecmp, &l.position, &r.position);
+    assert!((share - 0.25).abs() < 1e-15);
+    let transfer = LoadTransfer {
+        from: Side::Left,
+        progress: 0.0,
+        start_share: share,
+        end_share: 1.0,
+    };
+    let ph = phase(FootContact::Flat, FootContact::Flat, Some(transfer));
+    let moving = dist.distribute(&request(com, ecmp, ph, l, r)).unwrap();
+    assert!(!stand.saturated && !moving.saturated);
+    for side in [Side::Left, Side::Right] {
+        let (a, b) = (
+            stand.foot(side).normal_force,
+            moving.foot(side).normal_force,
+        );
+        assert!(
+            (a - b).abs() < 1e-3,
+            "{side:?}: {a} N standing, {b} N in transfer"
+        );
+    }
+    // The right foot carries a quarter of the load (f_min = 10 N each taken off first).
+    let fz = MASS * GRAVITY;
+    let expected = 10.0 + 0.25 * (fz - 20.0);
+    assert!(
+        (stand.right.normal_force - expected).abs() < 0.5,
+        "{}",
+        stand.right.normal_force
+    );
 }

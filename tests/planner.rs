@@ -600,3 +600,89 @@ fn two_stance_feet_plan_stands_still() {
         }
     }
 }
+
+/// The right foot's planned share of the normal load at a sample: the transfer's share in a
+/// DS window, the standing ratio split of the planned eCMP (VRP − Δz_vrp) on both feet
+/// without a transfer, all or nothing in single support.
+fn right_share(s: &TrajectorySample, vrp_height: f64) -> f64 {
+    use dcm_walking::core::contact::{ratio_share, transfer_share};
+    match (
+        s.phase.transfer,
+        s.phase.left.is_loaded(),
+        s.phase.right.is_loaded(),
+    ) {
+        (Some(t), _, _) => {
+            let leading = transfer_share(&t);
+            if t.from == Side::Left {
+                leading
+            } else {
+                1.0 - leading
+            }
+        }
+        (None, true, true) => {
+            let ecmp = s.vrp - Vec3::new(0.0, 0.0, vrp_height);
+            ratio_share(&ecmp, &s.left_foot.position, &s.right_foot.position)
+        }
+        (None, _, right) => f64::from(u8::from(right)),
+    }
+}
+
+#[test]
+fn load_shares_are_continuous_across_every_phase_boundary() {
+    let mut plans: Vec<(String, Plan)> = ["double", "heel_to_toe", "walk"]
+        .iter()
+        .map(|n| (n.to_string(), example(n)))
+        .collect();
+    for support in [SupportMode::Double, SupportMode::HeelToToe] {
+        for ending in [EndingMode::LastFoot, EndingMode::BetweenFeet] {
+            let p = base_plan(support, StartMode::Rest, ending);
+            plans.push((format!("{support:?} {ending:?}"), p.clone()));
+            let mut two = p;
+            two.footsteps.truncate(2);
+            plans.push((format!("{support:?} {ending:?}, two footholds"), two));
+        }
+    }
+    let mut checked = 0;
+    for (name, plan) in &plans {
+        let mut trajectories = vec![Trajectory::new(plan).expect("build")];
+        // From a moving start state off the midpoint: the initial transfer starts at the
+        // standing share of that state's planned eCMP.
+        let mut start = StartState::at_rest(plan.initial_com + Vec3::new(0.0, 0.03, 0.0));
+        start.dcm_velocity = Vec3::new(0.01, -0.02, 0.0);
+        start.dcm = start.com_position;
+        trajectories.push(Trajectory::from_state(plan, &start).expect("from state"));
+        for traj in &trajectories {
+            let mut prev = right_share(&traj.sample(-0.01), plan.vrp_height);
+            let mut t = -0.01;
+            while t < traj.duration() + 0.5 {
+                t += 1e-3;
+                let s = traj.sample(t);
+                let share = right_share(&s, plan.vrp_height);
+                // Steepest change inside a 0.2 s window: 1.5 per window, 0.0075 per ms.
+                assert!(
+                    (share - prev).abs() < 8e-3,
+                    "{name}: t = {t}: share {prev} -> {share} ({:?})",
+                    s.phase
+                );
+                prev = share;
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 50_000, "{checked}");
+    // Hand-computed ends: walk.yaml starts over the midpoint (0.5 → 1), steps 0 → 1 and ends
+    // between the feet (0 → 0.5).
+    let walk = Trajectory::new(&example("walk")).expect("walk");
+    let shares: Vec<(f64, f64)> = walk
+        .segments()
+        .iter()
+        .filter_map(|s| {
+            let mid = walk.sample(0.5 * (s.t0 + s.t1));
+            mid.phase.transfer.map(|t| (t.start_share, t.end_share))
+        })
+        .collect();
+    assert_eq!(shares.len(), 9);
+    assert!((shares[0].0 - 0.5).abs() < 1e-12 && shares[0].1 == 1.0);
+    assert!(shares[1..8].iter().all(|&s| s == (0.0, 1.0)));
+    assert!(shares[8].0 == 0.0 && (shares[8].1 - 0.5).abs() < 1e-12);
+}

@@ -530,7 +530,8 @@ impl Plan {
     /// every exponential segment of the planner has positive length. Mirrors the skeleton
     /// built by [`crate::core::planner`]: a window sits at every corner between footholds
     /// except the first support's start; in `heel_to_toe` the heel corners are the windows'
-    /// corners and the last foothold's heel phase follows the last window.
+    /// corners, the last foothold's heel phase follows the last window and a final window
+    /// joins it to the final stand.
     fn check_windows_fit(&self) -> Result<(), PlanError> {
         let before = self.ds_before_corner();
         let after = self.ds_after_corner();
@@ -572,8 +573,13 @@ impl Plan {
                     }
                 }
                 if let Some(f) = self.footsteps.get(last) {
-                    if last > first && a * f.duration <= after {
-                        return Err(too_long(last, f.duration, after, "heel phase"));
+                    // The last heel phase holds the last window's after part and the final
+                    // (heel → rest) window's before part; the final stand its after part.
+                    if last > first && a * f.duration <= after + before {
+                        return Err(too_long(last, f.duration, after + before, "heel phase"));
+                    }
+                    if last > first && (1.0 - a) * f.duration <= after {
+                        return Err(too_long(last, f.duration, after, "final stand"));
                     }
                 }
                 Ok(())

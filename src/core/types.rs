@@ -86,12 +86,23 @@ impl FootContact {
 }
 
 /// Load transfer between the feet inside a double-support window.
+///
+/// The leading foot (`from.opposite()`) is to carry the share
+/// `start_share + (end_share − start_share) · s(progress)` of the normal load, s the smooth
+/// 0 → 1 profile of [`crate::core::contact::smooth_transfer_share`], the trailing foot the rest
+/// ([`crate::core::contact::transfer_share`]). The planner sets the two shares so that the share is continuous with the phases
+/// before and after the window (see [`crate::core::planner`], "Support phase"): 0 → 1 between single
+/// supports, and from / to what standing gives where the robot stands on both feet.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoadTransfer {
     /// The trailing foot, which is being unloaded.
     pub from: Side,
     /// Progress through the window, 0 at its start and 1 at its end (dimensionless).
     pub progress: f64,
+    /// The leading foot's share of the normal load at progress 0, in \[0, 1\] (dimensionless).
+    pub start_share: f64,
+    /// The leading foot's share of the normal load at progress 1, in \[0, 1\] (dimensionless).
+    pub end_share: f64,
 }
 
 /// The support phase at one instant: contact state of each foot and, in double support,

@@ -18,7 +18,7 @@ use super::{
     center_of_pressure, check_finite, check_finite_vec, check_non_negative, check_positive,
     ContactError, ContactRegion, ContactWrenchCone, FootGeometry, Pyramid,
 };
-use crate::core::types::{FootContact, FootPose, Side, SupportPhase, Vec3, Wrench};
+use crate::core::types::{FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
@@ -47,7 +47,13 @@ pub struct DistributionParams {
     pub cop_weight: f64,
     /// Weight [1/N²] of the tangential foot forces, > 0 (makes the split unique).
     pub tangential_weight: f64,
-    /// Weight [1/N²] of the normal-force tracking of the load-transfer targets, ≥ 0.
+    /// Weight [1/N²] of the normal-force tracking of the load-transfer targets, ≥ 0. The
+    /// default 0.1 makes the targets win over the CoP cost where a foot's planned CoP is
+    /// off its centre: at a heel-to-toe touchdown the eCMP is at the trailing foot's toe
+    /// point (0.08 m ahead of its centre), and with 1e-3 the QP moved 18 N more than the
+    /// minimum normal force onto the touching-down foot in one tick to shorten that offset
+    /// (28 N per-tick step); with 0.1 the step is f_min + 0.3 N (measured in
+    /// `tests/controller.rs`, closed loop).
     pub transfer_weight: f64,
     /// Iteration bound of the interior-point solver, ≥ 1. (No time limit is used.)
     pub max_iter: u32,
@@ -65,7 +71,7 @@ impl Default for DistributionParams {
             slack_l1_weight: 1e4,
             cop_weight: 1e3,
             tangential_weight: 1e-4,
-            transfer_weight: 1e-3,
+            transfer_weight: 0.1,
             max_iter: 50,
             saturation_tolerance: 1e-4,
         }
@@ -199,11 +205,36 @@ pub struct DistributorStats {
     pub last_iterations: u32,
 }
 
-/// Leading foot's share s(p) = 3p² − 2p³ of the load at transfer progress p ∈ [0, 1]
-/// (C¹, zero slope at both ends); the trailing foot's share is 1 − s(p).
+/// The smooth transfer profile s(p) = 3p² − 2p³ at transfer progress p ∈ [0, 1] (C¹, zero
+/// slope at both ends), dimensionless: the leading foot's share of the load in a transfer
+/// from 0 to 1 (the trailing foot's is 1 − s(p)); [`transfer_share`] scales it between a
+/// window's start and end shares.
 pub fn smooth_transfer_share(progress: f64) -> f64 {
     let p = progress.clamp(0.0, 1.0);
     p * p * (3.0 - 2.0 * p)
+}
+
+/// The leading foot's share of the normal load in a load transfer:
+/// `start_share + (end_share − start_share) · s(progress)` with s = [`smooth_transfer_share`]
+/// (continuous in the progress, C¹ with zero slope at both ends), clamped to \[0, 1\].
+pub fn transfer_share(transfer: &LoadTransfer) -> f64 {
+    let s = smooth_transfer_share(transfer.progress);
+    (transfer.start_share + (transfer.end_share - transfer.start_share) * s).clamp(0.0, 1.0)
+}
+
+/// The share of the normal load that the eCMP ratio split gives to the foot at `to` \[m\]
+/// (the other at `from` \[m\]) for a force through `point` \[m\], all world frame: the
+/// position of the projection of `point` on the segment `from` → `to`, clamped to \[0, 1\];
+/// 0.5 when the two points coincide. The standing targets of the distributor, and the
+/// planner's load-transfer shares where a window meets standing, both come from it.
+pub fn ratio_share(point: &Vec3, from: &Vec3, to: &Vec3) -> f64 {
+    let d = to - from;
+    let len2 = d.norm_squared();
+    if len2 > 1e-12 {
+        ((point - from).dot(&d) / len2).clamp(0.0, 1.0)
+    } else {
+        0.5
+    }
 }
 
 /// A rotation about world z by a yaw (sole → world).
@@ -321,8 +352,12 @@ fn add(a: &Wrench, b: &Wrench) -> Wrench {
 //   + transfer_weight Σ_k (f_z,k − t_k)²    t_k: load-transfer target of foot k
 //   + cop_weight Σ_k ‖τ_k‖² / n_k²        n_k = max(t_k, f_min, NORMAL_FORCE_FLOOR)
 //   + tangential_weight Σ_k (f_x,k² + f_y,k²)
-//   Targets t_k = f_min + share_k (F_z − 2 f_min), share = (1 − s(p), s(p)) for (trailing,
-//   leading) with s = smooth_transfer_share; standing (no transfer): the eCMP ratio split.
+//   Targets t_k = f_min + share_k (F_z − 2 f_min), share = (1 − a, a) for (trailing, leading)
+//   with a = a₀ + (a₁ − a₀) s(p) (transfer_share: a₀, a₁ the window's start / end shares set
+//   by the planner, s = smooth_transfer_share); standing (no transfer): the eCMP ratio split
+//   (ratio_share). The planner makes a₀, a₁ meet the neighbouring phases (single support:
+//   0 or 1, standing: the ratio split of the planned eCMP), so the targets are continuous
+//   across phase boundaries up to the f_min step at touchdown / lift-off.
 //   τ_k / n_k is the CoP offset from the contact centre (and the yaw torque's lever) [m] the
 //   foot would have at its expected load. Departs from a constant torque weight: with one, a
 //   lightly loaded foot (at touchdown or lift-off) pays as little for a torque as the loaded
@@ -711,13 +746,18 @@ impl ContactDistributor {
         check_finite("left_foot.yaw", request.left_foot.yaw)?;
         check_finite("right_foot.yaw", request.right_foot.yaw)?;
         if let Some(t) = request.phase.transfer {
-            let p = t.progress;
-            if !(p.is_finite() && (-1e-9..=1.0 + 1e-9).contains(&p)) {
-                return Err(ContactError::InvalidParameter {
-                    name: "phase.transfer.progress",
-                    value: p,
-                    reason: "must be in [0, 1]",
-                });
+            for (name, value) in [
+                ("phase.transfer.progress", t.progress),
+                ("phase.transfer.start_share", t.start_share),
+                ("phase.transfer.end_share", t.end_share),
+            ] {
+                if !(value.is_finite() && (-1e-9..=1.0 + 1e-9).contains(&value)) {
+                    return Err(ContactError::InvalidParameter {
+                        name,
+                        value,
+                        reason: "must be in [0, 1]",
+                    });
+                }
             }
         }
         Ok(())
@@ -813,14 +853,8 @@ impl ContactDistributor {
     /// segment between the contact centres) and the projected point.
     fn ratio_split(feet: &[LoadedFoot; 2], ecmp: &Vec3) -> (f64, Vec3) {
         let (rl, rr) = (feet[0].reference, feet[1].reference);
-        let d = rr - rl;
-        let len2 = d.norm_squared();
-        let alpha = if len2 > 1e-12 {
-            ((ecmp - rl).dot(&d) / len2).clamp(0.0, 1.0)
-        } else {
-            0.5
-        };
-        (alpha, rl + d * alpha)
+        let alpha = ratio_share(ecmp, &rl, &rr);
+        (alpha, rl + (rr - rl) * alpha)
     }
 
     fn double_support(
@@ -833,7 +867,7 @@ impl ContactDistributor {
         // Normal-force shares (left, right).
         let shares = match request.phase.transfer {
             Some(t) => {
-                let s = smooth_transfer_share(t.progress);
+                let s = transfer_share(&t);
                 match t.from {
                     Side::Left => [1.0 - s, s],
                     Side::Right => [s, 1.0 - s],

@@ -17,8 +17,8 @@ mod zmp;
 
 pub use cwc::{ContactWrenchCone, Pyramid, CWC_ROWS};
 pub use distribution::{
-    smooth_transfer_share, ContactDistributor, ContactRequest, Distribution, DistributionMethod,
-    DistributionParams, DistributorStats, FootWrenchResult,
+    ratio_share, smooth_transfer_share, transfer_share, ContactDistributor, ContactRequest,
+    Distribution, DistributionMethod, DistributionParams, DistributorStats, FootWrenchResult,
 };
 pub use polygon::{ContactPoints, SupportPolygon, MAX_POLYGON_VERTICES};
 pub use zmp::{center_of_pressure, net_zmp, zmp_from_com_motion, MIN_NORMAL_FORCE_FOR_COP};

@@ -19,8 +19,9 @@
 //!    the double-support windows (2.14)–(2.15) around its corners, which are cubic Hermite
 //!    segments. `double`: a window around every corner point from the second support on,
 //!    including the final one where the DCM comes to rest (ξ_eoDS = E, ξ̇_eoDS = 0 there).
-//!    `heel_to_toe`: a window around every heel corner (between two feet); toe corners
-//!    (heel → toe inside one foot) are instantaneous as in the seed. `single`: no windows.
+//!    `heel_to_toe`: a window around every heel corner (between two feet) and around the
+//!    final corner (the last foothold's heel point → E); toe corners (heel → toe inside one
+//!    foot) are instantaneous as in the seed. `single`: no windows.
 //!    Outside the windows the DCM is exactly the single-support solution.
 //! 4. **Start.** `start: seed`: the DCM starts at ξ_ini,1 and the CoM at `initial_com` with
 //!    ẋ = ω(ξ_ini,1 − x₀) (2.2). `start: rest`: a cubic transfer over `footsteps[0].duration`
@@ -36,25 +37,49 @@
 //! In the seed the last heel-to-toe segment is a long cubic from ξ_eoDS,end to the final VRP,
 //! and its VRP (2.13) leaves the foot. Here the end is built from the skeleton instead: after
 //! the last heel window the DCM follows the exact exponential of the last foothold's **heel**
-//! VRP for α_HT·duration and then the rest phase holds ξ ≡ E. Outside DS windows the VRP is
-//! therefore always one of the skeleton's points — the last foothold's heel point and then E,
-//! both inside the final support (the last foot, or both feet for `between_feet`) — and there
-//! is no interpolated segment at the end whose VRP could leave it. The price is that this last
-//! corner (heel → E) is, like the toe corners, C0 in the DCM with a VRP step inside the support.
-//! The first heel-to-toe segment is likewise the plain exponential (seed start) or the
-//! initial transfer (rest start).
+//! VRP for α_HT·duration and then the rest phase holds ξ ≡ E, with a short DS window (the
+//! plan's Δt_DS, split by α_DS) around that final corner as in `double`. Outside DS windows the
+//! VRP is therefore always one of the skeleton's points — the last foothold's heel point and
+//! then E, both inside the final support (the last foot, or both feet for `between_feet`).
+//! In the final window the cubic runs from the heel exponential to rest at E: ξ_ini, ξ̇_ini
+//! (2.14a, c) and E are collinear with the heel point, so its VRP (2.13) moves along the
+//! segment heel point → E without overshoot (for Δt_DS = 0.2 s, α_DS = 0.5, ω = 3.5 1/s it
+//! is r(σ) = heel + (0.78σ + 0.32σ² − 0.10σ³)(E − heel), σ ∈ [0, 1], monotone). Departure
+//! (from an earlier version of this planner): the final corner used to be C0 with a VRP step
+//! from the heel point to E. Both feet stand there, so the step moved the eCMP across the
+//! support and the standing load split jumped (166 N per tick in `heel_to_toe.yaml`); the
+//! window makes the VRP, and with it the split, continuous. The first heel-to-toe segment is
+//! the plain exponential (seed start) or the initial transfer (rest start).
 //!
 //! # Support phase reported by [`Trajectory::sample`]
 //!
 //! * single support: the support foot `Flat`, the other `Swing`, `transfer: None`;
-//! * a DS window: both loaded, `transfer = Some(LoadTransfer { from: trailing, progress })`,
+//! * a DS window between two footholds: both loaded,
+//!   `transfer = Some(LoadTransfer { from: trailing, progress, start_share, end_share })`,
 //!   progress 0 → 1 over the window; in `heel_to_toe` the trailing foot is `Toe`, the leading
-//!   one `Heel`, otherwise both `Flat`;
+//!   one `Heel` (the controller models them `Flat` when the heel / toe points are inside the
+//!   sole, see [`crate::core::controller`]), otherwise both `Flat`;
 //! * standing (before t = 0 with `start: rest`, the rest phase, and in `heel_to_toe` the last
-//!   foothold's heel phase, when both feet are down at their final places): both `Flat`,
-//!   `transfer: None`;
+//!   foothold's heel phase and the final window, when both feet are down at their final
+//!   places): both `Flat`, `transfer: None` (the distributor splits the load by the eCMP);
 //! * the initial transfer of `start: rest`: both `Flat`, `transfer = Some(from: footsteps[0])`,
 //!   load moving onto `footsteps[1]`.
+//!
+//! **Load shares.** Each transfer carries the leading foot's share of the normal load at its
+//! start and end ([`LoadTransfer::start_share`], [`LoadTransfer::end_share`]), chosen so that
+//! the distributor's load-share target is continuous across every phase boundary:
+//! * from single support: 0 (the leading foot was in the air);
+//! * into single support: 1;
+//! * from standing (the initial transfer): the standing ratio split of the start state's
+//!   planned eCMP r_vrp − (0, 0, Δz_vrp) (2.6), (2.13) between `footsteps[0]` and
+//!   `footsteps[1]` ([`crate::core::contact::ratio_share`]; 0.5 over the midpoint);
+//! * into standing (the final window of `double`, the last heel window of `heel_to_toe`, the
+//!   initial transfer of a two-foothold plan): the ratio split of the next phase's planned
+//!   eCMP between the two feet — for `double` that of E (0.5 for `between_feet`, 1 for
+//!   `last_foot`), for `heel_to_toe` that of the last foothold's heel point.
+//!
+//! What remains at the boundaries is the minimum normal force: a foot is loaded with at least
+//! `min_normal_force` from touchdown and until lift-off, so its force steps by that much.
 //!
 //! `footstep_index` is the current support (in a transfer: the foothold being loaded; while
 //! standing at the end: the last foothold; before the start with `start: rest`: 1). Foot poses
@@ -75,6 +100,7 @@ pub use segment::{Segment, SegmentKind, SegmentPhase};
 
 use segment::hermite;
 
+use super::contact::ratio_share;
 use super::plan::{
     check_finite_vec, component_names, EndingMode, Footstep, Plan, PlanError, StartMode,
     SupportMode,
@@ -543,13 +569,15 @@ fn build(
             standing,
         );
         let rest_length = (1.0 - ratio_ht) * f_last.duration;
+        // A window around the final corner (heel → E) too, so that the VRP moves continuously
+        // onto E (see the module docs, "Heel-to-toe: the final support").
         push(
             &mut t,
             end_point,
             rest_length,
             last,
             VrpPoint::Rest,
-            false,
+            true,
             standing,
         );
     } else {
@@ -596,23 +624,38 @@ fn build(
         footsteps: &plan.footsteps,
         heel_to_toe,
     };
+    // The leading foot's share of the load where a transfer into `next` ends: all of it when
+    // `next` is a single support; when `next` stands on both feet, what the distributor's
+    // standing ratio split gives for its planned eCMP (VRP − Δz_vrp, (2.6)), so the
+    // load-share target is continuous there.
+    let end_share = |next: &VrpPhase, trailing: &Footstep, leading: &Footstep| match next.label {
+        SegmentPhase::Standing { .. } => {
+            ratio_share(&(next.vrp - lift), &trailing.position, &leading.position)
+        }
+        _ => 1.0,
+    };
     if let (Some(s), Some(p1)) = (start_state, phases.first()) {
         // (2.15) from the start state to (ξ_ini,1, ξ̇_ini,1), over footsteps[0].duration.
         let target_velocity = (p1.dcm_start - p1.vrp) * omega; // (2.12b) at t = 0
         let length = f_first.duration;
         let cubic = hermite(s.dcm, s.dcm_velocity, p1.dcm_start, target_velocity, length);
         let label = SegmentPhase::InitialTransfer { from: 0, to: 1 };
+        let start_vrp = s.dcm - s.dcm_velocity / omega; // (2.13)
+                                                        // From what standing gives for the start state (the robot stands on both feet before
+                                                        // the plan) to what the first support takes.
+        let start_share = ratio_share(&(start_vrp - lift), &f_first.position, &f_second.position);
+        let segment = ctx.segment(
+            SegmentKind::Cubic,
+            label,
+            0.0,
+            length,
+            (s.dcm, s.dcm_velocity, start_vrp),
+            (p1.dcm_start, target_velocity, p1.vrp),
+            cubic,
+            &poses,
+        );
         emit(
-            ctx.segment(
-                SegmentKind::Cubic,
-                label,
-                0.0,
-                length,
-                (s.dcm, s.dcm_velocity, s.dcm - s.dcm_velocity / omega),
-                (p1.dcm_start, target_velocity, p1.vrp),
-                cubic,
-                &poses,
-            ),
+            with_shares(segment, start_share, end_share(p1, f_first, f_second)),
             &mut com,
         );
     }
@@ -666,25 +709,41 @@ fn build(
             let ini_velocity = (corner - r) * (omega * (-omega * before).exp()); // (2.14c)
             let eo = n.vrp + (corner - n.vrp) * (omega * after).exp(); // (2.14b)
             let eo_velocity = (corner - n.vrp) * (omega * (omega * after).exp()); // (2.14d)
-            let label = SegmentPhase::DoubleSupport {
-                trailing: phase.footstep,
-                leading: n.footstep,
+                                                                                  // Between two footholds: a load transfer. Heel-to-toe's final corner (the last
+                                                                                  // foothold's heel point → E, both feet down at their final places): standing, the
+                                                                                  // eCMP ratio split following the now continuous VRP.
+            let label = if n.footstep == phase.footstep {
+                SegmentPhase::Standing {
+                    footstep: n.footstep,
+                }
+            } else {
+                SegmentPhase::DoubleSupport {
+                    trailing: phase.footstep,
+                    leading: n.footstep,
+                }
             };
             ctx.touch_down(&label, &mut poses);
             let length = before + after;
-            emit(
-                ctx.segment(
-                    SegmentKind::Cubic,
-                    label,
-                    n.t0 - before,
-                    n.t0 + after,
-                    (ini, ini_velocity, r),
-                    (eo, eo_velocity, n.vrp),
-                    hermite(ini, ini_velocity, eo, eo_velocity, length),
-                    &poses,
-                ),
-                &mut com,
+            let segment = ctx.segment(
+                SegmentKind::Cubic,
+                label,
+                n.t0 - before,
+                n.t0 + after,
+                (ini, ini_velocity, r),
+                (eo, eo_velocity, n.vrp),
+                hermite(ini, ini_velocity, eo, eo_velocity, length),
+                &poses,
             );
+            let segment = match (
+                plan.footsteps.get(phase.footstep),
+                plan.footsteps.get(n.footstep),
+            ) {
+                (Some(trailing), Some(leading)) => {
+                    with_shares(segment, 0.0, end_share(n, trailing, leading))
+                }
+                _ => segment,
+            };
+            emit(segment, &mut com);
         }
     }
     Ok(Built {
@@ -692,6 +751,17 @@ fn build(
         duration,
         end_point,
     })
+}
+
+/// `segment` with its load transfer (if any) running from the leading foot's share `start` to
+/// `end` (see [`LoadTransfer`]).
+fn with_shares(segment: Segment, start: f64, end: f64) -> Segment {
+    let mut segment = segment;
+    if let Some(t) = segment.contacts.transfer.as_mut() {
+        t.start_share = start;
+        t.end_share = end;
+    }
+    segment
 }
 
 /// Foot poses before the first touchdown: `footsteps[0]` and `footsteps[1]` (with `start: seed`
@@ -747,6 +817,8 @@ impl Labeler<'_> {
                 let transfer = LoadTransfer {
                     from: self.side(from),
                     progress: 0.0,
+                    start_share: 0.0,
+                    end_share: 1.0,
                 };
                 (both(flat, flat, Some(transfer)), to)
             }
@@ -767,6 +839,8 @@ impl Labeler<'_> {
                 let transfer = Some(LoadTransfer {
                     from,
                     progress: 0.0,
+                    start_share: 0.0,
+                    end_share: 1.0,
                 });
                 let phase = match from {
                     Side::Left => both(trail, lead, transfer),
