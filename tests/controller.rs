@@ -13,7 +13,7 @@ use dcm_walking::core::controller::{
 };
 use dcm_walking::core::plan::{Plan, PlanError, StartMode};
 use dcm_walking::core::plant::{PlantParams, PlantState};
-use dcm_walking::core::{FootPose, Side, Vec3};
+use dcm_walking::core::{FootContact, FootPose, Side, Vec3};
 
 /// Everything recorded while a plan was walked.
 struct Walk {
@@ -631,4 +631,235 @@ fn foot_wrenches_sum_to_the_contact_force_and_cops_stay_on_the_soles_every_tick(
     assert!(single > 1000 && double > 1000, "{single} / {double}");
     assert_eq!(lp.controller.distribution_errors(), 0);
     assert_eq!(lp.controller.distributor().stats().fallbacks, 0);
+}
+
+/// What the feet were given over a walk, tick to tick.
+#[derive(Debug, Default)]
+struct HandOver {
+    /// Ticks whose distribution was saturated.
+    saturated: usize,
+    /// Largest residual force and torque norm [N], [N·m].
+    residual_force: f64,
+    residual_torque: f64,
+    /// Largest per-tick change of one foot's normal force [N] between two ticks with the same
+    /// loaded feet, and the walk time [s] it happened at.
+    jump: f64,
+    jump_at: f64,
+    /// The same at lift-off / touchdown (the set of loaded feet changes).
+    switch_jump: f64,
+    switch_jump_at: f64,
+}
+
+/// Measures `w` from the last standing tick before the submission to the end of its settling.
+fn hand_over(w: &Walk) -> HandOver {
+    let mut h = HandOver::default();
+    let sequence: Vec<&Setpoint> = std::iter::once(&w.before)
+        .chain(w.ticks.iter().map(|(_, sp)| sp))
+        .chain(w.after.iter())
+        .collect();
+    let t0 = w.ticks.first().map_or(0.0, |(_, sp)| sp.time);
+    for pair in sequence.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let d = &b.distribution;
+        if d.saturated {
+            h.saturated += 1;
+        }
+        h.residual_force = h.residual_force.max(d.residual.force.norm());
+        h.residual_torque = h.residual_torque.max(d.residual.torque.norm());
+        let loaded = |sp: &Setpoint| (sp.distribution.left.active, sp.distribution.right.active);
+        let switch = loaded(a) != loaded(b);
+        for side in [Side::Left, Side::Right] {
+            let change = (b.distribution.foot(side).normal_force
+                - a.distribution.foot(side).normal_force)
+                .abs();
+            let (max, at) = if switch {
+                (&mut h.switch_jump, &mut h.switch_jump_at)
+            } else {
+                (&mut h.jump, &mut h.jump_at)
+            };
+            if change > *max {
+                *max = change;
+                *at = b.time - t0;
+            }
+        }
+    }
+    h
+}
+
+/// A `start: rest`, `support: single` plan on the controller's stance: three steps, then
+/// standing between the feet.
+fn single_rest_plan() -> Plan {
+    let mut p = plan("walk");
+    p.support = dcm_walking::core::plan::SupportMode::Single;
+    p.footsteps.truncate(5);
+    p
+}
+
+/// The largest per-tick normal-force step \[N\] accepted at every phase boundary: the minimum
+/// normal force (a foot is loaded with at least that from touchdown to lift-off) + 2 N.
+fn step_bound(lp: &Loop) -> f64 {
+    lp.controller.config().distribution.min_normal_force + 2.0
+}
+
+#[test]
+fn every_accepted_example_plan_hands_the_load_over_without_jumps_or_saturation() {
+    // Measured (plant driven by the realised per-foot force sum; max step inside phases /
+    // at touchdown or lift-off [N], saturated ticks): before this test existed
+    // walk 76.7 / 10.0 / 0, double 76.6 / 10.0 / 0, heel_to_toe 166.5 / 49.1 / 791 ticks;
+    // now walk 2.5 / 10.0 / 0, double 2.5 / 10.0 / 0, heel_to_toe 2.5 / 10.3 / 0.
+    for name in ["walk", "double", "heel_to_toe"] {
+        let mut lp = Loop::ideal();
+        lp.run(0.3);
+        let w = walk(&mut lp, &plan(name), 1, 1.0);
+        let h = hand_over(&w);
+        eprintln!("{name}: {h:?}");
+        let bound = step_bound(&lp);
+        assert_eq!(h.saturated, 0, "{name}: saturated ticks");
+        assert!(
+            h.residual_force <= 1e-6 && h.residual_torque <= 1e-6,
+            "{name}: residual {} N, {} N·m",
+            h.residual_force,
+            h.residual_torque
+        );
+        assert!(
+            h.jump <= bound,
+            "{name}: normal force steps {} N at t = {} s",
+            h.jump,
+            h.jump_at
+        );
+        assert!(
+            h.switch_jump <= bound,
+            "{name}: normal force steps {} N at touchdown / lift-off, t = {} s",
+            h.switch_jump,
+            h.switch_jump_at
+        );
+        assert!(h.switch_jump >= 9.9, "{name}: the f_min step must be seen");
+        assert_eq!(lp.controller.distribution_errors(), 0);
+        assert_eq!(lp.controller.distributor().stats().fallbacks, 0);
+    }
+}
+
+#[test]
+fn a_single_support_rest_plan_hands_over_smoothly_except_at_its_instant_switches() {
+    // `single` has no DS windows: the load moves from one foot to the other in one tick
+    // (and onto both at the final corner), a step of the whole weight that no share can
+    // avoid. Everywhere else (standing, the initial transfer, single supports) the forces
+    // are continuous, nothing saturates. Measured: 0.31 N inside phases, 353.2 N at the
+    // switches.
+    let mut lp = Loop::ideal();
+    lp.run(0.3);
+    let w = walk(&mut lp, &single_rest_plan(), 1, 1.0);
+    let h = hand_over(&w);
+    eprintln!("single (rest start): {h:?}");
+    assert_eq!(h.saturated, 0);
+    assert!(
+        h.residual_force <= 1e-6 && h.residual_torque <= 1e-6,
+        "{h:?}"
+    );
+    assert!(h.jump <= step_bound(&lp), "{h:?}");
+}
+
+#[test]
+fn heel_to_toe_offsets_off_the_sole_are_rejected() {
+    let (mut a, mut b, com) = twins();
+    assert_twins(&mut a, &mut b, 0.0, 2, com);
+    for field in ["heel_offset", "toe_offset"] {
+        let mut p = plan("heel_to_toe");
+        match field {
+            "heel_offset" => p.heel_offset = 0.12,
+            _ => p.toe_offset = 0.12,
+        }
+        let err = a.submit_plan(&p, 1, 0.01).expect_err("off the sole");
+        assert_eq!(
+            err,
+            ControllerError::FootOffsetOffSole {
+                field,
+                value: 0.12,
+                half_length: 0.11
+            }
+        );
+        assert_twins(&mut a, &mut b, 0.01, 3, com);
+    }
+    assert_eq!(a.state(), ControllerState::Standing);
+}
+
+#[test]
+fn heel_to_toe_points_inside_the_sole_are_flat_contacts() {
+    let mut lp = Loop::ideal();
+    lp.run(0.2);
+    let w = walk(&mut lp, &plan("heel_to_toe"), 1, 0.0);
+    let windows = w
+        .ticks
+        .iter()
+        .filter(|(_, sp)| sp.desired.phase.is_double_support())
+        .count();
+    assert!(windows > 1000, "{windows} DS ticks");
+    for (_, sp) in &w.ticks {
+        for side in [Side::Left, Side::Right] {
+            let c = sp.desired.phase.contact(side);
+            assert!(
+                matches!(c, FootContact::Flat | FootContact::Swing),
+                "t = {}: {side:?} {c:?}",
+                sp.time
+            );
+            assert_eq!(sp.distribution.foot(side).active, c.is_loaded());
+        }
+    }
+}
+
+#[test]
+fn heel_to_toe_points_on_the_sole_edges_walk_on_line_contacts() {
+    // Offsets L/2 = 0.11 m: the heel / toe points are on the edges, the DS windows use the
+    // line contacts. The eCMP then has to stay in the hull of two lines; the DS cubic's
+    // VRP (2.13) is not a straight line between them, so it can leave that hull.
+    let mut p = plan("heel_to_toe");
+    p.heel_offset = 0.11;
+    p.toe_offset = 0.11;
+    let mut lp = Loop::ideal();
+    lp.run(0.2);
+    let w = walk(&mut lp, &p, 1, 1.0);
+    let mut lines = 0;
+    for (_, sp) in &w.ticks {
+        let ph = sp.desired.phase;
+        if let Some(t) = ph.transfer {
+            if t.start_share == 0.0 {
+                assert_eq!(ph.contact(t.from), FootContact::Toe, "t = {}", sp.time);
+                assert_eq!(ph.contact(t.from.opposite()), FootContact::Heel);
+                lines += 1;
+            }
+        }
+    }
+    assert!(lines > 1000, "{lines} line-contact ticks");
+    let h = hand_over(&w);
+    eprintln!("heel_to_toe on the edges: {h:?}");
+    // Saturated ticks and largest residual torque per kind of phase.
+    let mut kinds = [(0, 0.0f64); 3]; // single support, transfer windows, standing
+    for (_, sp) in &w.ticks {
+        let ph = &sp.desired.phase;
+        let kind = match (ph.is_double_support(), ph.transfer.is_some()) {
+            (false, _) => 0,
+            (true, true) => 1,
+            (true, false) => 2,
+        };
+        let d = &sp.distribution;
+        kinds[kind].0 += usize::from(d.saturated);
+        kinds[kind].1 = kinds[kind].1.max(d.residual.torque.norm());
+    }
+    eprintln!(
+        "saturated ticks, max residual torque [N·m]: single {:?}, windows {:?}, standing {:?}",
+        kinds[0], kinds[1], kinds[2]
+    );
+    // Measured: 2274 saturated ticks (1900 in single support, residual torque ≤ 0.10 N·m;
+    // 73 in the windows, ≤ 1.96 N·m; 301 standing on the last heel point, ≤ 0.19 N·m). The
+    // VRP sits on the sole edge, so every outward correction of the DCM feedback (2.17a) is
+    // beyond the support and is cut (in single support too); in the windows the cubic's
+    // VRP also leaves the hull of the two lines for 73 ticks. The forces are still realised
+    // (only moments are cut), the load steps stay within the bound and the walk finishes.
+    assert!(h.saturated > 0 && h.residual_torque < 2.5, "{h:?}");
+    assert!(h.residual_force <= 1e-6, "{h:?}");
+    assert!(kinds[0].1 < 0.2 && kinds[2].1 < 0.3, "{kinds:?}");
+    assert!(
+        h.jump <= step_bound(&lp) && h.switch_jump <= step_bound(&lp),
+        "{h:?}"
+    );
 }

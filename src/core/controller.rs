@@ -24,6 +24,16 @@
 //! the seed leaves it open and a silent replacement would be unsafe). The plan's
 //! `initial_com` is validated but not used: the walk starts from the desired state.
 //!
+//! Heel-to-toe contacts: a `heel_to_toe` plan whose `heel_offset` or `toe_offset` exceeds
+//! half the sole length L/2 is rejected ([`ControllerError::FootOffsetOffSole`]): its VRP
+//! would leave the sole. The planner labels the DS windows' trailing foot `Toe` and the
+//! leading one `Heel`, which the distributor models as line contacts on the sole edges
+//! (±L/2). A heel (toe) point inside the sole (offset < L/2 − 1 mm,
+//! [`EDGE_CONTACT_TOLERANCE`]) is then a CoP target on a flat foot, not an edge: the
+//! controller replaces `Heel` (`Toe`) by `Flat` in the desired sample's phase itself, so the
+//! published phase and the distribution agree. With offsets on the edges the line contacts
+//! are kept.
+//!
 //! Time: a non-finite `now` is refused by [`Controller::submit_plan`] and ignored by
 //! [`Controller::tick`] (which then returns the previous setpoint unchanged).
 
@@ -223,6 +233,17 @@ pub enum ControllerError {
         /// The controller's Δz_vrp \[m\].
         controller: f64,
     },
+    /// A `heel_to_toe` plan's heel or toe VRP point lies off the sole: its offset from the
+    /// sole centre exceeds half the sole length.
+    #[error("plan rejected: {field} = {value} m puts the VRP off the sole (half length {half_length} m)")]
+    FootOffsetOffSole {
+        /// `heel_offset` or `toe_offset`.
+        field: &'static str,
+        /// The plan's offset \[m\].
+        value: f64,
+        /// Half the sole length L/2 \[m\].
+        half_length: f64,
+    },
     /// The submission time is NaN or infinite.
     #[error("plan rejected: submission time now = {value} s is not finite")]
     NonFiniteTime {
@@ -258,6 +279,13 @@ pub struct Setpoint {
 
 const EVENT_CAPACITY: usize = 8;
 
+/// A heel or toe offset within this distance \[m\] of the sole edge (L/2) counts as on the
+/// edge (line contact kept); further inside, the foot is modelled `Flat` (1 mm).
+pub const EDGE_CONTACT_TOLERANCE: f64 = 1e-3;
+
+/// Offsets up to this much \[m\] beyond L/2 count as L/2 (rounding of L/2 itself).
+const OFFSET_ROUNDING: f64 = 1e-12;
+
 /// Plans of up to this many footsteps (or the plan limit, if lower) are planned into buffers
 /// allocated by [`Controller::new`]; larger ones allocate once when submitted.
 pub const RESERVED_FOOTSTEPS: usize = 1000;
@@ -287,6 +315,10 @@ pub struct Controller {
     dropped_events: u64,
     distribution_errors: u64,
     stale_ticks: u64,
+    /// The walked plan's heel (toe) point is inside the sole: `Heel` (`Toe`) contacts are
+    /// modelled `Flat`.
+    flat_heel: bool,
+    flat_toe: bool,
 }
 
 impl Controller {
@@ -378,6 +410,8 @@ impl Controller {
             dropped_events: 0,
             distribution_errors: 0,
             stale_ticks: 0,
+            flat_heel: false,
+            flat_toe: false,
         })
     }
 
@@ -453,14 +487,56 @@ impl Controller {
             });
         }
         self.check_stance(plan)?;
+        let (flat_heel, flat_toe) = self.heel_toe_contacts(plan)?;
         let start = StartState::from_sample(&self.standing_desired(now));
         self.trajectory.rebuild(plan, Some(&start))?;
+        self.flat_heel = flat_heel;
+        self.flat_toe = flat_toe;
         self.standing_on_tail = false;
         self.plan_start = now;
         self.plan_id = plan_id;
         self.started_reported = false;
         self.state = ControllerState::Walking;
         Ok(())
+    }
+
+    /// For a `heel_to_toe` plan: refuses heel / toe offsets beyond L/2 (VRP off the sole) and
+    /// says whether the heel and the toe point are inside the sole (then modelled `Flat`).
+    fn heel_toe_contacts(&self, plan: &Plan) -> Result<(bool, bool), ControllerError> {
+        if plan.support != SupportMode::HeelToToe {
+            return Ok((false, false));
+        }
+        let half_length = 0.5 * self.config.foot.length;
+        let mut inside = [false; 2];
+        for (flag, (field, value)) in inside.iter_mut().zip([
+            ("heel_offset", plan.heel_offset),
+            ("toe_offset", plan.toe_offset),
+        ]) {
+            if value > half_length + OFFSET_ROUNDING {
+                return Err(ControllerError::FootOffsetOffSole {
+                    field,
+                    value,
+                    half_length,
+                });
+            }
+            *flag = value < half_length - EDGE_CONTACT_TOLERANCE;
+        }
+        Ok((inside[0], inside[1]))
+    }
+
+    /// The contact model of the walked plan applied to a planned phase: heel / toe points
+    /// inside the sole are CoP targets on a flat foot.
+    fn model_contacts(&self, phase: &mut SupportPhase) {
+        for contact in [&mut phase.left, &mut phase.right] {
+            let flat = match *contact {
+                FootContact::Heel => self.flat_heel,
+                FootContact::Toe => self.flat_toe,
+                _ => false,
+            };
+            if flat {
+                *contact = FootContact::Flat;
+            }
+        }
     }
 
     fn check_stance(&self, plan: &Plan) -> Result<(), ControllerError> {
@@ -546,7 +622,7 @@ impl Controller {
             self.state = ControllerState::Standing;
         }
 
-        let desired = match self.state {
+        let mut desired = match self.state {
             ControllerState::Walking => {
                 let t = now - self.plan_start;
                 if !self.started_reported {
@@ -570,6 +646,7 @@ impl Controller {
             }
             _ => self.standing_desired(now),
         };
+        self.model_contacts(&mut desired.phase);
 
         let estimate_age = now - estimate.time;
         let estimate_stale = estimate_age > self.config.max_estimate_age;

@@ -1,6 +1,6 @@
 //! Shared by the controller tests: the example plans and a closed loop of the controller with
-//! the point-mass plant at 1 kHz (controller tick, then one plant step under the commanded
-//! contact force held constant over the step).
+//! the point-mass plant at 1 kHz (controller tick, then one plant step under the contact force
+//! the feet realise, the sum of the distributed per-foot forces, held constant over the step).
 
 #![allow(dead_code)] // each test binary uses part of it
 
@@ -23,6 +23,13 @@ pub fn plan(name: &str) -> Plan {
 pub fn standing_com(config: &ControllerConfig) -> Vec3 {
     0.5 * (config.initial_left_foot.position + config.initial_right_foot.position)
         + Vec3::new(0.0, 0.0, config.vrp_height)
+}
+
+/// The contact force \[N\], world frame, that the feet realise at a setpoint: the sum of the
+/// per-foot forces of its distribution (zero on unloaded feet).
+pub fn realised_force(setpoint: &Setpoint) -> Vec3 {
+    let d = &setpoint.distribution;
+    d.left.world.force + d.right.world.force
 }
 
 /// Controller and plant in a loop; tick `k` runs at controller time k·DT.
@@ -66,11 +73,12 @@ impl Loop {
         }
     }
 
-    /// Applies the setpoint's contact force to the plant for one period.
+    /// Applies the contact force the feet realise (the sum of the distributed per-foot forces,
+    /// not the command: a saturated distribution shows in the motion) for one period.
     pub fn advance(&mut self, setpoint: &Setpoint) {
         let t = self.plant.time();
         self.plant
-            .step(t, DT, &setpoint.contact_wrench.force)
+            .step(t, DT, &realised_force(setpoint))
             .expect("plant step");
         self.k += 1;
     }
