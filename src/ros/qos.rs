@@ -146,6 +146,21 @@ pub fn absolute_topic_name(name: &str) -> Result<Name, EndpointError> {
     })
 }
 
+/// The DDS topic of `M` on the absolute `topic`.
+fn create_topic<M: RosMessage>(
+    node: &Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> Result<rustdds::Topic, EndpointError> {
+    let name = absolute_topic_name(topic)?;
+    node.create_topic(&name, M::type_name(), qos)
+        .map_err(|e| EndpointError::Create {
+            what: "topic",
+            topic: topic.to_owned(),
+            message: e.to_string(),
+        })
+}
+
 /// Creates a publisher of `M` on the absolute `topic` with `qos`, wrapped so that failed and
 /// dropped sends are counted.
 pub fn create_publisher<M: RosMessage>(
@@ -153,14 +168,7 @@ pub fn create_publisher<M: RosMessage>(
     topic: &str,
     qos: QosProfile,
 ) -> Result<CountingPublisher<M>, EndpointError> {
-    let name = absolute_topic_name(topic)?;
-    let dds_topic = node
-        .create_topic(&name, M::type_name(), &qos)
-        .map_err(|e| EndpointError::Create {
-            what: "topic",
-            topic: topic.to_owned(),
-            message: e.to_string(),
-        })?;
+    let dds_topic = create_topic::<M>(node, topic, &qos)?;
     let publisher = node
         .create_publisher::<M>(&dds_topic, Some(qos))
         .map_err(|e| EndpointError::Create {
@@ -181,14 +189,7 @@ pub fn create_subscription<M: RosMessage>(
     topic: &str,
     qos: QosProfile,
 ) -> Result<Subscription<M>, EndpointError> {
-    let name = absolute_topic_name(topic)?;
-    let dds_topic = node
-        .create_topic(&name, M::type_name(), &qos)
-        .map_err(|e| EndpointError::Create {
-            what: "topic",
-            topic: topic.to_owned(),
-            message: e.to_string(),
-        })?;
+    let dds_topic = create_topic::<M>(node, topic, &qos)?;
     node.create_subscription::<M>(&dds_topic, Some(qos))
         .map_err(|e| EndpointError::Create {
             what: "subscription",
