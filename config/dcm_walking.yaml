@@ -16,6 +16,7 @@ dcm_walking:
     min_normal_force: 10.0        # per loaded foot in double support [N]
     stance_position_tolerance: 0.02   # a plan's footsteps[0..2] vs where the feet stand [m]
     stance_yaw_tolerance: 0.05        # [rad]
+    loop_priority: 0              # 0: normal scheduler; 1-99: SCHED_FIFO priority of the loop thread
     max_estimate_age: 0.05        # a CoM estimate older than this makes the tick stale (flagged, diagnostics ERROR) [s]
 mock_estimator:
   ros__parameters:

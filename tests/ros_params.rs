@@ -19,6 +19,7 @@ fn the_params_file_states_the_node_defaults() {
     let default = NodeConfig::default();
     assert_eq!(from_file.rate, default.rate);
     assert_eq!(from_file.world_frame, default.world_frame);
+    assert_eq!(from_file.loop_priority, default.loop_priority);
     let (f, d) = (&from_file.controller, &default.controller);
     assert_eq!(
         (f.mass, f.vrp_height, f.k_xi, f.foot),

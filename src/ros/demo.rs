@@ -77,7 +77,12 @@ impl DemoOptions {
             plan,
             plan_name: plan_name.to_owned(),
             plan_id: 1,
-            node: NodeConfig::default(),
+            // The loop asks for SCHED_FIFO 50 (kept off the normal scheduler's queue when the
+            // machine is busy); without the privilege it runs normally, with a warning.
+            node: NodeConfig {
+                loop_priority: 50,
+                ..NodeConfig::default()
+            },
             mock: MockConfig::default(),
             startup_timeout: Duration::from_secs(10),
             finish_margin: Duration::from_secs(10),

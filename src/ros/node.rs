@@ -156,6 +156,9 @@ pub struct NodeConfig {
     pub controller: ControllerConfig,
     /// Topic names.
     pub topics: NodeTopics,
+    /// Real-time priority of the loop thread: 0 keeps the normal scheduler, 1–99 asks for
+    /// `SCHED_FIFO` with that priority (a warning is logged when the system refuses).
+    pub loop_priority: u8,
 }
 
 impl Default for NodeConfig {
@@ -168,12 +171,13 @@ impl Default for NodeConfig {
             world_frame: "world".into(),
             controller: ControllerConfig::default(),
             topics: NodeTopics::default(),
+            loop_priority: 0,
         }
     }
 }
 
 /// Every parameter the node declares.
-pub const PARAMETER_NAMES: [&str; 15] = [
+pub const PARAMETER_NAMES: [&str; 16] = [
     "rate",
     "world_frame",
     "mass",
@@ -188,6 +192,7 @@ pub const PARAMETER_NAMES: [&str; 15] = [
     "stance_position_tolerance",
     "stance_yaw_tolerance",
     "max_estimate_age",
+    "loop_priority",
     // Accepted by every ROS 2 node (launch files may set it); only `false` is supported.
     "use_sim_time",
 ];
@@ -231,6 +236,7 @@ impl NodeConfig {
     /// | `stance_position_tolerance` | double | m | plan stance vs feet, position (0.02) |
     /// | `stance_yaw_tolerance` | double | rad | plan stance vs feet, yaw (0.05) |
     /// | `max_estimate_age` | double | s | an older CoM estimate makes the tick stale (0.05) |
+    /// | `loop_priority` | integer | | 0: normal scheduling; 1–99: `SCHED_FIFO` priority of the loop thread (0) |
     /// | `use_sim_time` | bool | | accepted for launch files; only `false` (the node runs on the system clock) |
     ///
     /// Unknown names, wrong types and out-of-range values are errors; the controller's own
@@ -243,6 +249,15 @@ impl NodeConfig {
         let mut config = NodeConfig::default();
         config.rate = params.f64_in("rate", config.rate, RATE_RANGE_HZ.0, RATE_RANGE_HZ.1)?;
         config.world_frame = params.string_or("world_frame", &config.world_frame)?;
+        let priority = params.i64_or("loop_priority", 0)?;
+        config.loop_priority = u8::try_from(priority)
+            .ok()
+            .filter(|p| *p <= 99)
+            .ok_or_else(|| ArgsError::ParamRange {
+                name: "loop_priority".into(),
+                value: priority.to_string(),
+                reason: "must be an integer in 0..=99".into(),
+            })?;
         if config.world_frame.trim().is_empty() {
             return Err(ArgsError::ParamRange {
                 name: "world_frame".into(),
@@ -482,6 +497,14 @@ fn run_loop(
     shutdown: &AtomicBool,
 ) -> Result<NodeReport, NodeError> {
     let mut controller = Controller::new(config.controller.clone())?;
+    if config.loop_priority > 0 {
+        if let Err(why) = crate::ros::rate::set_realtime_priority(config.loop_priority) {
+            log::warn!(
+                "loop thread stays on the normal scheduler (SCHED_FIFO {} refused: {why})",
+                config.loop_priority
+            );
+        }
+    }
     // Checked before DDS is set up; the clock itself starts after the setup (below), or the
     // first wait would count the setup time as overruns and missed ticks.
     FixedRate::new(config.rate)?;

@@ -131,8 +131,54 @@ impl FixedRate {
     }
 }
 
+/// Puts the calling thread under the real-time policy `SCHED_FIFO` with `priority` (1–99,
+/// as ros2_control does for its loop), so a busy machine delays the control loop less.
+/// Usually needs root or `CAP_SYS_NICE` (or an rtprio limit); the error says why it failed.
+pub fn set_realtime_priority(priority: u8) -> Result<(), String> {
+    if !(1..=99).contains(&priority) {
+        return Err(format!("priority {priority} is outside 1..=99"));
+    }
+    let param = libc::sched_param {
+        sched_priority: i32::from(priority),
+    };
+    // SAFETY: pthread_self() is the calling thread and `param` is a valid sched_param.
+    let code =
+        unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
+    if code == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::from_raw_os_error(code).to_string())
+    }
+}
+
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn realtime_priority_is_range_checked_and_applied_or_refused_with_a_reason() {
+        assert!(set_realtime_priority(0).is_err());
+        assert!(set_realtime_priority(100).is_err());
+        // On a thread of its own: it ends right after, whatever the outcome.
+        let outcome = std::thread::spawn(|| {
+            let result = set_realtime_priority(10);
+            let mut policy = 0;
+            let mut param = libc::sched_param { sched_priority: 0 };
+            // SAFETY: valid out-pointers for the calling thread.
+            unsafe { libc::pthread_getschedparam(libc::pthread_self(), &mut policy, &mut param) };
+            (result, policy, param.sched_priority)
+        })
+        .join()
+        .unwrap();
+        match outcome {
+            (Ok(()), policy, priority) => {
+                assert_eq!((policy, priority), (libc::SCHED_FIFO, 10));
+            }
+            (Err(why), policy, _) => {
+                assert!(why.to_lowercase().contains("permit"), "{why}");
+                assert_ne!(policy, libc::SCHED_FIFO);
+            }
+        }
+    }
     use super::*;
 
     #[test]
