@@ -340,42 +340,34 @@ fn rk4_integration_of_the_com_agrees_with_the_closed_form() {
 
 #[test]
 fn comes_to_rest_at_the_right_point_for_both_endings() {
-    for support in [
-        SupportMode::Single,
-        SupportMode::Double,
-        SupportMode::HeelToToe,
-    ] {
-        for start in [StartMode::Rest, StartMode::Seed] {
-            for ending in [EndingMode::BetweenFeet, EndingMode::LastFoot] {
-                let plan = base_plan(support, start, ending);
-                let traj = Trajectory::new(&plan).expect("build");
-                let n = plan.footsteps.len();
-                let lift = Vec3::new(0.0, 0.0, 0.8);
-                let last = plan.footsteps[n - 1].position + lift;
-                let before = plan.footsteps[n - 2].position + lift;
-                let expected = match ending {
-                    EndingMode::LastFoot => last,
-                    EndingMode::BetweenFeet => (last + before) * 0.5,
-                };
-                assert!((traj.end_point() - expected).norm() < 1e-15);
-                for t in [traj.duration(), traj.duration() + 0.5, 1e6, f64::INFINITY] {
-                    let s = traj.sample(t);
-                    assert!((s.dcm - expected).norm() < 1e-12, "{support:?} {ending:?}");
-                    assert!((s.vrp - expected).norm() < 1e-12);
-                    assert_eq!(s.dcm_velocity, Vec3::zeros());
-                    assert_eq!(s.footstep_index, n - 1);
-                    assert!(s.phase.transfer.is_none());
-                    assert_eq!(s.phase.left, FootContact::Flat);
-                    assert_eq!(s.phase.right, FootContact::Flat);
-                }
-                // The CoM converges onto the end point and stops.
-                let s = traj.sample(traj.duration() + 30.0);
-                assert!((s.com_position - expected).norm() < 1e-12);
-                assert!(s.com_velocity.norm() < 1e-11);
-                assert!((traj.sample(1e300).com_position - expected).norm() < 1e-15);
-                assert_eq!(traj.sample(f64::INFINITY).com_velocity, Vec3::zeros());
-            }
+    for plan in all_mode_plans() {
+        let (support, ending) = (plan.support, plan.ending);
+        let traj = Trajectory::new(&plan).expect("build");
+        let n = plan.footsteps.len();
+        let lift = Vec3::new(0.0, 0.0, 0.8);
+        let last = plan.footsteps[n - 1].position + lift;
+        let before = plan.footsteps[n - 2].position + lift;
+        let expected = match ending {
+            EndingMode::LastFoot => last,
+            EndingMode::BetweenFeet => (last + before) * 0.5,
+        };
+        assert!((traj.end_point() - expected).norm() < 1e-15);
+        for t in [traj.duration(), traj.duration() + 0.5, 1e6, f64::INFINITY] {
+            let s = traj.sample(t);
+            assert!((s.dcm - expected).norm() < 1e-12, "{support:?} {ending:?}");
+            assert!((s.vrp - expected).norm() < 1e-12);
+            assert_eq!(s.dcm_velocity, Vec3::zeros());
+            assert_eq!(s.footstep_index, n - 1);
+            assert!(s.phase.transfer.is_none());
+            assert_eq!(s.phase.left, FootContact::Flat);
+            assert_eq!(s.phase.right, FootContact::Flat);
         }
+        // The CoM converges onto the end point and stops.
+        let s = traj.sample(traj.duration() + 30.0);
+        assert!((s.com_position - expected).norm() < 1e-12);
+        assert!(s.com_velocity.norm() < 1e-11);
+        assert!((traj.sample(1e300).com_position - expected).norm() < 1e-15);
+        assert_eq!(traj.sample(f64::INFINITY).com_velocity, Vec3::zeros());
     }
 }
 

@@ -55,12 +55,7 @@ fn cyclone_subscriber_decodes_point_stamped_from_rust() {
         std::thread::sleep(Duration::from_millis(10));
     }
     let out = child.finish();
-    let samples: Vec<Vec<&str>> = out
-        .stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix("sample "))
-        .map(|l| l.split(' ').collect())
-        .collect();
+    let samples = sample_lines(&out.stdout);
     assert!(
         samples.len() >= wanted,
         "expected {wanted} samples, got:\n{}",
@@ -286,12 +281,7 @@ fn cyclone_subscriber_decodes_the_nodes_vrp() {
     let out = child.finish();
     running.assert_alive();
     let node = running.stop();
-    let samples: Vec<Vec<&str>> = out
-        .stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix("sample "))
-        .map(|l| l.split(' ').collect())
-        .collect();
+    let samples = sample_lines(&out.stdout);
     assert!(samples.len() >= wanted, "{}", out.stdout);
     let now = Time::now().sec;
     for fields in &samples {
@@ -315,4 +305,13 @@ fn cyclone_subscriber_decodes_the_nodes_vrp() {
         .find(|t| t.topic == topics::VRP)
         .unwrap();
     assert!(vrp.stats.sent >= wanted as u64, "{node}");
+}
+
+/// The fields of every `sample …` line a Python peer printed.
+fn sample_lines(stdout: &str) -> Vec<Vec<&str>> {
+    stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("sample "))
+        .map(|l| l.split(' ').collect())
+        .collect()
 }

@@ -718,32 +718,19 @@ fn handle_plans(
             // No plan id can be read from an undecodable message: answer for id 0.
             Err(e) => (0, Err(format!("plan message could not be decoded: {e}"))),
         };
-        match result {
+        let (code, reason) = match &result {
             Ok(()) => {
                 counters.plans_accepted += 1;
                 log::info!("plan {plan_id} accepted");
-                publish_status(
-                    status,
-                    world_frame,
-                    stamp,
-                    plan_id,
-                    PlanStatus::ACCEPTED,
-                    "",
-                );
+                (PlanStatus::ACCEPTED, "")
             }
             Err(reason) => {
                 counters.plans_rejected += 1;
                 log::warn!("plan {plan_id} rejected: {reason}");
-                publish_status(
-                    status,
-                    world_frame,
-                    stamp,
-                    plan_id,
-                    PlanStatus::REJECTED,
-                    &reason,
-                );
+                (PlanStatus::REJECTED, reason.as_str())
             }
-        }
+        };
+        publish_status(status, world_frame, stamp, plan_id, code, reason);
     }
 }
 
