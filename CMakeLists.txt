@@ -19,8 +19,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 
-# The Rust executables, built in release mode into the build tree by cargo. The target runs on
-# every build (cargo itself decides, incrementally, whether anything changed): a custom
+# The Rust executables, built in release mode into the build tree by cargo. The Cargo.toml at the
+# top is a workspace: the package `dcm_walking` (src/: the ROS adapter and the executables) and
+# its dependency `dcm_walking_core` (core/: the pure core), which cargo builds along.
+# The target runs on every build (cargo itself decides, incrementally, whether anything changed): a custom
 # command with OUTPUTs and no DEPENDS would never rerun after a Rust source changed. BYPRODUCTS
 # names the binaries for the install rule and for Ninja.
 find_program(CARGO_EXECUTABLE cargo REQUIRED)
@@ -31,7 +33,7 @@ foreach(_bin IN LISTS _rust_bins)
   list(APPEND _rust_outputs "${_cargo_target_dir}/release/${_bin}")
 endforeach()
 add_custom_target(${PROJECT_NAME}_rust ALL
-  COMMAND "${CARGO_EXECUTABLE}" build --release --locked --bins
+  COMMAND "${CARGO_EXECUTABLE}" build --release --locked --package dcm_walking --bins
           --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
           --target-dir "${_cargo_target_dir}"
   BYPRODUCTS ${_rust_outputs}

@@ -752,7 +752,7 @@ fn timer_overhead() -> f64 {
     for _ in 0..n {
         black_box(Instant::now());
     }
-    start.elapsed().as_secs_f64() * 1e9 / n as f64
+    start.elapsed().as_secs_f64() * 1e9 / f64::from(n)
 }
 
 /// The 1-minute load average (Linux), to tell a quiet machine from a busy one; "?" elsewhere.
@@ -785,7 +785,7 @@ fn main() -> ExitCode {
     // Run by `cargo test --benches` (no `--bench`): keep it short.
     let quick = quick || !bench_flag;
     let runner = Runner { quick, filter };
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let cores = std::thread::available_parallelism().map_or(0, std::num::NonZero::get);
     println!(
         "dcm_walking benchmarks ({} mode, {} profile, {cores} cores visible, load average {}); \
          clock read ≈ {:.0} ns",

@@ -504,7 +504,7 @@ mod tests {
             let side = if i % 2 == 0 { Side::Left } else { Side::Right };
             let y = if side == Side::Left { 0.09 } else { -0.09 };
             let yaw = if i >= 4 { 0.2 } else { 0.0 };
-            let position = Vec3::new(0.125 * i as f64, y, 0.0);
+            let position = Vec3::new(0.125 * f64::from(i), y, 0.0);
             feet.push((side, FootPose { position, yaw }));
         }
         let foot = |i: usize| feet.get(i).map(|f| f.1).unwrap_or(feet[0].1);
@@ -516,7 +516,7 @@ mod tests {
         let mut planned = vec![];
         let mut executed = vec![];
         for k in 0..=400 {
-            let t = k as f64 * 0.01;
+            let t = f64::from(k) * 0.01;
             let sway = 0.07 * (std::f64::consts::PI * t).sin();
             let x = 0.625 * t / 4.0;
             let com = Vec3::new(x, 0.6 * sway, 0.8);

@@ -130,7 +130,7 @@ fn unknown_keys_missing_files_and_bad_dt_are_refused() {
         ],
     ]
     .iter()
-    .map(|a| a.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+    .map(|a| a.iter().map(ToString::to_string).collect::<Vec<_>>())
     {
         let out = run(tool().arg("plan").args(&args));
         assert!(!out.status.success(), "accepted {args:?}");

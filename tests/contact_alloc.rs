@@ -48,7 +48,7 @@ fn distribution_does_not_allocate_outside_the_solver() {
     let bare = bare_solve_allocations();
     let mut per_tick = Vec::with_capacity(100);
     for i in 0..100 {
-        let p = i as f64 / 99.0;
+        let p = f64::from(i) / 99.0;
         let ds = SupportPhase {
             left: FootContact::Flat,
             right: FootContact::Heel,

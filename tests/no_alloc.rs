@@ -85,7 +85,7 @@ fn sampling_and_the_tracking_law_allocate_nothing() {
     let (count, sum) = counted(|| {
         let mut sum = 0.0;
         for k in 0..10_000 {
-            let s = traj.sample(-0.5 + k as f64 * 1e-3);
+            let s = traj.sample(-0.5 + f64::from(k) * 1e-3);
             let x = s.com_position + Vec3::new(0.01, -0.02, 0.0);
             let c = law.command(&x, &s.com_velocity, &s.dcm, &s.dcm_velocity);
             sum += c.contact_force.z + s.vrp.x;

@@ -197,7 +197,7 @@ fn double_support_windows_follow_2_14_and_are_cubic() {
     }
     // Outside the windows the DCM is exactly the single-support solution.
     for k in 0..400 {
-        let t = k as f64 * 0.01;
+        let t = f64::from(k) * 0.01;
         let inside = windows.iter().any(|s| t >= s.t0 && t < s.t1);
         if !inside {
             let d = (traj.sample(t).dcm - single.sample(t).dcm).norm();
@@ -551,20 +551,21 @@ fn from_state_starts_exactly_at_the_given_state_and_joins_continuously() {
 #[test]
 fn failed_rebuild_leaves_the_trajectory_intact() {
     let mut traj = Trajectory::new(&example("walk")).expect("walk");
-    let before: Vec<TrajectorySample> = (0..100).map(|k| traj.sample(k as f64 * 0.08)).collect();
+    let before: Vec<TrajectorySample> =
+        (0..100).map(|k| traj.sample(f64::from(k) * 0.08)).collect();
     let mut bad = example("double");
     bad.footsteps[3].duration = 0.1; // shorter than its DS windows
     assert!(matches!(
         traj.rebuild(&bad, None),
         Err(PlanError::DoubleSupportTooLong { footstep: 3, .. })
     ));
-    let after: Vec<TrajectorySample> = (0..100).map(|k| traj.sample(k as f64 * 0.08)).collect();
+    let after: Vec<TrajectorySample> = (0..100).map(|k| traj.sample(f64::from(k) * 0.08)).collect();
     assert_eq!(before, after);
     // A good rebuild replaces it; rebuilding back reproduces the original exactly.
     traj.rebuild(&example("heel_to_toe"), None).expect("ht");
     assert_eq!(traj.support(), SupportMode::HeelToToe);
     traj.rebuild(&example("walk"), None).expect("walk");
-    let again: Vec<TrajectorySample> = (0..100).map(|k| traj.sample(k as f64 * 0.08)).collect();
+    let again: Vec<TrajectorySample> = (0..100).map(|k| traj.sample(f64::from(k) * 0.08)).collect();
     assert_eq!(before, again);
 }
 
@@ -586,7 +587,7 @@ fn two_stance_feet_plan_stands_still() {
         let traj = Trajectory::new(&plan).expect("build");
         assert!((traj.duration() - 1.4).abs() < 1e-15);
         for k in 0..200 {
-            let s = traj.sample(k as f64 * 0.01);
+            let s = traj.sample(f64::from(k) * 0.01);
             assert!((s.dcm - plan.initial_com).norm() < 1e-15);
             assert!((s.com_position - plan.initial_com).norm() < 1e-15);
         }

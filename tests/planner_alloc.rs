@@ -26,7 +26,7 @@ fn sampling_and_rebuilding_do_not_allocate() {
     let before = allocations();
     let mut sum = 0.0;
     for k in 0..5000 {
-        let s = traj.sample(-1.0 + k as f64 * 0.002);
+        let s = traj.sample(-1.0 + f64::from(k) * 0.002);
         sum += s.com_position.x + s.vrp.y;
     }
     assert_eq!(allocations() - before, 0, "sample() allocated");

@@ -126,7 +126,7 @@ proptest! {
         let w = traj.omega();
         let n = 600;
         for k in 0..=n {
-            let t = -0.5 + (traj.duration() + 1.5) * k as f64 / n as f64;
+            let t = -0.5 + (traj.duration() + 1.5) * f64::from(k) / f64::from(n);
             let s = traj.sample(t);
             for v in [s.com_position, s.com_velocity, s.dcm, s.dcm_velocity, s.vrp] {
                 prop_assert!(v.iter().all(|c| c.is_finite()), "t = {}", t);

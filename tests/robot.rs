@@ -15,7 +15,7 @@ const TWO_LINK: &str = include_str!("data/urdf/two_link.urdf");
 const MINI: &str = include_str!("data/urdf/mini.urdf");
 
 fn biped_config() -> RobotConfig {
-    serde_yaml::from_str(BIPED_CONFIG).expect("config/robot/biped.yaml parses")
+    dcm_walking::core::yaml::from_str(BIPED_CONFIG).expect("config/robot/biped.yaml parses")
 }
 
 fn mini_config() -> RobotConfig {
@@ -334,7 +334,7 @@ fn every_bad_configuration_gives_its_own_error() {
             length: 0.2,
             width: 0.0,
             offset: Vec3::zeros(),
-        })
+        });
     });
     assert!(
         matches!(&e, RobotError::InvalidSole { field: "width", .. }),
@@ -345,7 +345,7 @@ fn every_bad_configuration_gives_its_own_error() {
             length: 0.2,
             width: 0.1,
             offset: Vec3::new(0.0, f64::INFINITY, 0.0),
-        })
+        });
     });
     assert!(matches!(&e, RobotError::NonFinite { .. }), "{e:?}");
     // A position for a fixed joint is refused (the biped's torso joint is fixed).
@@ -363,5 +363,5 @@ fn every_bad_configuration_gives_its_own_error() {
 #[test]
 fn robot_config_refuses_unknown_keys() {
     let text = format!("{BIPED_CONFIG}\nheight: 0.8\n");
-    assert!(serde_yaml::from_str::<RobotConfig>(&text).is_err());
+    assert!(dcm_walking::core::yaml::from_str::<RobotConfig>(&text).is_err());
 }

@@ -15,7 +15,7 @@ use ros_support::{crate_path, interop_script, python};
 use rustdds::no_key::SerializerAdapter;
 use rustdds::CDRSerializerAdapter;
 use serde::Serialize;
-use serde_yaml::Value;
+use serde_json::Value;
 
 fn run_python(args: &[&str]) -> String {
     let out = Command::new(python())
@@ -262,23 +262,22 @@ fn cases() -> Vec<(String, Vec<u8>, Value)> {
 }
 
 fn to_value<M: Serialize>(m: &M) -> Value {
-    serde_yaml::to_value(m).unwrap()
+    serde_json::to_value(m).unwrap()
 }
 
 /// Compares the Rust struct (as a serde value: field names in struct order) with the message
 /// rosbags decoded (field names in .msg order): same names in the same order, same values.
 fn assert_same(rust: &Value, ros: &Value, path: &str) {
     match (rust, ros) {
-        (Value::Mapping(a), Value::Mapping(b)) => {
-            let ka: Vec<&Value> = a.keys().collect();
-            let kb: Vec<&Value> = b.keys().collect();
+        (Value::Object(a), Value::Object(b)) => {
+            let ka: Vec<&String> = a.keys().collect();
+            let kb: Vec<&String> = b.keys().collect();
             assert_eq!(ka, kb, "{path}: field names/order differ (Rust vs .msg)");
             for (k, v) in a {
-                let name = k.as_str().unwrap_or("?");
-                assert_same(v, &b[k], &format!("{path}.{name}"));
+                assert_same(v, &b[k], &format!("{path}.{k}"));
             }
         }
-        (Value::Sequence(a), Value::Sequence(b)) => {
+        (Value::Array(a), Value::Array(b)) => {
             assert_eq!(a.len(), b.len(), "{path}: length");
             for (i, (x, y)) in a.iter().zip(b).enumerate() {
                 assert_same(x, y, &format!("{path}[{i}]"));
@@ -331,13 +330,8 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
             "dcm_walking/msg/Setpoint",
         ]
     );
-    let field_names = |v: Value| -> Vec<String> {
-        v.as_mapping()
-            .unwrap()
-            .keys()
-            .map(|k| k.as_str().unwrap().to_owned())
-            .collect()
-    };
+    let field_names =
+        |v: Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
     let expected_fields = [
         (
             "dcm_walking/msg/ComState",
@@ -449,7 +443,7 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
         .lines()
         .filter_map(|l| l.strip_prefix("case "))
         .filter_map(|l| l.split_once(' '))
-        .map(|(name, json)| (name, serde_yaml::from_str(json).unwrap()))
+        .map(|(name, json)| (name, serde_json::from_str(json).unwrap()))
         .collect();
     assert_eq!(decoded.len(), cases.len(), "output:\n{out}");
     for ((name, _, rust), (py_name, ros)) in cases.iter().zip(&decoded) {

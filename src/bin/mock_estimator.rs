@@ -38,7 +38,7 @@ fn run() -> Result<(), Failure> {
 
     let shutdown = exe::shutdown_on_signal()?;
 
-    match run_with(&dds, config, &endpoints, &shutdown) {
+    match run_with(&dds, &config, &endpoints, &shutdown) {
         Ok(report) => {
             log::info!(
                 "stopped after {} steps: {} commands ({} rejected), {} overruns ({} ticks missed), {} sends dropped, {} failed",

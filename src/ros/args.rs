@@ -53,47 +53,155 @@ impl ParamValue {
 
     /// Converts a YAML value; `None` for what no ROS 2 parameter type holds (null, maps,
     /// nested or mixed lists). Integers mixed with doubles in a list make a `double[]`.
-    pub fn from_yaml(value: &serde_yaml::Value) -> Option<ParamValue> {
-        use serde_yaml::Value as Y;
+    pub fn from_yaml(value: &Yaml) -> Option<ParamValue> {
         match value {
-            Y::Bool(b) => Some(ParamValue::Bool(*b)),
-            Y::Number(n) => match n.as_i64() {
-                Some(i) => Some(ParamValue::Integer(i)),
-                None => n.as_f64().map(ParamValue::Double),
-            },
-            Y::String(s) => Some(ParamValue::String(s.clone())),
-            Y::Sequence(items) => array_from_yaml(items),
-            Y::Tagged(t) => ParamValue::from_yaml(&t.value),
-            Y::Null | Y::Mapping(_) => None,
+            Yaml::Bool(b) => Some(ParamValue::Bool(*b)),
+            Yaml::Integer(i) => Some(ParamValue::Integer(*i)),
+            Yaml::Double(x) => Some(ParamValue::Double(*x)),
+            Yaml::String(s) => Some(ParamValue::String(s.clone())),
+            Yaml::Sequence(items) => array_from_yaml(items),
+            Yaml::Null | Yaml::Mapping(_) => None,
         }
     }
 }
 
-fn array_from_yaml(items: &[serde_yaml::Value]) -> Option<ParamValue> {
-    use serde_yaml::Value as Y;
-    if items.iter().all(|v| matches!(v, Y::Bool(_))) && !items.is_empty() {
-        return Some(ParamValue::BoolArray(
-            items.iter().filter_map(Y::as_bool).collect(),
-        ));
+/// An untyped YAML value, as a ROS 2 parameter file or a `-p name:=value` holds it. Mappings
+/// keep their file order (later sections of a params file win).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Yaml {
+    /// `~`, `null` or nothing.
+    Null,
+    /// `true` / `false`.
+    Bool(bool),
+    /// An integer that fits `i64`.
+    Integer(i64),
+    /// Any other number.
+    Double(f64),
+    /// A string.
+    String(String),
+    /// A list.
+    Sequence(Vec<Yaml>),
+    /// A mapping, in file order.
+    Mapping(Vec<(Yaml, Yaml)>),
+}
+
+impl Yaml {
+    fn as_str(&self) -> Option<&str> {
+        match self {
+            Yaml::String(s) => Some(s),
+            _ => None,
+        }
     }
-    if items.iter().all(|v| v.as_i64().is_some()) && !items.is_empty() {
-        return Some(ParamValue::IntegerArray(
-            items.iter().filter_map(Y::as_i64).collect(),
-        ));
+
+    fn as_mapping(&self) -> Option<&[(Yaml, Yaml)]> {
+        match self {
+            Yaml::Mapping(m) => Some(m),
+            _ => None,
+        }
     }
-    if items.iter().all(|v| matches!(v, Y::Number(_))) && !items.is_empty() {
-        return Some(ParamValue::DoubleArray(
-            items.iter().filter_map(Y::as_f64).collect(),
-        ));
+
+    /// Parses YAML text (the rules of [`crate::core::yaml`]).
+    pub fn parse(text: &str) -> Result<Yaml, crate::core::yaml::YamlError> {
+        crate::core::yaml::from_str(text)
     }
-    if items.iter().all(|v| matches!(v, Y::String(_))) {
-        // Also the empty list, whose element type YAML cannot tell: read as string[].
-        return Some(ParamValue::StringArray(
-            items
-                .iter()
-                .filter_map(|v| v.as_str().map(str::to_owned))
-                .collect(),
-        ));
+}
+
+impl<'de> serde::Deserialize<'de> for Yaml {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Yaml, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Yaml;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a YAML value")
+            }
+            fn visit_unit<E>(self) -> Result<Yaml, E> {
+                Ok(Yaml::Null)
+            }
+            fn visit_none<E>(self) -> Result<Yaml, E> {
+                Ok(Yaml::Null)
+            }
+            fn visit_some<D: serde::Deserializer<'de>>(self, d: D) -> Result<Yaml, D::Error> {
+                serde::Deserialize::deserialize(d)
+            }
+            fn visit_bool<E>(self, b: bool) -> Result<Yaml, E> {
+                Ok(Yaml::Bool(b))
+            }
+            fn visit_i64<E>(self, i: i64) -> Result<Yaml, E> {
+                Ok(Yaml::Integer(i))
+            }
+            fn visit_u64<E>(self, u: u64) -> Result<Yaml, E> {
+                Ok(i64::try_from(u).map_or(Yaml::Double(u as f64), Yaml::Integer))
+            }
+            fn visit_f64<E>(self, x: f64) -> Result<Yaml, E> {
+                Ok(Yaml::Double(x))
+            }
+            fn visit_str<E>(self, s: &str) -> Result<Yaml, E> {
+                Ok(Yaml::String(s.to_owned()))
+            }
+            fn visit_string<E>(self, s: String) -> Result<Yaml, E> {
+                Ok(Yaml::String(s))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Yaml, A::Error> {
+                let mut items = Vec::new();
+                while let Some(item) = seq.next_element()? {
+                    items.push(item);
+                }
+                Ok(Yaml::Sequence(items))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Yaml, A::Error> {
+                let mut entries = Vec::new();
+                while let Some(entry) = map.next_entry()? {
+                    entries.push(entry);
+                }
+                Ok(Yaml::Mapping(entries))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
+}
+
+fn array_from_yaml(items: &[Yaml]) -> Option<ParamValue> {
+    if items.is_empty() {
+        // YAML cannot tell the element type of an empty list: read as string[].
+        return Some(ParamValue::StringArray(Vec::new()));
+    }
+    if let Some(b) = items
+        .iter()
+        .map(|v| match v {
+            Yaml::Bool(b) => Some(*b),
+            _ => None,
+        })
+        .collect()
+    {
+        return Some(ParamValue::BoolArray(b));
+    }
+    if let Some(i) = items
+        .iter()
+        .map(|v| match v {
+            Yaml::Integer(i) => Some(*i),
+            _ => None,
+        })
+        .collect()
+    {
+        return Some(ParamValue::IntegerArray(i));
+    }
+    if let Some(x) = items
+        .iter()
+        .map(|v| match v {
+            Yaml::Integer(i) => Some(*i as f64),
+            Yaml::Double(x) => Some(*x),
+            _ => None,
+        })
+        .collect()
+    {
+        return Some(ParamValue::DoubleArray(x));
+    }
+    if let Some(s) = items
+        .iter()
+        .map(|v| v.as_str().map(str::to_owned))
+        .collect()
+    {
+        return Some(ParamValue::StringArray(s));
     }
     None
 }
@@ -414,8 +522,7 @@ fn parse_param_override(arg: &str) -> Result<(String, ParamValue), ArgsError> {
         arg: arg.to_owned(),
     })?;
     validate_param_name(name)?;
-    let yaml: serde_yaml::Value =
-        serde_yaml::from_str(text).unwrap_or_else(|_| serde_yaml::Value::String(text.to_owned()));
+    let yaml = Yaml::parse(text).unwrap_or_else(|_| Yaml::String(text.to_owned()));
     let value = ParamValue::from_yaml(&yaml).ok_or_else(|| ArgsError::BadParamValue {
         name: name.to_owned(),
         value: text.to_owned(),
@@ -516,8 +623,7 @@ impl Parameters {
             path: source.to_owned(),
             message,
         };
-        let doc: serde_yaml::Value =
-            serde_yaml::from_str(text).map_err(|e| file_error(e.to_string()))?;
+        let doc = Yaml::parse(text).map_err(|e| file_error(e.message))?;
         let root = doc
             .as_mapping()
             .ok_or_else(|| file_error("top level is not a mapping of node names".to_owned()))?;
@@ -624,7 +730,7 @@ impl Parameters {
 }
 
 fn collect_nodes(
-    map: &serde_yaml::Mapping,
+    map: &[(Yaml, Yaml)],
     prefix: &str,
     fqn: &str,
     out: &mut Parameters,
@@ -662,7 +768,7 @@ fn collect_nodes(
 }
 
 fn flatten_params(
-    map: &serde_yaml::Mapping,
+    map: &[(Yaml, Yaml)],
     prefix: &str,
     out: &mut Parameters,
     source: &str,

@@ -677,7 +677,7 @@ mod tests {
             assert_eq!(initial_record_capacity(bad), 0, "{bad}");
         }
         // The cap is what the constant's doc says it is in memory (well under 100 MB).
-        let bytes = MAX_INITIAL_RECORDS * std::mem::size_of::<Recorded>();
+        let bytes = MAX_INITIAL_RECORDS * size_of::<Recorded>();
         assert!(bytes < 100 << 20, "{bytes} bytes");
     }
 }

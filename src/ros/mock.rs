@@ -407,7 +407,7 @@ pub fn run(
     config: MockConfig,
     shutdown: &AtomicBool,
 ) -> Result<MockReport, MockError> {
-    run_with(dds, config, &MockEndpoints::default(), shutdown)
+    run_with(dds, &config, &MockEndpoints::default(), shutdown)
 }
 
 /// Runs the mock estimator as node `endpoints` on its own participant
@@ -417,7 +417,7 @@ pub fn run(
 /// end it with an error, which the step sizes chosen here rule out.
 pub fn run_with(
     dds: &DdsConfig,
-    config: MockConfig,
+    config: &MockConfig,
     endpoints: &MockEndpoints,
     shutdown: &AtomicBool,
 ) -> Result<MockReport, MockError> {

@@ -425,7 +425,7 @@ pub fn run(
     std::thread::scope(|scope| {
         let handle = std::thread::Builder::new()
             .name("dcm_walking_loop".into())
-            .spawn_scoped(scope, || run_loop(dds, config, shutdown))
+            .spawn_scoped(scope, || run_loop(dds, &config, shutdown))
             .map_err(|e| NodeError::Thread(e.to_string()))?;
         handle
             .join()
@@ -493,7 +493,7 @@ fn system_seconds() -> f64 {
 
 fn run_loop(
     dds: &DdsConfig,
-    config: NodeConfig,
+    config: &NodeConfig,
     shutdown: &AtomicBool,
 ) -> Result<NodeReport, NodeError> {
     let mut controller = Controller::new(config.controller.clone())?;
@@ -587,7 +587,7 @@ fn run_loop(
                 stale_ticks: controller.stale_ticks(),
             };
             out.diagnostics.publish(diagnostics(
-                &config,
+                config,
                 &controller,
                 &setpoint,
                 &counters,

@@ -276,7 +276,8 @@ mod tests {
         plan.footsteps[4].position.x += 1.0; // too long a step
         let message = plan_to_msg(&plan, 1, "world", Time::default());
         let from_msg = plan_from_msg(&message, "world").unwrap_err();
-        let from_file = Plan::from_yaml_str(&serde_yaml::to_string(&plan).unwrap()).unwrap_err();
+        let from_file =
+            Plan::from_yaml_str(&crate::core::yaml::to_string(&plan).unwrap()).unwrap_err();
         assert_eq!(from_msg, PlanMsgError::Plan(from_file));
 
         let mut message = plan_to_msg(&walk(), 1, "world", Time::default());

@@ -105,6 +105,16 @@ pub struct PlanClient {
     status_topic: String,
 }
 
+impl std::fmt::Debug for PlanClient {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PlanClient")
+            .field("domain_id", &self.domain_id)
+            .field("plan_topic", &self.plan_topic)
+            .field("status_topic", &self.status_topic)
+            .finish_non_exhaustive()
+    }
+}
+
 impl PlanClient {
     /// A client named `node_name` on the default topics, sending plans in `world_frame`.
     pub fn new(

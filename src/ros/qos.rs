@@ -247,6 +247,14 @@ pub struct CountingPublisher<M: RosMessage> {
     counters: Arc<PublishCounters>,
 }
 
+impl<M: RosMessage> std::fmt::Debug for CountingPublisher<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CountingPublisher")
+            .field("topic", &self.topic)
+            .finish_non_exhaustive()
+    }
+}
+
 impl<M: RosMessage> CountingPublisher<M> {
     /// Publishes `message` and counts the outcome.
     pub fn publish(&self, message: M) -> SendOutcome {

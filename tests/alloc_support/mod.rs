@@ -37,7 +37,7 @@ static GLOBAL: Counting = Counting;
 
 /// Allocations (and reallocations) made by this thread so far.
 pub fn allocations() -> u64 {
-    ALLOCATIONS.with(|c| c.get())
+    ALLOCATIONS.with(Cell::get)
 }
 
 /// Allocations (and reallocations) made by this thread while `f` runs, and its result.

@@ -245,10 +245,13 @@ impl Running {
     /// by [`Running::stop_mock`] does not count).
     pub fn assert_alive(&mut self) {
         for (what, finished) in [
-            ("node", self.node.as_ref().is_some_and(|h| h.is_finished())),
+            (
+                "node",
+                self.node.as_ref().is_some_and(JoinHandle::is_finished),
+            ),
             (
                 "mock estimator",
-                self.mock.as_ref().is_some_and(|h| h.is_finished()),
+                self.mock.as_ref().is_some_and(JoinHandle::is_finished),
             ),
         ] {
             if finished {

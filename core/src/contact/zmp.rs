@@ -1,7 +1,7 @@
 //! ZMP of CoM motion (seed 1.2), centre of pressure of a wrench, net ZMP of two wrenches.
 
 use super::{check_finite, check_finite_vec, ContactError};
-use crate::core::types::{Vec3, Wrench, GRAVITY};
+use crate::types::{Vec3, Wrench, GRAVITY};
 
 /// Normal forces \[N\] at or below this give no centre of pressure.
 pub const MIN_NORMAL_FORCE_FOR_COP: f64 = 1e-9;

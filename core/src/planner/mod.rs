@@ -1,98 +1,81 @@
-//! The DCM planner: from a [`Plan`] to a desired trajectory (CoM, DCM, VRP, support phase)
-//! that can be sampled at any time without allocating.
+//! The DCM planner: turns a footstep [`Plan`] into a [`Trajectory`], the desired CoM, DCM,
+//! VRP and support phase as functions of time, sampled without allocating.
 //!
-//! # Construction
+//! The equations are those of docs/theory.md §2.2; the places where the planner departs from
+//! the seed are listed in docs/theory.md §5.1 (D1–D8).
 //!
-//! 1. **VRP skeleton** ([`VrpPhase`]): a sequence of constant-VRP phases, the single-support
-//!    model of §2.2.1. With `start: rest` the supports are `footsteps[1..]`, with `start: seed`
-//!    `footsteps[0..]`. Every foothold except the last is a walking support lasting its
-//!    `duration` with the VRP r_vrp = r_f + (0, 0, Δz_vrp) (2.6) over its centre; in
-//!    `heel_to_toe` it is split into a heel phase (α_HT t_step, VRP `heel_offset` behind the
-//!    centre along the foot's yaw) and a toe phase ((1 − α_HT) t_step, `toe_offset` ahead).
-//!    The last phase is the **rest phase**: the VRP at the end point E (the last foothold's
-//!    VRP for `ending: last_foot`, the midpoint of the last two footholds' VRPs for
-//!    `between_feet`), lasting the last foothold's duration. Foothold z and yaw are used as
-//!    given (3-D VRPs, turning).
-//! 2. **Backwards recursion** (2.11): the rest phase has ξ ≡ E (the seed's ξ_eos,N−1 =
-//!    r_vrp,N with E in place of r_vrp,N); each earlier phase gets ξ_ini = r + e^{−ωT}(ξ_eos − r).
-//! 3. **Segments** ([`Segment`]): each phase contributes its exponential (2.12), shortened by
-//!    the double-support windows (2.14)–(2.15) around its corners, which are cubic Hermite
-//!    segments. `double`: a window around every corner point from the second support on,
-//!    including the final one where the DCM comes to rest (ξ_eoDS = E, ξ̇_eoDS = 0 there).
-//!    `heel_to_toe`: a window around every heel corner (between two feet) and around the
-//!    final corner (the last foothold's heel point → E); toe corners (heel → toe inside one
-//!    foot) are instantaneous as in the seed. `single`: no windows.
-//!    Outside the windows the DCM is exactly the single-support solution.
-//! 4. **Start.** `start: seed`: the DCM starts at ξ_ini,1 and the CoM at `initial_com` with
-//!    ẋ = ω(ξ_ini,1 − x₀) (2.2). `start: rest`: a cubic transfer over `footsteps[0].duration`
-//!    from the start state (at rest over `initial_com`, or the state given to
-//!    [`Trajectory::from_state`]) to (ξ_ini,1, ξ̇_ini,1) of the first phase: the DCM is
-//!    continuous in position and velocity at t = 0 and when it joins the plan.
-//! 5. **CoM.** The desired CoM is the closed-form solution of (2.9) per segment (see
-//!    [`SegmentKind`]); each segment's initial CoM is precomputed at build time, so sampling is
-//!    a binary search plus a few exponentials.
+//! # Use
 //!
-//! # Heel-to-toe: the final support (departure from the seed)
+//! * [`Trajectory::new`] builds a plan from its own start (rest over `initial_com`, or the
+//!   seed's ξ_ini,1); [`Trajectory::from_state`] builds a `start: rest` plan whose initial
+//!   transfer begins at a given desired [`StartState`] (e.g. where a running trajectory is).
+//!   [`Trajectory::rebuild`] does either in place and, after [`Trajectory::reserve`], without
+//!   allocating. Building runs [`Plan::check_structure`]; the plausibility limits are
+//!   [`Plan::validate`]'s.
+//! * [`Trajectory::sample`] gives the [`TrajectorySample`] at a time t \[s\] from the plan start,
+//!   in O(log n) without allocating.
+//! * [`Trajectory::phases`] and [`Trajectory::segments`] expose the construction (for plots and
+//!   tests).
 //!
-//! In the seed the last heel-to-toe segment is a long cubic from ξ_eoDS,end to the final VRP,
-//! and its VRP (2.13) leaves the foot. Here the end is built from the skeleton instead: after
-//! the last heel window the DCM follows the exact exponential of the last foothold's **heel**
-//! VRP for α_HT·duration and then the rest phase holds ξ ≡ E, with a short DS window (the
-//! plan's Δt_DS, split by α_DS) around that final corner as in `double`. Outside DS windows the
-//! VRP is therefore always one of the skeleton's points — the last foothold's heel point and
-//! then E, both inside the final support (the last foot, or both feet for `between_feet`).
-//! In the final window the cubic runs from the heel exponential to rest at E: ξ_ini, ξ̇_ini
-//! (2.14a, c) and E are collinear with the heel point, so its VRP (2.13) moves along the
-//! segment heel point → E without overshoot (for Δt_DS = 0.2 s, α_DS = 0.5, ω = 3.5 1/s it
-//! is r(σ) = heel + (0.78σ + 0.32σ² − 0.10σ³)(E − heel), σ ∈ [0, 1], monotone). Departure
-//! (from an earlier version of this planner): the final corner used to be C0 with a VRP step
-//! from the heel point to E. Both feet stand there, so the step moved the eCMP across the
-//! support and the standing load split jumped (166 N per tick in `heel_to_toe.yaml`); the
-//! window makes the VRP, and with it the split, continuous. The first heel-to-toe segment is
-//! the plain exponential (seed start) or the initial transfer (rest start).
+//! Units are SI; every point and velocity is in the world frame (z up). A VRP lies Δz_vrp
+//! (`vrp_height`) above the eCMP it belongs to (2.6); foothold z and yaw are used as given
+//! (docs/theory.md §2.2.4).
 //!
-//! # Support phase reported by [`Trajectory::sample`]
+//! # What is built
+//!
+//! 1. The **skeleton** ([`VrpPhase`]): constant-VRP phases, one per walking support (two, heel
+//!    and toe, in `heel_to_toe`), then the rest phase at the end point E (docs/theory.md
+//!    §2.2.1).
+//! 2. The DCM corner points by the backwards recursion (2.11), from ξ ≡ E in the rest phase.
+//! 3. The DCM **segments** ([`Segment`], [`SegmentKind`]): exponentials (2.12a) anchored at
+//!    the phase ends, cubic double-support windows (2.14)–(2.15), the initial transfer of a
+//!    rest start, and the final rest, which extends to +∞.
+//! 4. The desired **CoM** in closed form on each segment, (P3)–(P5) (docs/theory.md §2.2.6);
+//!    the VRP of a sample is (2.13).
+//!
+//! # Modes
+//!
+//! * `support` ([`SupportMode`]): `single`, point contacts and instantaneous switches
+//!   (§2.2.1); `double`, a DS window around every corner from the second support on, the final
+//!   one included (§2.2.2, §5.1 D3); `heel_to_toe`, a heel and a toe VRP per foot, a DS window
+//!   around every heel corner and the final corner, toe corners instantaneous (§2.2.3, §5.1
+//!   D4).
+//! * `start` ([`StartMode`]): `rest`, a DS transfer over `footsteps[0].duration` from the start
+//!   state onto the first support, the DCM continuous in position and velocity (§2.2.5,
+//!   §5.1 D1); `seed`, the DCM starts at ξ_ini,1 (offline reproduction only).
+//! * `ending` ([`EndingMode`]): `between_feet`, at rest over the midpoint of the last two
+//!   footholds (§5.1 D2); `last_foot`, over the last foothold as in the seed.
+//!
+//! # Support phase
+//!
+//! The [`SupportPhase`] of a sample:
 //!
 //! * single support: the support foot `Flat`, the other `Swing`, `transfer: None`;
-//! * a DS window between two footholds: both loaded,
-//!   `transfer = Some(LoadTransfer { from: trailing, progress, start_share, end_share })`,
-//!   progress 0 → 1 over the window; in `heel_to_toe` the trailing foot is `Toe`, the leading
-//!   one `Heel` (the controller models them `Flat` when the heel / toe points are inside the
-//!   sole, see [`crate::core::controller`]), otherwise both `Flat`;
+//! * a DS window between two footholds: both loaded, `transfer` a [`LoadTransfer`] from the
+//!   trailing foot with progress 0 → 1 over the window; in `heel_to_toe` the trailing foot
+//!   is `Toe` and the leading one `Heel` (the controller models them `Flat` when the heel / toe
+//!   points are inside the sole, docs/theory.md §5.1 D10), otherwise both `Flat`;
+//! * the initial transfer of `start: rest`: both `Flat`, the load moving from `footsteps[0]`
+//!   onto `footsteps[1]`;
 //! * standing (before t = 0 with `start: rest`, the rest phase, and in `heel_to_toe` the last
-//!   foothold's heel phase and the final window, when both feet are down at their final
-//!   places): both `Flat`, `transfer: None` (the distributor splits the load by the eCMP);
-//! * the initial transfer of `start: rest`: both `Flat`, `transfer = Some(from: footsteps[0])`,
-//!   load moving onto `footsteps[1]`.
+//!   foothold's heel phase and the final window): both `Flat`, `transfer: None`, the
+//!   distributor splitting the load by the eCMP.
 //!
-//! **Load shares.** Each transfer carries the leading foot's share of the normal load at its
-//! start and end ([`LoadTransfer::start_share`], [`LoadTransfer::end_share`]), chosen so that
-//! the distributor's load-share target is continuous across every phase boundary:
-//! * from single support: 0 (the leading foot was in the air);
-//! * into single support: 1;
-//! * from standing (the initial transfer): the standing ratio split of the start state's
-//!   planned eCMP r_vrp − (0, 0, Δz_vrp) (2.6), (2.13) between `footsteps[0]` and
-//!   `footsteps[1]` ([`crate::core::contact::ratio_share`]; 0.5 over the midpoint);
-//! * into standing (the final window of `double`, the last heel window of `heel_to_toe`, the
-//!   initial transfer of a two-foothold plan): the ratio split of the next phase's planned
-//!   eCMP between the two feet — for `double` that of E (0.5 for `between_feet`, 1 for
-//!   `last_foot`), for `heel_to_toe` that of the last foothold's heel point.
-//!
-//! What remains at the boundaries is the minimum normal force: a foot is loaded with at least
-//! `min_normal_force` from touchdown and until lift-off, so its force steps by that much.
+//! A transfer's start and end shares are chosen so that the distributor's load-share target
+//! is continuous across every phase boundary, up to the minimum normal force at touchdown and
+//! lift-off ((P12)–(P14), docs/theory.md §3.3, §5.1 D9).
 //!
 //! `footstep_index` is the current support (in a transfer: the foothold being loaded; while
-//! standing at the end: the last foothold; before the start with `start: rest`: 1). Foot poses
-//! are each foot's current or last support pose; a foot takes its new pose when it touches
-//! down (start of its DS window, or its corner in `single`). With `start: seed` the foot that
-//! is not `footsteps[0]` has no earlier pose and is reported at `footsteps[1]` from the start.
+//! standing at the end: the last foothold; before the start with `start: rest`: 1). Each foot's
+//! pose is its current or last support pose; a foot takes its new pose when it touches down
+//! (the start of its DS window, or its corner in `single`). With `start: seed` the foot that is
+//! not `footsteps[0]` is reported at `footsteps[1]` from the start.
 //!
 //! # Outside the plan
 //!
-//! Before t = 0: the start state (values at t = 0). After the end: the DCM and VRP at rest at
-//! E, and the CoM following the same closed form (2.9), converging to E as e^{−ω(t − t₀)}, so
-//! that the desired CoM has no jump at the end of the plan. Non-finite t: NaN gives the start
-//! state, +∞ the final rest.
+//! Before t = 0, and for t = NaN: the start state. After the end, and for t = +∞: the DCM and
+//! VRP at rest at E while the CoM keeps converging onto E by (2.9) (docs/theory.md §2.2.5,
+//! §5.1 D7).
 
 mod segment;
 
@@ -335,9 +318,8 @@ impl Trajectory {
 
     /// The desired state at time `t` \[s\] from the plan start. Allocation-free, O(log n).
     pub fn sample(&self, t: f64) -> TrajectorySample {
-        let (first, last) = match (self.segments.first(), self.segments.last()) {
-            (Some(f), Some(l)) => (f, l),
-            _ => return self.rest_sample(t),
+        let (Some(first), Some(last)) = (self.segments.first(), self.segments.last()) else {
+            return self.rest_sample(t);
         };
         if t.is_nan() || t < first.t0 {
             let mut s = self.sample_segment(first, first.t0);
@@ -465,22 +447,14 @@ fn build(
     };
     footsteps.clear();
     footsteps.extend_from_slice(&plan.footsteps);
-    let (f_first, f_second, f_last, f_before_last) = match (
-        plan.footsteps.first(),
-        plan.footsteps.get(1),
-        plan.footsteps.last(),
-        plan.footsteps
-            .len()
-            .checked_sub(2)
-            .and_then(|i| plan.footsteps.get(i)),
-    ) {
-        (Some(a), Some(b), Some(c), Some(d)) => (a, b, c, d),
-        _ => {
-            return Err(PlanError::TooFewFootsteps {
-                found: plan.footsteps.len(),
-                required: 2,
-            })
-        }
+    // Two footsteps at least; with two, the first is also the one before the last.
+    let ([f_first, f_second, ..], [.., f_before_last, f_last]) =
+        (plan.footsteps.as_slice(), plan.footsteps.as_slice())
+    else {
+        return Err(PlanError::TooFewFootsteps {
+            found: plan.footsteps.len(),
+            required: 2,
+        });
     };
     let last = plan.footsteps.len() - 1;
     let first = plan.first_support();
@@ -570,7 +544,7 @@ fn build(
         );
         let rest_length = (1.0 - ratio_ht) * f_last.duration;
         // A window around the final corner (heel → E) too, so that the VRP moves continuously
-        // onto E (see the module docs, "Heel-to-toe: the final support").
+        // onto E (docs/theory.md §2.2.3, §5.1 D4).
         push(
             &mut t,
             end_point,
@@ -640,9 +614,10 @@ fn build(
         let length = f_first.duration;
         let cubic = hermite(s.dcm, s.dcm_velocity, p1.dcm_start, target_velocity, length);
         let label = SegmentPhase::InitialTransfer { from: 0, to: 1 };
-        let start_vrp = s.dcm - s.dcm_velocity / omega; // (2.13)
-                                                        // From what standing gives for the start state (the robot stands on both feet before
-                                                        // the plan) to what the first support takes.
+        // (2.13)
+        let start_vrp = s.dcm - s.dcm_velocity / omega;
+        // From what standing gives for the start state (the robot stands on both feet before
+        // the plan) to what the first support takes.
         let start_share = ratio_share(&(start_vrp - lift), &f_first.position, &f_second.position);
         let segment = ctx.segment(
             SegmentKind::Cubic,
@@ -709,9 +684,10 @@ fn build(
             let ini_velocity = (corner - r) * (omega * (-omega * before).exp()); // (2.14c)
             let eo = n.vrp + (corner - n.vrp) * (omega * after).exp(); // (2.14b)
             let eo_velocity = (corner - n.vrp) * (omega * (omega * after).exp()); // (2.14d)
-                                                                                  // Between two footholds: a load transfer. Heel-to-toe's final corner (the last
-                                                                                  // foothold's heel point → E, both feet down at their final places): standing, the
-                                                                                  // eCMP ratio split following the now continuous VRP.
+
+            // Between two footholds: a load transfer. Heel-to-toe's final corner (the last
+            // foothold's heel point → E, both feet down at their final places): standing, the
+            // eCMP ratio split following the continuous VRP.
             let label = if n.footstep == phase.footstep {
                 SegmentPhase::Standing {
                     footstep: n.footstep,

@@ -23,7 +23,7 @@ pub use distribution::{
 pub use polygon::{ContactPoints, SupportPolygon, MAX_POLYGON_VERTICES};
 pub use zmp::{center_of_pressure, net_zmp, zmp_from_com_motion, MIN_NORMAL_FORCE_FOR_COP};
 
-use crate::core::types::{FootContact, FootPose, Vec3};
+use crate::types::{FootContact, FootPose, Vec3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 

@@ -401,9 +401,8 @@ impl Plan {
     /// Parses a plan from YAML text and validates it with [`PlanLimits::default`].
     /// Unknown keys, wrong types and missing fields give [`PlanError::Parse`].
     pub fn from_yaml_str(text: &str) -> Result<Plan, PlanError> {
-        let plan: Plan = serde_yaml::from_str(text).map_err(|e| PlanError::Parse {
-            message: e.to_string(),
-        })?;
+        let plan: Plan =
+            crate::yaml::from_str(text).map_err(|e| PlanError::Parse { message: e.message })?;
         plan.validate(&PlanLimits::default())?;
         Ok(plan)
     }
@@ -533,7 +532,7 @@ impl Plan {
 
     /// The DS windows must leave single-support time in every step part (strictly), so that
     /// every exponential segment of the planner has positive length. Mirrors the skeleton
-    /// built by [`crate::core::planner`]: a window sits at every corner between footholds
+    /// built by [`crate::planner`]: a window sits at every corner between footholds
     /// except the first support's start; in `heel_to_toe` the heel corners are the windows'
     /// corners, the last foothold's heel phase follows the last window and a final window
     /// joins it to the final stand.
@@ -718,9 +717,9 @@ footsteps:
             "double_support_duration: 1e-3",
         );
         let plan = Plan::from_yaml_str(&text).expect("a 1 ms window is valid");
-        let trajectory = crate::core::planner::Trajectory::new(&plan).expect("plans");
+        let trajectory = crate::planner::Trajectory::new(&plan).expect("plans");
         for k in 0..=400 {
-            let s = trajectory.sample(k as f64 * 0.005);
+            let s = trajectory.sample(f64::from(k) * 0.005);
             assert!(s
                 .com_position
                 .iter()
@@ -764,7 +763,7 @@ footsteps:
     #[test]
     fn round_trips_through_yaml() {
         let plan = Plan::from_yaml_str(EXAMPLE).expect("plan");
-        let text = serde_yaml::to_string(&plan).expect("serialise");
+        let text = crate::yaml::to_string(&plan).expect("serialise");
         assert_eq!(Plan::from_yaml_str(&text).expect("reparse"), plan);
     }
 

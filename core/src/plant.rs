@@ -581,12 +581,12 @@ mod tests {
     fn series(a: f64, offset: u32) -> f64 {
         let mut term = 1.0;
         for k in 1..=offset {
-            term /= k as f64;
+            term /= f64::from(k);
         }
         let mut sum = 0.0;
         for n in 0..30u32 {
             sum += term;
-            term *= -a / (n + offset + 1) as f64;
+            term *= -a / f64::from(n + offset + 1);
         }
         sum
     }
@@ -620,8 +620,8 @@ mod tests {
             sum += a + b;
             sq += a * a + b * b;
         }
-        let mean = sum / (2 * count) as f64;
-        let var = sq / (2 * count) as f64 - mean * mean;
+        let mean = sum / f64::from(2 * count);
+        let var = sq / f64::from(2 * count) - mean * mean;
         assert!(mean.abs() < 0.03, "mean {mean}");
         assert!((var - 1.0).abs() < 0.03, "var {var}");
     }

@@ -321,6 +321,16 @@ pub struct Controller {
     flat_toe: bool,
 }
 
+impl std::fmt::Debug for Controller {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Controller")
+            .field("state", &self.state)
+            .field("plan_id", &self.plan_id)
+            .field("plan_start", &self.plan_start)
+            .finish_non_exhaustive()
+    }
+}
+
 impl Controller {
     /// Validates the configuration and allocates everything the ticks need.
     pub fn new(config: ControllerConfig) -> Result<Controller, ControllerError> {
@@ -540,9 +550,8 @@ impl Controller {
     }
 
     fn check_stance(&self, plan: &Plan) -> Result<(), ControllerError> {
-        let (first, second) = match plan.footsteps.as_slice() {
-            [a, b, ..] => (a, b),
-            _ => return Err(ControllerError::StanceSides),
+        let [first, second, ..] = plan.footsteps.as_slice() else {
+            return Err(ControllerError::StanceSides);
         };
         if first.side == second.side {
             return Err(ControllerError::StanceSides);
@@ -759,14 +768,13 @@ fn wrap_angle(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::robot::RobotConfig;
+    use crate::robot::RobotConfig;
 
     fn biped() -> RobotModel {
-        let root = env!("CARGO_MANIFEST_DIR");
-        let urdf = std::fs::read_to_string(format!("{root}/config/robot/biped.urdf")).unwrap();
-        let yaml = std::fs::read_to_string(format!("{root}/config/robot/biped.yaml")).unwrap();
-        let config: RobotConfig = serde_yaml::from_str(&yaml).unwrap();
-        RobotModel::from_urdf_str(&urdf, &config).unwrap()
+        let urdf = include_str!("../../config/robot/biped.urdf");
+        let yaml = include_str!("../../config/robot/biped.yaml");
+        let config: RobotConfig = crate::yaml::from_str(yaml).unwrap();
+        RobotModel::from_urdf_str(urdf, &config).unwrap()
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! total force command (2.19) and the contact-force setpoint F_c − m̂ **g** that the feet must
 //! produce. The law imposes the DCM error dynamics ė_ξ = −k_ξ e_ξ (2.16) on the ideal plant
 //! m ẍ = F; its robustness to estimate errors, force lag and mass errors is in
-//! [`crate::core::analysis`].
+//! [`crate::analysis`].
 //!
 //! Everything is in the world frame (z up), SI units.
 

@@ -1,7 +1,12 @@
-//! The pure core: mathematics and data, no I/O.
+//! The pure core of `dcm_walking`: mathematics and data, no I/O.
 //!
 //! Every public item names its physical quantity, unit and frame. The world frame has z up;
 //! units are SI.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+// No panics on input: a bad plan, message or URDF is an error value (tests may unwrap).
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod analysis;
 pub mod contact;
@@ -12,5 +17,6 @@ pub mod plant;
 pub mod robot;
 pub mod tracking;
 pub mod types;
+pub mod yaml;
 
 pub use types::*;

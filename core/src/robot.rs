@@ -543,14 +543,13 @@ impl RobotModel {
         let com = weighted / mass;
 
         let sole = |side: Side, link_name: &String| -> Result<SoleFrame, RobotError> {
-            let (link, pose) = match (links.get(link_name.as_str()), link_poses.get(link_name)) {
-                (Some(l), Some(p)) => (l, p),
-                _ => {
-                    return Err(RobotError::UnknownFootLink {
-                        side,
-                        link: link_name.clone(),
-                    })
-                }
+            let (Some(link), Some(pose)) =
+                (links.get(link_name.as_str()), link_poses.get(link_name))
+            else {
+                return Err(RobotError::UnknownFootLink {
+                    side,
+                    link: link_name.clone(),
+                });
             };
             let (sole_in_link, length, width) = match &config.sole {
                 Some(s) => {

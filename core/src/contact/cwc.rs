@@ -3,7 +3,7 @@
 //! wrench cone for rectangular support areas", ICRA 2015).
 
 use super::{check_non_negative, check_positive, ContactError, ContactRegion};
-use crate::core::types::{Vec3, Wrench};
+use crate::types::{Vec3, Wrench};
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 

@@ -1,7 +1,7 @@
 //! Support polygon: convex hull of the active contact points, on the VHP (seed section 1).
 
 use super::{check_finite, check_finite_vec, ContactError, FootGeometry};
-use crate::core::types::{FootPose, SupportPhase, Vec3};
+use crate::types::{FootPose, SupportPhase, Vec3};
 
 /// Capacity of a [`SupportPolygon`]: two flat feet give at most 8 hull vertices.
 pub const MAX_POLYGON_VERTICES: usize = 8;
@@ -274,7 +274,7 @@ impl SupportPolygon {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::types::FootContact;
+    use crate::types::FootContact;
 
     fn v(x: f64, y: f64) -> Vec3 {
         Vec3::new(x, y, 0.0)

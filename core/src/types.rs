@@ -89,9 +89,9 @@ impl FootContact {
 ///
 /// The leading foot (`from.opposite()`) is to carry the share
 /// `start_share + (end_share − start_share) · s(progress)` of the normal load, s the smooth
-/// 0 → 1 profile of [`crate::core::contact::smooth_transfer_share`], the trailing foot the rest
-/// ([`crate::core::contact::transfer_share`]). The planner sets the two shares so that the share is continuous with the phases
-/// before and after the window (see [`crate::core::planner`], "Support phase"): 0 → 1 between single
+/// 0 → 1 profile of [`crate::contact::smooth_transfer_share`], the trailing foot the rest
+/// ([`crate::contact::transfer_share`]). The planner sets the two shares so that the share is continuous with the phases
+/// before and after the window (see [`crate::planner`], "Support phase"): 0 → 1 between single
 /// supports, and from / to what standing gives where the robot stands on both feet.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoadTransfer {

@@ -1,63 +1,56 @@
 //! Distribution of the commanded contact force over the feet.
 //!
-//! The tracking law (2.19) gives one contact force F_c − m**g** whose line of action passes
-//! through the CoM and the commanded eCMP (2.4, 2.8): the requested wrench about the CoM is
-//! (F, 0), world axes. This module turns it into one wrench per loaded foot, each inside its
-//! contact wrench cone (spec 3.2), and reports what could not be realised.
+//! The tracking law (2.19) gives one contact force F = F_c − m̂**g** (m̂ the controller's mass)
+//! whose line of action passes through the CoM and the commanded eCMP, (2.4) and (2.8): the
+//! requested wrench about the CoM is (F, 0), world axes. This module turns it into one wrench
+//! per loaded foot, each inside its contact wrench cone (docs/theory.md §3.2), and reports what
+//! could not be realised. The method is docs/theory.md §3.3.
 //!
 //! * Single support: the request moved to the foot is checked against the cone; inside, it is
 //!   used as is (no solver call). Outside, the closed-form saturation
 //!   [`ContactWrenchCone::saturate`] gives the closest feasible wrench (lexicographic: normal
 //!   force kept, then tangential force and CoP projected, then yaw torque clamped).
-//! * Double support: one clarabel QP, built once in [`ContactDistributor::new`] and updated
-//!   per tick (see the specification block above `DsQp`). When the solver does not return a
-//!   solution, a closed-form ratio split followed by saturation is used, counted in
-//!   [`DistributorStats`].
+//! * Double support: one clarabel QP, (P9)–(P11), built once in [`ContactDistributor::new`]
+//!   and updated per tick (written out in the comment block above the private `QpData`). When
+//!   the solver does not return a solution, a closed-form ratio split followed by saturation is
+//!   used, counted in [`DistributorStats`].
 
 use super::{
     center_of_pressure, check_finite, check_finite_vec, check_non_negative, check_positive,
     ContactError, ContactRegion, ContactWrenchCone, FootGeometry, Pyramid,
 };
-use crate::core::types::{FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench};
+use crate::types::{FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-/// Parameters of the contact-force distribution. Costs are in the QP's objective units
-/// (dimensionless after multiplying by the squared quantity they weight).
+/// Parameters of the contact-force distribution: the weights and settings of the QP
+/// (P9)–(P11) (docs/theory.md §3.3, defaults in §6). A weight's unit is the inverse of the
+/// quantity it weights, so that every cost term is dimensionless.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DistributionParams {
-    /// Friction coefficient μ [-] between sole and ground, > 0.
+    /// Friction coefficient μ [-] between sole and ground, > 0; default 0.7.
     pub friction: f64,
-    /// Linearisation of the friction cone (default: inscribed, μ/√2).
+    /// Linearisation of the friction cone; default inscribed, μ/√2 (docs/theory.md §3.2).
     pub pyramid: Pyramid,
-    /// Minimum normal force \[N\] of each loaded foot in double support, ≥ 0.
+    /// Minimum normal force f_min \[N\] of each loaded foot in double support, ≥ 0; default 10.
     pub min_normal_force: f64,
-    /// Quadratic weight [1/N², 1/(N·m)²] of the net-wrench slack σ (all six components), > 0.
+    /// Quadratic weight w_σ [1/N², 1/(N·m)²] of the net-wrench slack σ, > 0; default 1e2.
     pub slack_weight: f64,
-    /// Linear (L1) weight [1/N, 1/(N·m)] of |σ|, > 0. An exact penalty: a feasible request is
-    /// met to solver accuracy once this exceeds the constraint multipliers. The default 1e4
-    /// leaves a margin over the multipliers when the moment can only come from a lightly
-    /// loaded foot's torque (weight `cop_weight / min_normal_force²`, e.g. two line contacts
-    /// on one line); 1e3 was exceeded there.
+    /// L1 weight w₁ [1/N, 1/(N·m)] of |σ|, an exact penalty (docs/theory.md §3.3), > 0;
+    /// default 1e4.
     pub slack_l1_weight: f64,
-    /// Weight [1/m²] of each foot's torque (sole frame, about its contact centre) divided by
-    /// the foot's expected normal force n_k (its load-transfer target, at least
-    /// `min_normal_force` and 1 N): the CoP offset from the contact centre, and the yaw
-    /// torque's lever, the foot would have at that load. > 0.
+    /// Weight w_c [1/m²] of each foot's CoP offset ‖τ_k‖/n_k (torque about the contact centre
+    /// per newton of expected load n_k, docs/theory.md §5.1 D11), > 0; default 1e3.
     pub cop_weight: f64,
-    /// Weight [1/N²] of the tangential foot forces, > 0 (makes the split unique).
+    /// Weight w_f [1/N²] of the tangential foot forces (makes the split unique), > 0; default
+    /// 1e-4.
     pub tangential_weight: f64,
-    /// Weight [1/N²] of the normal-force tracking of the load-transfer targets, ≥ 0. The
-    /// default 0.1 makes the targets win over the CoP cost where a foot's planned CoP is
-    /// off its centre: at a heel-to-toe touchdown the eCMP is at the trailing foot's toe
-    /// point (0.08 m ahead of its centre), and with 1e-3 the QP moved 18 N more than the
-    /// minimum normal force onto the touching-down foot in one tick to shorten that offset
-    /// (28 N per-tick step); with 0.1 the step is f_min + 0.3 N (measured in
-    /// `tests/controller.rs`, closed loop).
+    /// Weight w_t [1/N²] of the normal forces' deviation from their load-share targets, ≥ 0;
+    /// default 0.1 (docs/theory.md §5.1 D12).
     pub transfer_weight: f64,
-    /// Iteration bound of the interior-point solver, ≥ 1. (No time limit is used.)
+    /// Iteration bound of the interior-point solver (there is no time limit), ≥ 1; default 50.
     pub max_iter: u32,
-    /// A residual above this [N, and N·m] marks the result as saturated, > 0.
+    /// Residual [N, N·m] above which a result counts as saturated, > 0; default 1e-4.
     pub saturation_tolerance: f64,
 }
 
@@ -103,7 +96,7 @@ impl DistributionParams {
 /// One tick's request to the distributor.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactRequest {
-    /// Total contact force F = F_c − m**g** \[N\], world frame (2.19).
+    /// Total contact force F = F_c − m̂**g** \[N\], world frame (2.19), m̂ the controller's mass.
     pub contact_force: Vec3,
     /// CoM position \[m\], world frame. The requested wrench is (F, 0) about this point.
     pub com_position: Vec3,
@@ -359,11 +352,8 @@ fn add(a: &Wrench, b: &Wrench) -> Wrench {
 //   0 or 1, standing: the ratio split of the planned eCMP), so the targets are continuous
 //   across phase boundaries up to the f_min step at touchdown / lift-off.
 //   τ_k / n_k is the CoP offset from the contact centre (and the yaw torque's lever) [m] the
-//   foot would have at its expected load. Departs from a constant torque weight: with one, a
-//   lightly loaded foot (at touchdown or lift-off) pays as little for a torque as the loaded
-//   one, so when the transfer shares disagree with the eCMP it takes half the moment and its
-//   CoP is pushed to its sole edge; weighted per newton of expected load, the moment goes to
-//   the loaded foot. The weights change per tick, so P is updated (fixed pattern).
+//   foot would have at its expected load, so the moment goes to the loaded foot
+//   (docs/theory.md §5.1 D11). The weights change per tick, so P is updated (fixed pattern).
 // Constraints:
 //   (zero cone, 6)  G_L w_L + G_R w_R + σ⁺ − σ⁻ = (F, 0)   net wrench about the CoM c,
 //                   G_k = [[R_k, 0], [[r_k − c]× R_k, R_k]]
@@ -643,12 +633,11 @@ impl ContactDistributor {
             verbose: false,
             presolve_enable: false,
             input_sparse_dropzeros: false,
-            // Iterative refinement off: on this small problem it cost ~40 % of the solve
-            // time (a KKT product and error norm per linear solve, even when no refinement
-            // step is taken) for no change in accuracy or iteration count (measured in the
-            // `walking` bench and on 3000 random feasible requests: net-wrench error ≤ 5e-8
-            // both ways). The interior-point residuals are computed with the unregularised
-            // data, so the static regularisation does not bias the result.
+            // Iterative refinement off: on this small problem it costs a KKT product and an
+            // error norm per linear solve, even when no refinement step is taken, and changes
+            // neither the accuracy nor the iteration count. The interior-point residuals are
+            // computed with the unregularised data, so the static regularisation does not bias
+            // the result.
             iterative_refinement_enable: false,
             ..DefaultSettings::default()
         };

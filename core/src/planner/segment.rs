@@ -1,6 +1,7 @@
-//! One piece of the planned DCM trajectory, and the closed-form CoM that (2.9) gives over it.
+//! One piece of the planned DCM trajectory, and the closed-form CoM that (2.9) gives over it
+//! ((P3)–(P5), docs/theory.md §2.2.6).
 
-use crate::core::types::{FootPose, SupportPhase, Vec3};
+use crate::types::{FootPose, SupportPhase, Vec3};
 
 /// The shape of the desired DCM over one segment (local time τ = t − t0 ∈ [0, T], T = t1 − t0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -123,7 +124,7 @@ impl Segment {
                 let offset = self.dcm_end - r;
                 let dcm = r + offset * growth;
                 let dcm_velocity = offset * (omega * growth);
-                // Closed form of (2.9) for ξ = r + c e^{ωτ}, c = ξ(0) − r:
+                // Closed form (P3) of (2.9) for ξ = r + c e^{ωτ}, c = ξ(0) − r:
                 // x = r + (c/2) e^{ωτ} + (x0 − r − c/2) e^{−ωτ}, with (c/2) e^{ωτ} = (ξ(τ) − r)/2.
                 let c_half = (self.dcm_start - r) * 0.5;
                 let com = r + (dcm - r) * 0.5 + (com0 - r - c_half) * (-omega * tau).exp();
@@ -142,7 +143,7 @@ impl Segment {
                 let ddp = c2 * 2.0 + c3 * (6.0 * tau);
                 let dddp = c3 * 6.0;
                 let b = 1.0 / omega;
-                // Particular solution of (2.9) for a cubic ξ: x_p = p − p'/ω + p''/ω² − p'''/ω³.
+                // (P4): particular solution of (2.9) for a cubic ξ, x_p = p − p'/ω + p''/ω² − p'''/ω³.
                 let particular = p - dp * b + ddp * (b * b) - dddp * (b * b * b);
                 let particular0 = c0 - c1 * b + c2 * (2.0 * b * b) - dddp * (b * b * b);
                 let com = particular + (com0 - particular0) * (-omega * tau).exp();
@@ -156,7 +157,7 @@ impl Segment {
             SegmentKind::Constant => {
                 let tau = tau.max(0.0);
                 let r = self.vrp_end;
-                // (2.9) with ξ ≡ r: x = r + (x0 − r) e^{−ωτ}.
+                // (P5): (2.9) with ξ ≡ r, x = r + (x0 − r) e^{−ωτ}.
                 let com = r + (com0 - r) * (-omega * tau).exp();
                 Point {
                     dcm: r,
@@ -172,7 +173,7 @@ impl Segment {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::types::FootContact;
+    use crate::types::FootContact;
 
     fn segment(kind: SegmentKind, length: f64) -> Segment {
         let pose = FootPose {
@@ -234,7 +235,7 @@ mod tests {
         assert!((s.eval(0.0, w, x0).com - x0).norm() < 1e-14);
         let h = 1e-5;
         for k in 1..8 {
-            let tau = 0.05 * k as f64;
+            let tau = 0.05 * f64::from(k);
             let d = (s.eval(tau + h, w, x0).com - s.eval(tau - h, w, x0).com) / (2.0 * h);
             let p = s.eval(tau, w, x0);
             assert!((d - (p.dcm - p.com) * w).norm() < 1e-8, "τ = {tau}");
@@ -254,7 +255,7 @@ mod tests {
         assert!((s.eval(0.0, w, x0).dcm - s.dcm_start).norm() < 1e-15);
         let h = 1e-5;
         for k in 1..6 {
-            let tau = 0.1 * k as f64;
+            let tau = 0.1 * f64::from(k);
             let d = (s.eval(tau + h, w, x0).com - s.eval(tau - h, w, x0).com) / (2.0 * h);
             let p = s.eval(tau, w, x0);
             assert!((d - (p.dcm - p.com) * w).norm() < 1e-8, "τ = {tau}");
