@@ -30,7 +30,7 @@ use dcm_walking::core::controller::{
 };
 use dcm_walking::core::plan::{EndingMode, Footstep, Plan, PlanLimits, StartMode, SupportMode};
 use dcm_walking::core::planner::Trajectory;
-use dcm_walking::core::plant::{ComPlant, PlantParams, Push};
+use dcm_walking::core::plant::{splitmix64, ComPlant, PlantParams, Push};
 use dcm_walking::core::tracking::{TrackingLaw, TrackingParams};
 use dcm_walking::core::{FootContact, FootPose, Side, SupportPhase, Vec3};
 
@@ -162,21 +162,13 @@ fn bench(name: &str, budget: Budget, mut f: impl FnMut(usize)) -> Row {
     }
 }
 
-/// splitmix64, for reproducible inputs.
+/// [`splitmix64`], for reproducible inputs.
 struct Rng(u64);
 
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
     /// Uniform in [lo, hi).
     fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let u = (splitmix64(&mut self.0) >> 11) as f64 / (1u64 << 53) as f64;
         lo + (hi - lo) * u
     }
 
@@ -252,9 +244,14 @@ fn tracking_law() -> Result<TrackingLaw, String> {
     .map_err(|e| e.to_string())
 }
 
-fn distributor() -> Result<ContactDistributor, String> {
+/// The default distributor; `fast_path: false` sends every double-support tick to clarabel.
+fn distributor(fast_path: bool) -> Result<ContactDistributor, String> {
     let foot = FootGeometry::new(0.22, 0.12).map_err(|e| e.to_string())?;
-    ContactDistributor::new(DistributionParams::default(), foot, foot).map_err(|e| e.to_string())
+    let params = DistributionParams {
+        fast_path,
+        ..DistributionParams::default()
+    };
+    ContactDistributor::new(params, foot, foot).map_err(|e| e.to_string())
 }
 
 /// The request the controller builds from a desired sample and an estimate.
@@ -463,7 +460,7 @@ fn bench_single_support(r: &Runner) -> Result<(), String> {
             continue;
         }
         let requests = single_support_requests(inside);
-        let mut dist = distributor()?;
+        let mut dist = distributor(true)?;
         for q in &requests {
             let d = dist.distribute(q).map_err(|e| format!("{name}: {e}"))?;
             if d.method != expected {
@@ -505,46 +502,77 @@ fn double_support_requests(law: &TrackingLaw, traj: &Trajectory) -> Vec<ContactR
     out
 }
 
+/// Double-support distribution on requests from the DS windows of a long plan: the fast path
+/// (closed form or active set, clarabel when it cannot serve a tick), then clarabel alone
+/// (`fast_path: false`) on the same requests.
 fn bench_double_support(r: &Runner) -> Result<(), String> {
     let law = tracking_law()?;
     for mode in [SupportMode::Double, SupportMode::HeelToToe] {
-        let name = format!("ContactDistributor::distribute DS QP, {}", mode_name(mode));
-        if !r.wants(&name) {
-            continue;
-        }
-        let traj =
-            Trajectory::new(&long_plan(mode, LONG_PLAN_FOOTSTEPS)).map_err(|e| e.to_string())?;
-        let requests = double_support_requests(&law, &traj);
-        if requests.len() != INPUTS {
-            return Err(format!("{name}: only {} DS requests", requests.len()));
-        }
-        let mut dist = distributor()?;
-        let mut histogram = [0u64; 256];
-        let mut fallbacks = 0u64;
-        let mut errors = 0u64;
-        let budget = Budget::micro(r.quick);
-        let mut row = bench(&name, budget, |i| {
-            match black_box(dist.distribute(black_box(&requests[i & (INPUTS - 1)]))) {
-                Ok(d) => match d.method {
-                    DistributionMethod::Qp { iterations } => {
-                        histogram[(iterations as usize).min(255)] += 1;
-                    }
-                    _ => fallbacks += 1,
-                },
-                Err(_) => errors += 1,
+        for fast_path in [true, false] {
+            let name = format!(
+                "ContactDistributor::distribute DS {}, {}",
+                if fast_path { "fast path" } else { "QP" },
+                mode_name(mode)
+            );
+            if !r.wants(&name) {
+                continue;
             }
-        });
-        if errors > 0 {
-            return Err(format!("{name}: {errors} requests refused"));
+            let traj = Trajectory::new(&long_plan(mode, LONG_PLAN_FOOTSTEPS))
+                .map_err(|e| e.to_string())?;
+            let requests = double_support_requests(&law, &traj);
+            if requests.len() != INPUTS {
+                return Err(format!("{name}: only {} DS requests", requests.len()));
+            }
+            let mut dist = distributor(fast_path)?;
+            let mut histogram = [0u64; 256];
+            let mut steps = [0u64; 256];
+            let mut fallbacks = 0u64;
+            let mut errors = 0u64;
+            let saturated = requests
+                .iter()
+                .filter(|q| dist.distribute(q).is_ok_and(|d| d.saturated))
+                .count();
+            let budget = Budget::micro(r.quick);
+            let mut row = bench(&name, budget, |i| {
+                match black_box(dist.distribute(black_box(&requests[i & (INPUTS - 1)]))) {
+                    Ok(d) => match d.method {
+                        DistributionMethod::Qp { iterations } => {
+                            histogram[(iterations as usize).min(255)] += 1;
+                        }
+                        DistributionMethod::ClosedForm => steps[0] += 1,
+                        DistributionMethod::ActiveSet { iterations } => {
+                            steps[(iterations as usize).min(255)] += 1;
+                        }
+                        _ => fallbacks += 1,
+                    },
+                    Err(_) => errors += 1,
+                }
+            });
+            if errors > 0 {
+                return Err(format!("{name}: {errors} requests refused"));
+            }
+            let stats = dist.stats();
+            row.note = if fast_path {
+                let max_steps = steps.iter().rposition(|&c| c > 0).unwrap_or(0);
+                format!(
+                    "closed form {}, active set {} (<= {max_steps} steps), clarabel {} of {} \
+                     ticks; {saturated} of {INPUTS} requests saturated; {fallbacks} fallbacks",
+                    stats.closed_form,
+                    stats.active_set,
+                    stats.solver_calls,
+                    stats.closed_form + stats.active_set + stats.solver_calls
+                )
+            } else {
+                format!(
+                    "{}; {saturated} of {INPUTS} requests saturated; {fallbacks} fallbacks, {} \
+                     almost-solved of {} calls",
+                    iteration_note(&histogram),
+                    stats.almost_solved,
+                    stats.solver_calls
+                )
+            };
+            row.print();
         }
-        let stats = dist.stats();
-        row.note = format!(
-            "{}; {fallbacks} fallbacks, {} almost-solved of {} calls",
-            iteration_note(&histogram),
-            stats.almost_solved,
-            stats.solver_calls
-        );
-        row.print();
     }
     Ok(())
 }
@@ -556,6 +584,8 @@ struct WalkTimes {
     plant: Vec<f64>,
     histogram: [u64; 256],
     walks: usize,
+    closed_form: u64,
+    active_set: u64,
     fallbacks: u64,
     distribution_errors: u64,
     worst_final_error: f64,
@@ -588,6 +618,14 @@ fn walk_once(plan: &Plan, times: &mut WalkTimes) -> Result<(), String> {
         match sp.distribution.method {
             DistributionMethod::Qp { iterations } => {
                 times.histogram[(iterations as usize).min(255)] += 1;
+                times.double.push(tick_ns);
+            }
+            DistributionMethod::ClosedForm => {
+                times.closed_form += 1;
+                times.double.push(tick_ns);
+            }
+            DistributionMethod::ActiveSet { .. } => {
+                times.active_set += 1;
                 times.double.push(tick_ns);
             }
             DistributionMethod::Fallback => {
@@ -624,7 +662,7 @@ fn walk_once(plan: &Plan, times: &mut WalkTimes) -> Result<(), String> {
 fn bench_controller(r: &Runner) -> Result<(), String> {
     let names = [
         "Controller::tick walk.yaml, SS ticks",
-        "Controller::tick walk.yaml, DS ticks (QP)",
+        "Controller::tick walk.yaml, DS ticks",
         "ComPlant::step in the walk, ideal",
     ];
     if !names.iter().any(|n| r.wants(n)) {
@@ -644,6 +682,8 @@ fn bench_controller(r: &Runner) -> Result<(), String> {
         plant: Vec::with_capacity(capacity),
         histogram: [0; 256],
         walks: 0,
+        closed_form: 0,
+        active_set: 0,
         fallbacks: 0,
         distribution_errors: 0,
         worst_final_error: 0.0,
@@ -655,6 +695,8 @@ fn bench_controller(r: &Runner) -> Result<(), String> {
     times.plant.clear();
     times.histogram = [0; 256];
     times.walks = 0;
+    times.closed_form = 0;
+    times.active_set = 0;
     let start = Instant::now();
     while times.walks < max_walks && start.elapsed() < budget {
         walk_once(&plan, &mut times)?;
@@ -676,7 +718,10 @@ fn bench_controller(r: &Runner) -> Result<(), String> {
             names[1],
             std::mem::take(&mut times.double),
             format!(
-                "{}; {} fallbacks",
+                "closed form {}, active set {}, clarabel {} ({}); {} fallbacks",
+                times.closed_form,
+                times.active_set,
+                times.histogram.iter().sum::<u64>(),
                 iteration_note(&times.histogram),
                 times.fallbacks
             ),

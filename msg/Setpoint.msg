@@ -5,6 +5,15 @@ uint8 STATE_WAITING_FOR_ESTIMATE=0
 uint8 STATE_STANDING=1
 uint8 STATE_WALKING=2
 
+uint8 FEEDBACK_CLOSED=0
+uint8 FEEDBACK_FAULT=1
+uint8 FEEDBACK_RECOVERING=2
+
+uint8 GUARD_PASSED=0
+uint8 GUARD_CLAMPED=1
+uint8 GUARD_FEED_FORWARD=2
+uint8 GUARD_HELD=3
+
 # stamp: time of the tick (node clock); frame_id: the world frame.
 std_msgs/Header header
 
@@ -57,3 +66,12 @@ bool saturated
 # older than the node's max_estimate_age parameter (the estimator stopped or lags).
 float64 estimate_age
 bool estimate_stale
+
+# How the tick used the estimate (FEEDBACK_*): CLOSED loop; FAULT: the estimate is stale and
+# the DCM feedback fades out (feed-forward on the plan); RECOVERING: it fades back in.
+uint8 feedback
+
+# What the output guard did (GUARD_*): PASSED; CLAMPED: the commanded eCMP was moved into the
+# support polygon; FEED_FORWARD: the plan's feed-forward setpoint replaced it; HELD: the last
+# safe setpoint was repeated.
+uint8 guard

@@ -10,10 +10,15 @@
 //! * [`ros`] — the thin ROS 2 adapter over `ros2-client`: messages, QoS, the fixed-rate loop,
 //!   the node and the mock estimator.
 //! * [`plot`] — PNG plots of planned and executed walks.
+//! * [`bench`](mod@bench) — `dcm_walking bench`: the tick, planning, distribution and node-over-DDS
+//!   figures against their budgets.
+//! * [`fsutil`] — writing output files atomically (temporary file and rename).
 //!
 //! Equation numbers such as "(2.12a)" refer to `docs/theory.md`, which keeps the numbering of
 //! the seed document.
 
 pub use dcm_walking_core as core;
+pub mod bench;
+pub mod fsutil;
 pub mod plot;
 pub mod ros;

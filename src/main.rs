@@ -6,23 +6,71 @@
 //!   tracking law for given gains (seed section 2.4).
 //! * `demo` — the node, the mock estimator and a plan publisher on loopback DDS walking a plan.
 //! * `publish-plan` — send a plan file to a running node and print its answer.
+//! * `bench` — the tick, allocation, planning, distribution and node-over-DDS figures against
+//!   their budgets (`dcm_walking::bench`), as a table or one JSON object.
+//!
+//! The binary runs on a counting global allocator (per thread, see [`allocations`]) so that
+//! `bench` can count the allocations of a control tick.
 
-use std::io::Write;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 
+use dcm_walking::bench::{self, BenchOptions};
 use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis};
 use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::core::{FootContact, TrajectorySample};
+use dcm_walking::fsutil::write_atomically;
 use dcm_walking::plot::{plot_walk, WalkPlot};
 use dcm_walking::ros::context::DdsConfig;
 use dcm_walking::ros::demo::{self, DemoError, DemoOptions};
 use dcm_walking::ros::msg::PlanStatus;
 use dcm_walking::ros::publish;
+
+/// The system allocator, counting allocations and reallocations per thread (for `bench`).
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; the counter is a
+// const-initialised thread-local `Cell` (no allocation, no lock; `try_with` skips it while the
+// thread's locals are being torn down).
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+/// Allocations (and reallocations) made by the calling thread so far.
+fn allocations() -> u64 {
+    ALLOCATIONS.try_with(Cell::get).unwrap_or(0)
+}
 
 #[derive(Parser)]
 #[command(name = "dcm_walking", version, about = "DCM walking controller tools")]
@@ -65,7 +113,8 @@ enum Command {
         #[arg(long = "mass-estimate", allow_negative_numbers = true)]
         mass_estimate: Option<f64>,
     },
-    /// Walk a plan over loopback DDS: node, mock estimator, plan publisher and recorder as
+    /// Walk a plan over DDS (discovery LOCALHOST unless ROS_AUTOMATIC_DISCOVERY_RANGE or
+    /// ROS_LOCALHOST_ONLY set a range): node, mock estimator, plan publisher and recorder as
     /// separate participants; prints a per-step table and writes DIR/demo.png. Exits 0 only
     /// when the walk finished with a DCM error below the bound.
     Demo {
@@ -96,6 +145,27 @@ enum Command {
         /// Frame of the plan's positions (the node's `world_frame`).
         #[arg(long, default_value = "world")]
         frame: String,
+    },
+    /// Measure the control tick, its allocations, plan preparation, the contact distribution
+    /// and the node over DDS (LOCALHOST, domain --domain, else $ROS_DOMAIN_ID, else 42) against
+    /// their budgets; under two minutes. Needs dcm_walking_node and mock_estimator next to this
+    /// executable.
+    Bench {
+        /// Short windows (3 s instead of 20 s) and a shorter in-process walk, for tests.
+        #[arg(long)]
+        quick: bool,
+        /// Skip the runs beside two CPU-bound load processes.
+        #[arg(long = "no-load")]
+        no_load: bool,
+        /// Print one JSON object on stdout instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// ROS domain id of every participant.
+        #[arg(long)]
+        domain: Option<u16>,
+        /// Spin on one core for SECONDS, then exit (the load processes of the loaded runs).
+        #[arg(long, hide = true, value_name = "SECONDS")]
+        burn: Option<f64>,
     },
 }
 
@@ -133,6 +203,13 @@ fn main() {
             id,
             frame,
         } => run_publish_plan(&plan, timeout, id, &frame),
+        Command::Bench {
+            quick,
+            no_load,
+            json,
+            domain,
+            burn,
+        } => run_bench(quick, !no_load, json, domain, burn),
     };
     if let Err(error) = result {
         eprintln!("dcm_walking: error: {error:#}");
@@ -147,15 +224,6 @@ fn read_plan(path: &Path) -> Result<Plan> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read plan file {}", path.display()))?;
     Plan::from_yaml_str(&text).with_context(|| format!("invalid plan file {}", path.display()))
-}
-
-/// The domain of `--domain`, else of `ROS_DOMAIN_ID`; always loopback-only.
-fn loopback_domain(domain: Option<u16>) -> Result<DdsConfig> {
-    let id = match domain {
-        Some(id) => id,
-        None => DdsConfig::from_env()?.domain_id,
-    };
-    Ok(DdsConfig::loopback(id)?)
 }
 
 fn run_demo(
@@ -176,15 +244,16 @@ fn run_demo(
     };
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create directory {}", out.display()))?;
-    let dds = loopback_domain(domain)?;
+    let dds = demo::dds_config(domain)?;
     let mut options = DemoOptions::new(dds, plan, &name);
     options.plan_id = publish::fresh_plan_id();
     options.max_dcm_error = max_dcm_error;
     options.plot = Some(out.join("demo.png"));
     println!(
-        "demo: walking {name} ({} footsteps) on ROS domain {} (loopback); node at {} Hz, mock estimator at {} Hz",
+        "demo: walking {name} ({} footsteps) on ROS domain {} (discovery {}); node at {} Hz, mock estimator at {} Hz",
         options.plan.footsteps.len(),
         dds.domain_id,
+        dds.discovery_range,
         options.node.rate,
         options.mock.rate
     );
@@ -204,6 +273,31 @@ fn run_demo(
         }
         Err(e) => Err(e.into()),
     }
+}
+
+fn run_bench(
+    quick: bool,
+    load: bool,
+    json: bool,
+    domain: Option<u16>,
+    burn: Option<f64>,
+) -> Result<()> {
+    if let Some(seconds) = burn {
+        if !(seconds.is_finite() && (0.0..=3600.0).contains(&seconds)) {
+            bail!("--burn must be in [0, 3600] s, got {seconds}");
+        }
+        bench::burn(seconds);
+        return Ok(());
+    }
+    let mut options = BenchOptions::for_current_exe(quick, load, domain)?;
+    options.allocations = Some(allocations);
+    let report = bench::run(&options)?;
+    if json {
+        println!("{}", bench::to_json(&report)?);
+    } else {
+        print!("{report}");
+    }
+    Ok(())
 }
 
 fn run_publish_plan(path: &Path, timeout: f64, id: Option<u32>, frame: &str) -> Result<()> {
@@ -268,7 +362,7 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
     }
     // Everything is computed before any file is touched; each file is written to a temporary
     // name and renamed, so an error leaves no partial output.
-    write_atomically(csv_path, csv.as_bytes())?;
+    write_file(csv_path, csv.as_bytes())?;
     if let Some(plot_path) = plot_path {
         let footprints: Vec<_> = plan.footsteps.iter().map(|f| (f.side, f.pose())).collect();
         let title = format!(
@@ -344,24 +438,13 @@ fn write_csv_row(out: &mut String, s: &TrajectorySample) {
     let _ = writeln!(out, "{}", s.footstep_index);
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create directory {}", dir.display()))?;
-    let file_name = path
-        .file_name()
-        .with_context(|| format!("output path {} has no file name", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp", file_name.to_string_lossy()));
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
-        .and_then(|_| std::fs::rename(&tmp, path));
-    if let Err(error) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(error).with_context(|| format!("cannot write {}", path.display()));
+/// Writes `bytes` to `path` (creating its directory) through a temporary file and a rename.
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create directory {}", dir.display()))?;
     }
-    Ok(())
+    write_atomically(path, |tmp| {
+        std::fs::write(tmp, bytes).with_context(|| format!("cannot write {}", path.display()))
+    })
 }

@@ -10,7 +10,7 @@
 //! The picture is rendered to a temporary file next to the target and renamed over it only
 //! on success, so an error never leaves a partial or stale-looking file behind.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use plotters::coord::types::RangedCoordf64;
@@ -20,7 +20,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
 use thiserror::Error;
 
+use crate::core::check::{positive, InvalidValue};
 use crate::core::types::{FootPose, Side, TrajectorySample, Vec3};
+use crate::fsutil::{write_atomically, AtomicWriteError};
 
 /// Picture size \[px\] (width, height).
 pub const PLOT_SIZE: (u32, u32) = (1600, 1000);
@@ -32,7 +34,7 @@ pub struct ExecutedSample {
     pub time: f64,
     /// Measured CoM position x \[m\].
     pub com_position: Vec3,
-    /// Measured DCM ξ = x + b ẋ (2.12a) \[m\].
+    /// Measured DCM ξ = x + b ẋ (2.1) \[m\].
     pub dcm: Vec3,
     /// VRP commanded by the tracking law \[m\].
     pub commanded_vrp: Vec3,
@@ -69,20 +71,9 @@ pub enum PlotError {
         /// Index of the sample (or footprint) in its slice.
         index: usize,
     },
-    /// The foot rectangle is not positive.
-    #[error("foot {field} must be positive and finite, got {value} m")]
-    InvalidFoot {
-        /// "length" or "width".
-        field: &'static str,
-        /// The offending value \[m\].
-        value: f64,
-    },
-    /// The target path has no file name.
-    #[error("`{}` has no file name", path.display())]
-    NoFileName {
-        /// The path given.
-        path: PathBuf,
-    },
+    /// The foot rectangle's `length` or `width` \[m\] is not finite and > 0.
+    #[error("foot {0}")]
+    InvalidFoot(InvalidValue),
     /// The DejaVu Sans font could not be registered with plotters.
     #[error("the DejaVu Sans font could not be loaded")]
     Font,
@@ -92,14 +83,9 @@ pub enum PlotError {
         /// What plotters reported.
         message: String,
     },
-    /// Renaming the finished picture into place failed.
-    #[error("could not move the picture to `{}`: {source}", path.display())]
-    Io {
-        /// The target path.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
+    /// The picture could not be put in place (no file name, or syncing or renaming failed).
+    #[error(transparent)]
+    File(#[from] AtomicWriteError),
 }
 
 impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotError {
@@ -111,10 +97,10 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotE
 }
 
 /// The font family every text uses; DejaVu Sans is registered under this name.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Registers DejaVu Sans (regular and bold) with plotters, once per process.
-fn register_fonts() -> Result<(), PlotError> {
+pub(crate) fn register_fonts() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -148,11 +134,9 @@ fn validate(walk: &WalkPlot<'_>) -> Result<(), PlotError> {
     if walk.planned.is_empty() {
         return Err(PlotError::EmptyPlan);
     }
-    for (field, value) in [("length", walk.foot_length), ("width", walk.foot_width)] {
-        if !value.is_finite() || value <= 0.0 {
-            return Err(PlotError::InvalidFoot { field, value });
-        }
-    }
+    positive("length", walk.foot_length)
+        .and(positive("width", walk.foot_width))
+        .map_err(PlotError::InvalidFoot)?;
     for (i, (_, pose)) in walk.footprints.iter().enumerate() {
         check_finite("footprint pose", i, pose.position.as_slice())?;
         check_finite("footprint yaw", i, &[pose.yaw])?;
@@ -189,7 +173,7 @@ fn foot_corners(pose: &FootPose, length: f64, width: f64) -> [(f64, f64); 5] {
 
 /// Smallest and largest of the values, widened so the range is at least `min_span` and has
 /// a 5 % margin each side.
-fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
+pub(crate) fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     });
@@ -205,26 +189,8 @@ fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) 
 pub fn plot_walk(path: &Path, walk: &WalkPlot<'_>) -> Result<(), PlotError> {
     validate(walk)?;
     register_fonts()?;
-    let file_name = path.file_name().ok_or_else(|| PlotError::NoFileName {
-        path: path.to_path_buf(),
-    })?;
-    // The extension must stay `.png`: the bitmap encoder picks the format from it.
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".{}.tmp.png", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-
-    let result = render(&tmp, walk).and_then(|()| {
-        std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    });
-    if result.is_err() {
-        // Best effort: the temporary file may not exist if drawing failed early.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    // The temporary file keeps the extension, from which the bitmap encoder picks the format.
+    write_atomically(path, |tmp| render(tmp, walk))
 }
 
 /// Width \[px\] of the top view and of the legend column at the right edge.
@@ -253,7 +219,7 @@ const MEASURED: [MeasuredLine; 3] = [
 ];
 
 /// Tick label with two decimals and no "-0.00".
-fn tick(v: &f64) -> String {
+pub(crate) fn tick(v: &f64) -> String {
     let v = if v.abs() < 5e-3 { 0.0 } else { *v };
     format!("{v:.2}")
 }
@@ -482,14 +448,7 @@ fn draw_time_plot(
 mod tests {
     use super::*;
     use crate::core::types::{FootContact, SupportPhase};
-
-    /// A fresh, empty directory under the system temp dir for one test.
-    fn temp_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("dcm_plot_{}_{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        dir
-    }
+    use crate::fsutil::temp_dir;
 
     /// Four steps forward, 0.25 m long, feet ±0.09 m; the last two turn by 0.2 rad. The
     /// "trajectory" is synthetic (smooth sway towards each foot), not a DCM plan: the plot
@@ -557,7 +516,7 @@ mod tests {
 
     #[test]
     fn plots_a_synthetic_walk_to_a_readable_png() {
-        let dir = temp_dir("ok");
+        let dir = temp_dir("plot_ok");
         let path = dir.join("walk.png");
         let (feet, planned, executed) = synthetic_walk();
         let walk = WalkPlot {
@@ -604,7 +563,7 @@ mod tests {
 
     #[test]
     fn bad_input_writes_nothing_and_keeps_an_existing_file() {
-        let dir = temp_dir("bad");
+        let dir = temp_dir("plot_bad");
         let path = dir.join("walk.png");
         std::fs::write(&path, b"old").expect("write");
         let (feet, mut planned, _) = synthetic_walk();
@@ -640,7 +599,11 @@ mod tests {
         };
         assert!(matches!(
             plot_walk(&path, &thin),
-            Err(PlotError::InvalidFoot { field: "width", .. })
+            Err(PlotError::InvalidFoot(InvalidValue {
+                field: "width",
+                rule: crate::core::check::Rule::Positive,
+                ..
+            }))
         ));
         // A directory that does not exist: drawing fails, nothing appears anywhere.
         let missing = dir.join("no_such_dir").join("walk.png");

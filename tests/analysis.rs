@@ -4,6 +4,7 @@
 use dcm_walking::core::analysis::{
     cubic_roots, AnalysisError, AnalysisParams, GainAnalysis, Stability, StaticDisturbance,
 };
+use dcm_walking::core::check::{InvalidValue, Rule};
 use dcm_walking::core::{Vec3, GRAVITY};
 use nalgebra::{Complex, Matrix2, Matrix3, Vector3};
 use proptest::prelude::*;
@@ -165,6 +166,19 @@ fn lag_bound_is_where_an_imaginary_pair_appears() {
     let on = at(bound);
     let ev = on.eigenvalues_with_lag().unwrap();
     assert!(ev[0].re.abs() < 1e-9, "{ev:?}");
+    // Independently of the closed form (P17) and the code's roots: the matrix (2.28) at the
+    // bound has its rightmost eigenvalues on the imaginary axis (nalgebra, to its accuracy on
+    // this matrix, as in `force_lag_eigenvalues_match_nalgebra_over_a_grid`), and just above
+    // and below the bound on either side of it.
+    let rightmost = |k_f: f64| {
+        force_lag_matrix(5.0, b, 60.0, 60.0, k_f)
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.re)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    assert!(rightmost(bound).abs() < 1e-9, "{}", rightmost(bound));
+    assert!(rightmost(bound * 0.99) > 0.0 && rightmost(bound * 1.01) < 0.0);
     // The imaginary pair sits at ±i √a₁.
     let a1 = on.force_lag_polynomial().unwrap()[1];
     assert!((ev[0].im - a1.sqrt()).abs() < 1e-9);
@@ -257,40 +271,44 @@ fn invalid_parameters_give_typed_errors() {
     let good = params(3.0, 0.8, 60.0);
     assert_eq!(
         GainAnalysis::new(AnalysisParams { k_xi: 0.0, ..good }),
-        Err(AnalysisError::NonPositive {
+        Err(AnalysisError::Invalid(InvalidValue {
             field: "k_xi",
-            value: 0.0
-        })
+            value: 0.0,
+            rule: Rule::Positive
+        }))
     );
     assert!(matches!(
         GainAnalysis::new(AnalysisParams {
             vrp_height: f64::NAN,
             ..good
         }),
-        Err(AnalysisError::NonFinite {
+        Err(AnalysisError::Invalid(InvalidValue {
             field: "vrp_height",
+            rule: Rule::Finite,
             ..
-        })
+        }))
     ));
     assert_eq!(
         GainAnalysis::new(AnalysisParams {
             force_lag: Some(-1.0),
             ..good
         }),
-        Err(AnalysisError::NonPositive {
+        Err(AnalysisError::Invalid(InvalidValue {
             field: "force_lag",
-            value: -1.0
-        })
+            value: -1.0,
+            rule: Rule::Positive
+        }))
     );
     assert!(matches!(
         GainAnalysis::new(AnalysisParams {
             mass_estimate: Some(f64::INFINITY),
             ..good
         }),
-        Err(AnalysisError::NonFinite {
+        Err(AnalysisError::Invalid(InvalidValue {
             field: "mass_estimate",
+            rule: Rule::Finite,
             ..
-        })
+        }))
     ));
     assert!(GainAnalysis::new(AnalysisParams { mass: -1.0, ..good })
         .unwrap_err()

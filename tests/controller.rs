@@ -4,7 +4,7 @@
 
 mod controller_support;
 
-use controller_support::{plan, standing_com, Loop, DT};
+use controller_support::{plan, realised_force, standing_com, Loop, DT};
 use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis, StaticDisturbance};
 use dcm_walking::core::contact::FootGeometry;
 use dcm_walking::core::controller::{
@@ -12,6 +12,7 @@ use dcm_walking::core::controller::{
     Setpoint,
 };
 use dcm_walking::core::plan::{Plan, PlanError, StartMode};
+use dcm_walking::core::planner::{StartState, Trajectory};
 use dcm_walking::core::plant::{PlantParams, PlantState};
 use dcm_walking::core::{FootContact, FootPose, Side, Vec3};
 
@@ -23,8 +24,9 @@ struct Walk {
     events: Vec<(usize, PlanEvent)>,
     /// The setpoint of the last tick before the submission.
     before: Setpoint,
-    /// The setpoints from the tick that ended the walk on, `settle` seconds of them.
-    after: Vec<Setpoint>,
+    /// (true plant state seen by the tick, setpoint) from the tick that ended the walk on,
+    /// `settle` seconds of them.
+    after: Vec<(PlantState, Setpoint)>,
 }
 
 /// Submits `plan` as `id` at the next tick time and runs the loop until the controller is
@@ -44,7 +46,7 @@ fn walk(lp: &mut Loop, plan: &Plan, id: u32, settle: f64) -> Walk {
             events.push((i, e));
         }
         if sp.state != ControllerState::Walking {
-            after.push(sp);
+            after.push((truth, sp));
             break;
         }
         ticks.push((truth, sp));
@@ -55,7 +57,7 @@ fn walk(lp: &mut Loop, plan: &Plan, id: u32, settle: f64) -> Walk {
         "walk did not end"
     );
     for _ in 0..(settle / DT).round() as usize {
-        after.push(lp.tick().1);
+        after.push(lp.tick());
     }
     Walk {
         ticks,
@@ -97,6 +99,102 @@ fn b() -> f64 {
     (ControllerConfig::default().vrp_height / dcm_walking::core::GRAVITY).sqrt()
 }
 
+/// The discretisation bound on the true DCM error in closed loop: 1 kHz ticks, the contact
+/// force held over each tick (zero-order hold), the plant integrated exactly. `ticks` are
+/// consecutive (true state seen by the tick, setpoint) pairs of one run, `next` the true state
+/// after the last of them (if known), `static_error` e_s the analysis' static error.
+///
+/// Derivation. Over a tick of length dt the total acceleration a_i is constant, so the exact
+/// plant step gives x_{i+1} = x_i + v_i dt + a_i dt²/2, v_{i+1} = v_i + a_i dt and, for the
+/// DCM ξ = x + b v, ξ_{i+1} = ξ_i + dt (v_i + b a_i) + a_i dt²/2. With the command (2.19)
+/// from the estimate x̂ = x + Δx (ideal velocity) and the controller's mass equal to the
+/// plant's, b a_i = ω(x̂_i − r_i) + (b/m)(ΔF + δF_i), r_i the commanded VRP (2.17a), for
+/// which ω(ξ̂_i − r_i) = −k_ξ(ξ̂_i − ξ_d,i) + ξ̇_d,i; ΔF the external force, δF_i the realised
+/// minus the commanded contact force. Hence, exactly,
+///   e_{i+1} − e_s = (1 − k_ξ dt)(e_i − e_s) + d_i,
+///   d_i = (ξ_d,i + dt ξ̇_d,i − ξ_d,i+1) + a_i dt²/2 + dt (b/m) δF_i,
+/// e_i = ξ_i − ξ_d,i and e_s = −Δx + bΔF/(m k_ξ) the static error of (2.24c), (2.26). The
+/// first term of d_i is the hold error of the feed-forward ξ̇_d (≤ dt²/2 max|ξ̈_d|), the
+/// second that of the held force. With 0 < k_ξ dt < 1 the triangle inequality gives
+/// |e_i − e_s| ≤ E_i, E_0 = |e_0 − e_s|, E_{i+1} = (1 − k_ξ dt) E_i + |d_i| + ρ_i, with
+/// ρ_i = 16ε(|x_i| + b|v_i| + |ξ_d,i| + 1 m) for the rounding of one step. In steady state
+/// E ≤ max|d|/(k_ξ dt) ≈ (dt / 2k_ξ)(max|ξ̈_d| + max|ẍ|): the error is O(dt).
+///
+/// Checks |e_i − e_s| ≤ E_i on every tick (and on `next`), and returns E_i per tick (and for
+/// `next`).
+fn assert_within_zoh_envelope(
+    ticks: &[(PlantState, Setpoint)],
+    next: Option<&PlantState>,
+    static_error: &Vec3,
+    label: &str,
+) -> Vec<f64> {
+    let config = ControllerConfig::default();
+    let b = b();
+    let k = config.k_xi;
+    let eps = f64::EPSILON / 2.0;
+    let error = |s: &PlantState, xi_d: &Vec3| true_dcm(s, b) - xi_d - static_error;
+    let Some((s0, sp0)) = ticks.first() else {
+        return Vec::new();
+    };
+    let mut envelope = error(s0, &sp0.desired.dcm).norm();
+    let mut envelopes = vec![envelope];
+    for (i, (s0, sp0)) in ticks.iter().enumerate() {
+        // The state after this tick, and the desired DCM it is compared with there (the last
+        // tick's own, held: only while standing, where it does not move).
+        let (s1, xi_d1) = match (ticks.get(i + 1), next) {
+            (Some((s1, sp1)), _) => (s1, sp1.desired.dcm),
+            (None, Some(s1)) => (s1, sp0.desired.dcm),
+            (None, None) => break,
+        };
+        let dt = s1.time - s0.time;
+        let a = (s1.com_velocity - s0.com_velocity) / dt;
+        let delta_f = realised_force(sp0) - sp0.contact_wrench.force;
+        let d0 = &sp0.desired;
+        let hold = d0.dcm + d0.dcm_velocity * dt - xi_d1;
+        let d = hold + a * (0.5 * dt * dt) + delta_f * (dt * b / config.mass);
+        let rho = 16.0
+            * eps
+            * (s0.com_position.norm() + b * s0.com_velocity.norm() + d0.dcm.norm() + 1.0);
+        envelope = (1.0 - k * dt) * envelope + d.norm() + rho;
+        let e = error(s1, &xi_d1).norm();
+        assert!(
+            e <= envelope,
+            "{label}: tick {}: |e − e_s| = {e:e} m above the ZOH envelope {envelope:e} m",
+            i + 1
+        );
+        envelopes.push(envelope);
+    }
+    envelopes
+}
+
+/// The CoM of a robot standing after a walk, bounded from the DCM: for the true state
+/// ẋ = ω(ξ − x) holds exactly (it defines ξ), so with the desired DCM at rest at `end`,
+/// x(t) − E = e^{−ωt}(x(0) − E) + ∫₀ᵗ ω e^{−ω(t−s)}(ξ(s) − E) ds, and over a tick
+/// U_{i+1} = e^{−ω dt} U_i + (1 − e^{−ω dt}) G_i bounds |x − E|, with U_0 = |x_0 − E| and
+/// G_i ≥ max |ξ − E| over the tick: the DCM envelope E_i of [`assert_within_zoh_envelope`]
+/// plus how far the DCM moves within the tick, dt |v_i + b a_i| + |a_i| dt²/2 (exact plant
+/// step), plus rounding. Checks |x_i − E| ≤ U_i on every state and returns the last U.
+fn assert_com_settles(states: &[PlantState], dcm_envelope: &[f64], end: &Vec3) -> f64 {
+    let (w, b) = (1.0 / b(), b());
+    let eps = f64::EPSILON / 2.0;
+    let mut bound = (states[0].com_position - end).norm();
+    for (pair, dcm) in states.windows(2).zip(dcm_envelope) {
+        let (s0, s1) = (&pair[0], &pair[1]);
+        let dt = s1.time - s0.time;
+        let a = (s1.com_velocity - s0.com_velocity) / dt;
+        let drift = dt * (s0.com_velocity + a * b).norm() + a.norm() * dt * dt / 2.0;
+        let decay = (-w * dt).exp();
+        bound = decay * bound + (1.0 - decay) * (dcm + drift) + 16.0 * eps * (end.norm() + 1.0);
+        let off = (s1.com_position - end).norm();
+        assert!(
+            off <= bound,
+            "t = {}: CoM {off:e} m from the end point, bound {bound:e}",
+            s1.time
+        );
+    }
+    bound
+}
+
 #[test]
 fn closed_loop_walk_reaches_the_end_point_with_a_small_dcm_error() {
     let mut lp = Loop::ideal();
@@ -112,46 +210,96 @@ fn closed_loop_walk_reaches_the_end_point_with_a_small_dcm_error() {
         w.ticks.len()
     );
     let b = b();
-    let mut worst: f64 = 0.0;
-    let mut worst_measured: f64 = 0.0;
     for (truth, sp) in &w.ticks {
         assert_eq!(sp.plan_id, 7);
-        worst = worst.max((true_dcm(truth, b) - sp.desired.dcm).norm());
-        worst_measured = worst_measured.max(sp.command.dcm_error.norm());
+        assert_eq!(
+            true_dcm(truth, b) - sp.desired.dcm,
+            sp.command.dcm_error,
+            "ideal plant: the estimate is the truth"
+        );
     }
-    // Discretisation only (ideal plant, force held over 1 ms): measured 2.48e-4 m.
-    assert!(worst < 3e-4, "max DCM error {worst} m");
-    assert_eq!(
-        worst, worst_measured,
-        "ideal plant: the estimate is the truth"
-    );
-    // At rest over the midpoint of the last two footholds, Δz_vrp above.
-    let end_point = end_point(&walk_plan);
+    // Discretisation only (ideal plant, force held over 1 ms): within the derived ZOH
+    // envelope on every tick of the walk and of the standing after it.
     let end = lp.plant.true_state();
-    assert!(
-        (end.com_position - end_point).norm() < 1e-6,
-        "final CoM {:?}, end point {end_point:?}",
-        end.com_position
+    let run: Vec<(PlantState, Setpoint)> = w.ticks.iter().chain(&w.after).copied().collect();
+    let envelope = assert_within_zoh_envelope(&run, Some(&end), &Vec3::zeros(), "walk");
+    let widest = envelope.iter().fold(0.0, |a: f64, &b| a.max(b));
+    eprintln!("walk: ZOH envelope of the DCM error up to {widest:e} m");
+    // At rest over the midpoint of the last two footholds, Δz_vrp above: the CoM follows the
+    // DCM by (2.9), which is within its envelope of the end point while standing.
+    let end_point = end_point(&walk_plan);
+    let mut states: Vec<PlantState> = w.after.iter().map(|(s, _)| *s).collect();
+    states.push(end);
+    let settled = assert_com_settles(&states, &envelope[w.ticks.len()..], &end_point);
+    let dcm_left = envelope.last().copied().unwrap_or(f64::INFINITY);
+    eprintln!(
+        "after {} s: CoM bound {settled:e} m, DCM bound {dcm_left:e} m",
+        w.after.len() as f64 * DT
     );
-    assert!(end.com_velocity.norm() < 1e-5, "{:?}", end.com_velocity);
+    // ẋ = ω(ξ − x): |ẋ| ≤ ω(|ξ − E| + |x − E|).
+    let v_bound = (dcm_left + settled) / b;
+    assert!(
+        end.com_velocity.norm() <= v_bound,
+        "{:?} vs {v_bound:e}",
+        end.com_velocity
+    );
+    // Non-vacuous: the bounds say the robot has settled.
+    assert!(
+        settled < 1e-6 && v_bound < 1e-5,
+        "{settled:e} m, {v_bound:e} m/s"
+    );
     assert_eq!(lp.controller.state(), ControllerState::Standing);
     assert_eq!(lp.controller.poll_event(), None);
-    // The desired CoM does not jump when the walk ends (it converges on the walk's tail):
-    // per-tick steps stay those of a CoM moving at ≤ 0.1 m/s (it used to jump 2.8 mm onto
-    // the end point). The desired DCM is at rest at the end point throughout.
+    // The desired CoM does not jump when the walk ends (it used to jump 2.8 mm onto the end
+    // point): from the last walking tick on, the desired DCM is at rest at E and the desired
+    // CoM on the tail (P5), x_d − E = (x_d,0 − E) e^{−ω(t − t₀)}, so per tick it moves by
+    // (1 − e^{−ω dt}) |x_d − E| ≤ ω dt |x_d − E| and its velocity −ω(x_d − E) by ω times
+    // that (plus rounding).
+    let w_rate = 1.0 / b;
     let mut prev = w.ticks.last().expect("ticks").1.desired;
-    for sp in &w.after {
+    for (_, sp) in &w.after {
         let d = &sp.desired;
+        let offset = (prev.com_position - end_point).norm();
+        let step = w_rate * DT * offset + 1e-12;
         assert!(
-            (d.com_position - prev.com_position).norm() < 1e-4,
-            "{:?}",
-            d.com_position
+            (d.com_position - prev.com_position).norm() <= step,
+            "t = {}: desired CoM steps {:e} m > {step:e} m",
+            sp.time,
+            (d.com_position - prev.com_position).norm()
         );
-        assert!((d.com_velocity - prev.com_velocity).norm() < 1e-3);
+        assert!((d.com_velocity - prev.com_velocity).norm() <= w_rate * step);
         assert!((d.dcm - end_point).norm() < 1e-12 && d.dcm_velocity == Vec3::zeros());
         prev = *d;
     }
-    assert!((prev.com_position - end_point).norm() < 1e-6);
+    // (P5) over the whole standing time: the offset decays exactly as e^{−ω t}.
+    let (first, last) = (
+        &w.after.first().expect("after").1,
+        &w.after.last().expect("after").1,
+    );
+    let span = last.time - first.time;
+    let tail = (first.desired.com_position - end_point).norm() * (-w_rate * span).exp();
+    assert!(
+        ((prev.com_position - end_point).norm() - tail).abs() <= 1e-12,
+        "desired CoM tail {:e} m vs (P5) {tail:e} m",
+        (prev.com_position - end_point).norm()
+    );
+}
+
+/// Measured on 2026-12-16: the largest true DCM error over `walk.yaml` in the ideal closed
+/// loop is 2.48e-4 m. Guards against regressions; not a derived bound (the derived one, the
+/// ZOH envelope of [`assert_within_zoh_envelope`], reaches 3.7e-4 m on this walk).
+#[test]
+fn closed_loop_walk_dcm_error_regression_guard() {
+    let mut lp = Loop::ideal();
+    lp.run(0.5);
+    let w = walk(&mut lp, &plan("walk"), 7, 0.0);
+    let b = b();
+    let worst = w
+        .ticks
+        .iter()
+        .map(|(truth, sp)| (true_dcm(truth, b) - sp.desired.dcm).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 3e-4, "max DCM error {worst} m");
 }
 
 fn analysis() -> GainAnalysis {
@@ -166,42 +314,49 @@ fn analysis() -> GainAnalysis {
     .expect("analysis")
 }
 
-/// Stands 4.5 s under the disturbance (both closed-loop poles, −ω and −k_ξ, decay by
-/// e^{−15} or more), checks the static true DCM error against the analysis, then walks `walk.yaml`
-/// with it: the error stays within `bound` of the static one and the robot comes to rest at
-/// the end point shifted by the static error.
-fn disturbed_walk(params: PlantParams, disturbance: StaticDisturbance, bound: f64) {
+/// Stands 4.5 s under the disturbance, checks the static true DCM error against the analysis,
+/// then walks `walk.yaml` with it and stands 4 s more. Derived bounds throughout: the true
+/// DCM error stays within the ZOH envelope of [`assert_within_zoh_envelope`] around the static
+/// error e_s (the disturbances only shift the equilibrium of the sampled loop, which is exactly
+/// e_s: the same recursion holds for e − e_s), from the first standing tick, where it is
+/// |0 − e_s|, to the end; the envelope has decayed as (1 − k_ξ dt)ⁿ (e^{−18} after 4.5 s) when
+/// the static error is checked. At the end the robot rests at the end point shifted by e_s,
+/// within the bound of [`assert_com_settles`].
+fn disturbed_walk(params: PlantParams, disturbance: StaticDisturbance) {
     let config = ControllerConfig::default();
     let mut lp = Loop::new(config, params);
-    lp.run(4.5);
     let b = b();
     let expected = analysis().static_error(&disturbance);
-    let (truth, sp) = lp.tick();
-    let error = true_dcm(&truth, b) - sp.desired.dcm;
+    let standing: Vec<(PlantState, Setpoint)> = (0..4501).map(|_| lp.tick()).collect();
+    let envelope = assert_within_zoh_envelope(&standing, None, &expected, "standing");
+    let (truth, sp) = standing.last().expect("ticks");
+    let error = true_dcm(truth, b) - sp.desired.dcm;
+    let left = envelope.last().copied().unwrap_or(f64::INFINITY);
     assert!(
-        (error - expected).norm() < 1e-7,
-        "static DCM error {error:?}, analysis {expected:?}"
+        (error - expected).norm() <= left,
+        "static DCM error {error:?}, analysis {expected:?}, envelope {left:e} m"
     );
+    assert!(left < 1e-7, "the transient must have decayed: {left:e} m");
     assert!(expected.norm() > 5e-3, "the disturbance must be visible");
 
     let walk_plan = plan("walk");
     let w = walk(&mut lp, &walk_plan, 3, 4.0);
     assert_started_then_finished(&w, 3);
-    let worst = w
-        .ticks
-        .iter()
-        .map(|(t, sp)| (true_dcm(t, b) - sp.desired.dcm - expected).norm())
-        .fold(0.0, f64::max);
-    assert!(
-        worst < bound,
-        "DCM error deviates {worst} m from the static one"
-    );
-    let end_point = end_point(&walk_plan);
     let end = lp.plant.true_state();
+    let run: Vec<(PlantState, Setpoint)> = standing
+        .iter()
+        .chain(&w.ticks)
+        .chain(&w.after)
+        .copied()
+        .collect();
+    let envelope = assert_within_zoh_envelope(&run, Some(&end), &expected, "disturbed walk");
+    let mut states: Vec<PlantState> = w.after.iter().map(|(s, _)| *s).collect();
+    states.push(end);
+    let rest = end_point(&walk_plan) + expected;
+    let settled = assert_com_settles(&states, &envelope[run.len() - w.after.len()..], &rest);
     assert!(
-        (end.com_position - (end_point + expected)).norm() < 1e-6,
-        "final CoM {:?}, end point {end_point:?} + static error {expected:?}",
-        end.com_position
+        settled < 1e-6,
+        "the bound must say the robot has settled: {settled:e} m"
     );
 }
 
@@ -217,7 +372,7 @@ fn constant_external_force_gives_the_static_error_of_2_26() {
         position_bias: Vec3::zeros(),
         velocity_bias: Vec3::zeros(),
     };
-    disturbed_walk(params, disturbance, 3e-4);
+    disturbed_walk(params, disturbance);
 }
 
 #[test]
@@ -232,17 +387,54 @@ fn com_position_bias_gives_the_static_error_of_2_24c() {
         position_bias: bias,
         velocity_bias: Vec3::zeros(),
     };
-    disturbed_walk(params, disturbance, 3e-4);
+    disturbed_walk(params, disturbance);
 }
 
 /// Largest change of the desired DCM [m] and its velocity [m/s] between consecutive ticks in
-/// the first `n` ticks of a walk, including the step from the last standing tick.
-fn start_jumps(w: &Walk, n: usize) -> (f64, f64) {
+/// the first `n` ticks of a walk, including the step from the last standing tick, each
+/// against its derived bound: the walk's trajectory starts with the initial transfer, a cubic
+/// c₀ + c₁τ + c₂τ² + c₃τ³ (2.15) from the desired state at the submission, so over
+/// τ ∈ [0, τ_n] it moves at most |c₁| + 2|c₂|τ_n + 3|c₃|τ_n² [m/s] with an acceleration of at
+/// most 2|c₂| + 6|c₃|τ_n [m/s²]; a tick changes the DCM and its velocity by at most dt times
+/// those (plus rounding). Standing before it, the desired DCM is at rest. The trajectory is
+/// rebuilt here from the first walking tick's desired state, as the controller builds it
+/// (D18), and must agree with the controller's samples. Returns the largest steps.
+fn assert_smooth_start(w: &Walk, plan: &Plan, n: usize) -> (f64, f64) {
+    let start = StartState::from_sample(&w.ticks[0].1.desired);
+    let traj = Trajectory::from_state(plan, &start).expect("the walk's trajectory");
+    let transfer = &traj.segments()[0];
+    let tau_n = n as f64 * DT;
+    assert!(
+        transfer.length() > tau_n,
+        "the first {n} ticks are in the initial transfer"
+    );
+    let [_, c1, c2, c3] = transfer.cubic.map(|c| c.norm());
+    let rate = c1 + 2.0 * c2 * tau_n + 3.0 * c3 * tau_n * tau_n;
+    let accel = 2.0 * c2 + 6.0 * c3 * tau_n;
+    let (step_bound, velocity_bound) = (rate * DT + 1e-12, accel * DT + 1e-12);
     let mut prev = w.before.desired;
     let (mut dp, mut dv): (f64, f64) = (0.0, 0.0);
-    for (_, sp) in w.ticks.iter().take(n) {
-        dp = dp.max((sp.desired.dcm - prev.dcm).norm());
-        dv = dv.max((sp.desired.dcm_velocity - prev.dcm_velocity).norm());
+    for (i, (_, sp)) in w.ticks.iter().take(n).enumerate() {
+        let s = traj.sample(i as f64 * DT);
+        assert!(
+            (s.dcm - sp.desired.dcm).norm() < 1e-12
+                && (s.dcm_velocity - sp.desired.dcm_velocity).norm() < 1e-12,
+            "tick {i}: the controller's desired DCM is not the trajectory's"
+        );
+        let (step, jump) = (
+            (sp.desired.dcm - prev.dcm).norm(),
+            (sp.desired.dcm_velocity - prev.dcm_velocity).norm(),
+        );
+        assert!(
+            step <= step_bound,
+            "tick {i}: DCM steps {step:e} m > {step_bound:e} m"
+        );
+        assert!(
+            jump <= velocity_bound,
+            "tick {i}: DCM velocity steps {jump:e} m/s > {velocity_bound:e} m/s"
+        );
+        dp = dp.max(step);
+        dv = dv.max(jump);
         prev = sp.desired;
     }
     (dp, dv)
@@ -260,10 +452,10 @@ fn desired_dcm_is_continuous_across_the_walk_start() {
     let s0 = &w.ticks[0].1.desired;
     assert!((s0.dcm - w.before.desired.dcm).norm() < 1e-12);
     assert!((s0.dcm_velocity - w.before.desired.dcm_velocity).norm() < 1e-12);
-    // Within the first 50 ms: per-tick steps of a C¹ trajectory (measured: 4.2e-5 m and
-    // 9.3e-4 m/s per tick).
-    let (dp, dv) = start_jumps(&w, 50);
-    assert!(dp < 6e-5 && dv < 1.5e-3, "start jumps: {dp} m, {dv} m/s");
+    // Within the first 50 ms: per-tick steps of the C¹ trajectory, within their derived bounds
+    // (measured: 4.2e-5 m and 9.3e-4 m/s per tick).
+    let (dp, dv) = assert_smooth_start(&w, &first, 50);
+    eprintln!("start: steps up to {dp:e} m, {dv:e} m/s per tick");
 
     // A second walk starts from the rest state the first one ended in (back to the start).
     let n = first.footsteps.len();
@@ -274,11 +466,8 @@ fn desired_dcm_is_continuous_across_the_walk_start() {
     let w2 = walk(&mut lp, &back, 2, 0.0);
     let s0 = &w2.ticks[0].1.desired;
     assert!((s0.dcm - w2.before.desired.dcm).norm() < 1e-12);
-    let (dp, dv) = start_jumps(&w2, 50);
-    assert!(
-        dp < 6e-5 && dv < 1.5e-3,
-        "second start jumps: {dp} m, {dv} m/s"
-    );
+    let (dp, dv) = assert_smooth_start(&w2, &back, 50);
+    eprintln!("second start: steps up to {dp:e} m, {dv:e} m/s per tick");
 }
 
 /// The estimate of a robot at rest with the CoM at `com`, at time `time`.
@@ -552,7 +741,9 @@ fn plan_events_are_queued_oldest_first_and_the_oldest_dropped_when_full() {
             break;
         }
     }
-    // The plan lasts 0.04 s from its submission (one tick before `started`).
+    // The plan lasts 0.04 s from its submission (one tick before `started`). Derived
+    // tolerance: the end is seen on the first tick at or after it, at most one tick late;
+    // 1.5 DT leaves half a tick for the rounding of the tick times.
     let walked = finished_at.expect("finished") - (started - DT);
     assert!(
         (walked - 0.04).abs() < 1.5 * DT,
@@ -655,7 +846,7 @@ fn hand_over(w: &Walk) -> HandOver {
     let mut h = HandOver::default();
     let sequence: Vec<&Setpoint> = std::iter::once(&w.before)
         .chain(w.ticks.iter().map(|(_, sp)| sp))
-        .chain(w.after.iter())
+        .chain(w.after.iter().map(|(_, sp)| sp))
         .collect();
     let t0 = w.ticks.first().map_or(0.0, |(_, sp)| sp.time);
     for pair in sequence.windows(2) {
@@ -695,10 +886,68 @@ fn single_rest_plan() -> Plan {
     p
 }
 
-/// The largest per-tick normal-force step \[N\] accepted at every phase boundary: the minimum
-/// normal force (a foot is loaded with at least that from touchdown to lift-off) + 2 N.
-fn step_bound(lp: &Loop) -> f64 {
-    lp.controller.config().distribution.min_normal_force + 2.0
+/// Derived bounds [N] on the per-tick change of one foot's normal force over a walk: within a
+/// phase (the same feet loaded) and at touchdown / lift-off.
+///
+/// Each loaded foot is given the normal-force target t = f_min + a (F_z − 2 f_min) (P12),
+/// F_z the requested vertical contact force and a its share; in single support the one foot
+/// carries F_z. Per tick, |Δt| ≤ |Δa| (max F_z − 2 f_min) + max |ΔF_z| (a ∈ [0, 1]) with
+/// * in a load transfer a = a₀ + (a₁ − a₀) s(p), s = 3p² − 2p³ (P13), whose slope is at most
+///   1.5 (at p = ½): |Δa| ≤ 1.5 |a₁ − a₀| |Δp| (the progress p runs 0 → 1 over the window);
+/// * standing (both feet down, no transfer), the eCMP ratio split (P14), a projection onto the
+///   segment between the contact centres r_L, r_R: |Δa| ≤ |Δr_ecmp| / |r_R − r_L|, with the
+///   commanded eCMP the distributor is given;
+/// * at a change of phase with the same feet loaded (a transfer ending in standing, …) the
+///   shares meet (the planner makes them continuous, D9), so the larger of the two sides'
+///   rates applies: the largest |Δa| over the walk is used for every tick.
+///
+/// In a transfer the QP does not meet its targets exactly: it trades the load-target cost
+/// against the CoP cost (§3.3, D12), whose minimum is the eCMP split, where the net moment
+/// needs no CoP offset. Its forces lie between the two splits, so their step is bounded by
+/// the larger of the two splits' steps (the eCMP split carrying F_z without the f_min
+/// offsets), assuming the trade-off's weight varies slowly. At touchdown (lift-off) a foot
+/// goes from 0 to (from) at least f_min, its target there, so the step is f_min plus the same
+/// bound. A violation means the realised forces no longer follow their smooth targets.
+fn load_step_bounds(w: &Walk, lp: &Loop) -> (f64, f64) {
+    let config = lp.controller.config();
+    let f_min = config.distribution.min_normal_force;
+    let foot = config.foot;
+    let sequence: Vec<&Setpoint> = std::iter::once(&w.before)
+        .chain(w.ticks.iter().map(|(_, sp)| sp))
+        .chain(w.after.iter().map(|(_, sp)| sp))
+        .collect();
+    let f_z = |sp: &Setpoint| sp.contact_wrench.force.z;
+    let centre = |sp: &Setpoint, side: Side| {
+        let pose = sp.desired.foot(side);
+        let offset = foot
+            .contact_region(sp.desired.phase.contact(side))
+            .map_or(0.0, |r| r.offset);
+        pose.position + pose.forward() * offset
+    };
+    let (mut fz_max, mut dfz_max): (f64, f64) = (0.0, 0.0);
+    let (mut da_target, mut da_ecmp): (f64, f64) = (0.0, 0.0);
+    for pair in sequence.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        fz_max = fz_max.max(f_z(a)).max(f_z(b));
+        dfz_max = dfz_max.max((f_z(b) - f_z(a)).abs());
+        let (pa, pb) = (&a.desired.phase, &b.desired.phase);
+        if let (Some(ta), Some(tb)) = (pa.transfer, pb.transfer) {
+            if ta.from == tb.from && tb.progress >= ta.progress {
+                let slope = 1.5 * (tb.end_share - tb.start_share).abs();
+                da_target = da_target.max(slope * (tb.progress - ta.progress));
+            }
+        }
+        if pa.is_double_support() && pb.is_double_support() {
+            let span = (centre(b, Side::Right) - centre(b, Side::Left)).norm();
+            da_ecmp = da_ecmp.max((b.command.ecmp - a.command.ecmp).norm() / span);
+        }
+    }
+    // Standing, the target is the eCMP split; in a transfer the QP's forces lie between the
+    // target split and the eCMP split (which needs no CoP moment, and carries F_z without the
+    // f_min offsets).
+    let split_step = (da_target * (fz_max - 2.0 * f_min)).max(da_ecmp * fz_max);
+    let inside = split_step + dfz_max + 1e-9;
+    (inside, f_min + inside)
 }
 
 #[test]
@@ -706,14 +955,15 @@ fn every_accepted_example_plan_hands_the_load_over_without_jumps_or_saturation()
     // Measured (plant driven by the realised per-foot force sum; max step inside phases /
     // at touchdown or lift-off [N], saturated ticks): before this test existed
     // walk 76.7 / 10.0 / 0, double 76.6 / 10.0 / 0, heel_to_toe 166.5 / 49.1 / 791 ticks;
-    // now walk 2.5 / 10.0 / 0, double 2.5 / 10.0 / 0, heel_to_toe 2.5 / 10.3 / 0.
+    // now walk 2.5 / 10.0 / 0, double 2.5 / 10.0 / 0, heel_to_toe 2.5 / 10.3 / 0, against
+    // the derived bounds of `load_step_bounds` (2.50 / 12.50 N, 2.65 / 12.65 N, 2.50 / 12.50 N).
     for name in ["walk", "double", "heel_to_toe"] {
         let mut lp = Loop::ideal();
         lp.run(0.3);
         let w = walk(&mut lp, &plan(name), 1, 1.0);
         let h = hand_over(&w);
-        eprintln!("{name}: {h:?}");
-        let bound = step_bound(&lp);
+        let (inside, switch) = load_step_bounds(&w, &lp);
+        eprintln!("{name}: {h:?}; bounds {inside} N inside phases, {switch} N at switches");
         assert_eq!(h.saturated, 0, "{name}: saturated ticks");
         assert!(
             h.residual_force <= 1e-6 && h.residual_torque <= 1e-6,
@@ -722,18 +972,24 @@ fn every_accepted_example_plan_hands_the_load_over_without_jumps_or_saturation()
             h.residual_torque
         );
         assert!(
-            h.jump <= bound,
+            h.jump <= inside,
             "{name}: normal force steps {} N at t = {} s",
             h.jump,
             h.jump_at
         );
         assert!(
-            h.switch_jump <= bound,
+            h.switch_jump <= switch,
             "{name}: normal force steps {} N at touchdown / lift-off, t = {} s",
             h.switch_jump,
             h.switch_jump_at
         );
-        assert!(h.switch_jump >= 9.9, "{name}: the f_min step must be seen");
+        // Not vacuous: a foot touching down carries at least f_min at once (a hard constraint
+        // of the QP, (P11), met to the solver's accuracy).
+        let f_min = lp.controller.config().distribution.min_normal_force;
+        assert!(
+            h.switch_jump >= f_min - 1e-6,
+            "{name}: the f_min step must be seen"
+        );
         assert_eq!(lp.controller.distribution_errors(), 0);
         assert_eq!(lp.controller.distributor().stats().fallbacks, 0);
     }
@@ -744,8 +1000,8 @@ fn a_single_support_rest_plan_hands_over_smoothly_except_at_its_instant_switches
     // `single` has no DS windows: the load moves from one foot to the other in one tick
     // (and onto both at the final corner), a step of the whole weight that no share can
     // avoid. Everywhere else (standing, the initial transfer, single supports) the forces
-    // are continuous, nothing saturates. Measured: 0.31 N inside phases, 353.2 N at the
-    // switches.
+    // are continuous, nothing saturates. Measured: 0.31 N inside phases (derived bound of
+    // `load_step_bounds`: 0.49 N), 353.2 N at the switches.
     let mut lp = Loop::ideal();
     lp.run(0.3);
     let w = walk(&mut lp, &single_rest_plan(), 1, 1.0);
@@ -756,7 +1012,9 @@ fn a_single_support_rest_plan_hands_over_smoothly_except_at_its_instant_switches
         h.residual_force <= 1e-6 && h.residual_torque <= 1e-6,
         "{h:?}"
     );
-    assert!(h.jump <= step_bound(&lp), "{h:?}");
+    let (inside, _) = load_step_bounds(&w, &lp);
+    eprintln!("single: bound {inside} N inside phases");
+    assert!(h.jump <= inside, "{h:?}");
 }
 
 #[test]
@@ -808,7 +1066,7 @@ fn heel_to_toe_points_inside_the_sole_are_flat_contacts() {
 }
 
 #[test]
-fn heel_to_toe_points_on_the_sole_edges_walk_on_line_contacts() {
+fn heel_to_toe_points_on_the_sole_edges_walk_on_line_contacts_regression_guard() {
     // Offsets L/2 = 0.11 m: the heel / toe points are on the edges, the DS windows use the
     // line contacts. The eCMP then has to stay in the hull of two lines; the DS cubic's
     // VRP (2.13) is not a straight line between them, so it can leave that hull.
@@ -831,7 +1089,8 @@ fn heel_to_toe_points_on_the_sole_edges_walk_on_line_contacts() {
     }
     assert!(lines > 1000, "{lines} line-contact ticks");
     let h = hand_over(&w);
-    eprintln!("heel_to_toe on the edges: {h:?}");
+    let (inside, switch) = load_step_bounds(&w, &lp);
+    eprintln!("heel_to_toe on the edges: {h:?}; bounds {inside} N, {switch} N");
     // Saturated ticks and largest residual torque per kind of phase.
     let mut kinds = [(0, 0.0f64); 3]; // single support, transfer windows, standing
     for (_, sp) in &w.ticks {
@@ -849,17 +1108,17 @@ fn heel_to_toe_points_on_the_sole_edges_walk_on_line_contacts() {
         "saturated ticks, max residual torque [N·m]: single {:?}, windows {:?}, standing {:?}",
         kinds[0], kinds[1], kinds[2]
     );
-    // Measured: 2274 saturated ticks (1900 in single support, residual torque ≤ 0.10 N·m;
-    // 73 in the windows, ≤ 1.96 N·m; 301 standing on the last heel point, ≤ 0.19 N·m). The
+    // Regression guard, not derived bounds: the residual torque limits below are the values
+    // measured on 2026-12-16 with some room: 2274 saturated ticks (1900 in single support,
+    // residual torque ≤ 0.10 N·m; 73 in the windows, ≤ 1.96 N·m; 301 standing on the last
+    // heel point, ≤ 0.19 N·m). The
     // VRP sits on the sole edge, so every outward correction of the DCM feedback (2.17a) is
     // beyond the support and is cut (in single support too); in the windows the cubic's
     // VRP also leaves the hull of the two lines for 73 ticks. The forces are still realised
-    // (only moments are cut), the load steps stay within the bound and the walk finishes.
+    // (only moments are cut), the load steps stay within their derived bounds
+    // (`load_step_bounds`) and the walk finishes.
     assert!(h.saturated > 0 && h.residual_torque < 2.5, "{h:?}");
     assert!(h.residual_force <= 1e-6, "{h:?}");
     assert!(kinds[0].1 < 0.2 && kinds[2].1 < 0.3, "{kinds:?}");
-    assert!(
-        h.jump <= step_bound(&lp) && h.switch_jump <= step_bound(&lp),
-        "{h:?}"
-    );
+    assert!(h.jump <= inside && h.switch_jump <= switch, "{h:?}");
 }

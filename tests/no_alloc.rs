@@ -43,7 +43,9 @@ fn controller_ticks_allocate_nothing_outside_the_solver() {
                     "single-support tick at {now} s allocated {count} times"
                 );
             }
-            DistributionMethod::Qp { .. } => {
+            DistributionMethod::ClosedForm
+            | DistributionMethod::ActiveSet { .. }
+            | DistributionMethod::Qp { .. } => {
                 double += 1;
                 worst_double = worst_double.max(count);
             }

@@ -1,11 +1,17 @@
 //! Tests of the plan parser and the DCM planner against hand-computed values, the seed's
-//! equations (2.10)–(2.15), and consistency checks ((2.9) by RK4, (2.13), continuity).
+//! equations (2.10)–(2.15), and consistency checks ((2.9) by RK4, (2.13) and (2.9) by finite
+//! differences, continuity), with derived error bounds.
+
+mod planner_support;
 
 use dcm_walking::core::plan::{
     EndingMode, Footstep, Plan, PlanError, PlanLimits, StartMode, SupportMode,
 };
-use dcm_walking::core::planner::{SegmentKind, SegmentPhase, StartState, Trajectory, VrpPoint};
+use dcm_walking::core::planner::{
+    Segment, SegmentKind, SegmentPhase, StartState, Trajectory, VrpPoint,
+};
 use dcm_walking::core::types::{FootContact, Side, TrajectorySample, Vec3};
+use planner_support::{dcm_derivative_bounds, sample_rounding, segment_at, EPS};
 
 fn read(path: &str) -> String {
     let full = format!("{}/{}", env!("CARGO_MANIFEST_DIR"), path);
@@ -280,61 +286,122 @@ fn single_support_vrp_really_jumps_at_corners() {
     assert!(jump > 0.2, "{jump}");
 }
 
+/// (2.13) and (2.9) against central differences of the sampled DCM and CoM (the sampler's
+/// VRP and CoM velocity are not used to build the reference). Derived bound, as in
+/// `planner_props`: |(f(t + h) − f(t − h))/2h − f'(t)| ≤ (h²/6) M₃ + δ/h for a third-derivative
+/// bound M₃ and a per-sample rounding δ (`sample_rounding`); for the DCM M₃ from the segment's
+/// shape (`dcm_derivative_bounds`), so the VRP from the difference, ξ − b·FD, is within
+/// b((h²/6) M₃ + δ/h) + 2δ of the sampled one; for the CoM x''' = ωξ'' − ω²ξ' + ω³(ξ − x),
+/// with |ξ − x| over the stencil bounded by Grönwall.
 #[test]
 fn vrp_from_2_13_matches_the_sampled_vrp() {
     for plan in all_mode_plans() {
         let traj = Trajectory::new(&plan).expect("build");
-        let b = 1.0 / traj.omega();
+        let w = traj.omega();
+        let b = 1.0 / w;
         let h = 1e-6;
         let n = ((traj.duration() + 0.5) / 0.0037) as usize;
         for k in 0..n {
             let t = 0.0011 + k as f64 * 0.0037;
-            let s = traj.sample(t);
-            // (2.13) with the sampled velocity.
-            assert!((s.vrp - (s.dcm - s.dcm_velocity * b)).norm() < 1e-12);
-            // (2.13) with a central difference of the sampled DCM (away from corners).
-            let near_corner = boundaries(&traj).iter().any(|c| (c - t).abs() < 2.0 * h);
-            if !near_corner {
-                let fd = (traj.sample(t + h).dcm - traj.sample(t - h).dcm) / (2.0 * h);
-                let vrp = s.dcm - fd * b;
-                assert!((vrp - s.vrp).norm() < 1e-6, "{:?} t = {t}", plan.support);
-                // (2.9)
-                let fd =
-                    (traj.sample(t + h).com_position - traj.sample(t - h).com_position) / (2.0 * h);
-                assert!((fd - s.com_velocity).norm() < 1e-6);
+            // Away from corners: the stencil stays in one segment.
+            if boundaries(&traj).iter().any(|c| (c - t).abs() < 2.0 * h) {
+                continue;
             }
+            let s = traj.sample(t);
+            let [m1, m2, m3] = dcm_derivative_bounds(segment_at(&traj, t), w);
+            let delta = sample_rounding(&s, t, m1);
+            let fd = (traj.sample(t + h).dcm - traj.sample(t - h).dcm) / (2.0 * h);
+            let vrp = s.dcm - fd * b;
+            let bound = b * (h * h / 6.0 * m3 + delta / h) + 2.0 * delta;
+            let miss = (vrp - s.vrp).norm();
+            assert!(
+                miss <= bound,
+                "{:?} t = {t}: (2.13) by FD misses the sampled VRP by {miss:e} > {bound:e}",
+                plan.support
+            );
+            // (2.9)
+            let gap = ((s.dcm - s.com_position).norm() + m1 * h) * (w * h).exp();
+            let m3x = w * m2 + w * w * m1 + w * w * w * gap;
+            let fd =
+                (traj.sample(t + h).com_position - traj.sample(t - h).com_position) / (2.0 * h);
+            let bound = h * h / 6.0 * m3x + delta / h + 2.0 * w * delta;
+            let miss = (fd - s.com_velocity).norm();
+            assert!(
+                miss <= bound,
+                "{:?} t = {t}: FD of the CoM misses ω(ξ − x) by {miss:e} > {bound:e}",
+                plan.support
+            );
         }
     }
 }
 
+/// RK4 for ẋ = ω(ξ(t) − x) (2.9) from the sampled DCM, with steps of about `step` aligned to
+/// the segment boundaries (the DCM is only C0 at single-support corners): the CoM at each
+/// segment end, and the largest |x| met.
+fn rk4_com(traj: &Trajectory, step: f64) -> (Vec<Vec3>, f64) {
+    let w = traj.omega();
+    let mut x = traj.sample(0.0).com_position;
+    let mut size = x.norm();
+    let f = |t: f64, x: Vec3| (traj.sample(t).dcm - x) * w;
+    let mut ends = Vec::new();
+    for seg in traj.segments() {
+        let t1 = seg.t1;
+        let n = ((t1 - seg.t0) / step).ceil().max(1.0) as usize;
+        let h = (t1 - seg.t0) / n as f64;
+        for k in 0..n {
+            let t = seg.t0 + k as f64 * h;
+            // Sample inside the segment: its right end is taken just inside.
+            let te = if k + 1 == n { t1 - 1e-13 } else { t + h };
+            let k1 = f(t, x);
+            let k2 = f(t + h / 2.0, x + k1 * (h / 2.0));
+            let k3 = f(t + h / 2.0, x + k2 * (h / 2.0));
+            let k4 = f(te, x + k3 * h);
+            x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+            size = size.max(x.norm());
+        }
+        ends.push(x);
+    }
+    (ends, size)
+}
+
+/// The closed-form CoM (P3)–(P5) against RK4 integration of (2.9), an independent algorithm.
+/// Derived bound on |x_closed − x_RK4(h)| at every segment end:
+/// * rounding: each step rounds x at size |x| (the increment is only ωh |ξ − x| in size), and
+///   the step map x ↦ R(−ωh) x + … does not amplify earlier errors (|R(z)| ≤ 1 for
+///   −2.78 < z < 0, here z = −ωh ≈ −3.5e-4), so N steps add R_N ≤ 4εN max|x|;
+/// * truncation: RK4 is of order 4, so its error e(h) ≈ C h⁴ and
+///   x_RK4(h) − x_RK4(h/2) ≈ (15/16) e(h) (Richardson): e(h) ≤ 2 · (16/15)
+///   (|x_RK4(h) − x_RK4(h/2)| + R_N + R_2N), with a factor 2 for the higher-order terms;
+/// * the closed form's own rounding at the segment end, and the last stage of each segment
+///   sampled 1e-13 s inside it (≤ 1e-13 · ω · M₁ · h per segment, negligible).
 #[test]
 fn rk4_integration_of_the_com_agrees_with_the_closed_form() {
-    // ẋ = ω(ξ(t) − x) (2.9), RK4 with steps ≤ 1e-4 s aligned to the segment boundaries
-    // (the DCM is only C0 at single-support corners).
+    let step = 1e-4;
     for name in EXAMPLES {
         let traj = Trajectory::new(&example(name)).expect("build");
         let w = traj.omega();
-        let mut x = traj.sample(0.0).com_position;
+        let (coarse, size) = rk4_com(&traj, step);
+        let (fine, _) = rk4_com(&traj, step / 2.0);
+        let steps = traj.duration() / step + traj.segments().len() as f64;
+        let (r_coarse, r_fine) = (4.0 * EPS * steps * size, 8.0 * EPS * steps * size);
+        let rounding = r_coarse + 2.0 * 16.0 / 15.0 * (r_coarse + r_fine);
         let mut worst: f64 = 0.0;
-        let f = |t: f64, x: Vec3| (traj.sample(t).dcm - x) * w;
-        for seg in traj.segments() {
-            let t1 = seg.t1;
-            let n = ((t1 - seg.t0) / 1e-4).ceil().max(1.0) as usize;
-            let h = (t1 - seg.t0) / n as f64;
-            for k in 0..n {
-                let t = seg.t0 + k as f64 * h;
-                // Sample inside the segment: its right end is taken just inside.
-                let te = if k + 1 == n { t1 - 1e-13 } else { t + h };
-                let k1 = f(t, x);
-                let k2 = f(t + h / 2.0, x + k1 * (h / 2.0));
-                let k3 = f(t + h / 2.0, x + k2 * (h / 2.0));
-                let k4 = f(te, x + k3 * h);
-                x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-            }
-            worst = worst.max((traj.sample(t1).com_position - x).norm());
+        for ((seg, x), x_fine) in traj.segments().iter().zip(&coarse).zip(&fine) {
+            let s = traj.sample(seg.t1);
+            let [m1, _, _] = dcm_derivative_bounds(seg, w);
+            let bound = 2.0 * 16.0 / 15.0 * (x - x_fine).norm()
+                + rounding
+                + sample_rounding(&s, seg.t1, m1)
+                + 1e-13 * w * m1 * step;
+            let miss = (s.com_position - x).norm();
+            assert!(
+                miss <= bound,
+                "{name}: RK4 vs closed form at t = {}: {miss:e} > {bound:e}",
+                seg.t1
+            );
+            worst = worst.max(miss);
         }
-        assert!(worst < 1e-9, "{name}: RK4 vs closed form {worst:e}");
-        println!("{name}: RK4 vs closed form {worst:e}");
+        println!("{name}: RK4 vs closed form {worst:e}, rounding allowance {rounding:e}");
     }
 }
 
@@ -362,7 +429,8 @@ fn comes_to_rest_at_the_right_point_for_both_endings() {
             assert_eq!(s.phase.left, FootContact::Flat);
             assert_eq!(s.phase.right, FootContact::Flat);
         }
-        // The CoM converges onto the end point and stops.
+        // The CoM converges onto the end point and stops: (P5) decays its offset (< 1 m) by
+        // e^{−30ω} < 1e-45 in 30 s, so only rounding of a few ε · |E| is left.
         let s = traj.sample(traj.duration() + 30.0);
         assert!((s.com_position - expected).norm() < 1e-12);
         assert!(s.com_velocity.norm() < 1e-11);
@@ -513,7 +581,8 @@ fn footstep_height_and_yaw_are_honoured() {
     assert!((end.com_position.z - 0.85).abs() < 1e-12);
     let walk = Trajectory::new(&example("walk")).expect("walk");
     let s = walk.sample(walk.duration());
-    assert!((s.left_foot.yaw - 0.5).abs() < 1e-3 && (s.right_foot.yaw - 0.5).abs() < 1e-3);
+    // The feet stand on the last footholds as given (yaw 0.5 rad in the plan): exactly.
+    assert!((s.left_foot.yaw - 0.5).abs() < 1e-12 && (s.right_foot.yaw - 0.5).abs() < 1e-12);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -620,6 +689,24 @@ fn right_share(s: &TrajectorySample, vrp_height: f64) -> f64 {
     }
 }
 
+/// Largest rate [1/s] of the right foot's planned share (`right_share`) over a segment,
+/// derived from the profiles: in a transfer a₀ + (a₁ − a₀) s(p), s = 3p² − 2p³ with slope ≤ 1.5
+/// at p = ½, p = τ/T, so ≤ 1.5 |a₁ − a₀| / T (P13); standing, the ratio split (P14) of the
+/// eCMP moves at most |ṙ_vrp| / |r_R − r_L|, with |ṙ_vrp| = |ξ̇ − ξ̈/ω| ≤ M₁ + M₂/ω (2.13) from
+/// the segment's shape (`dcm_derivative_bounds`); in single support it is constant.
+fn share_rate_bound(traj: &Trajectory, seg: &Segment) -> f64 {
+    let mid = traj.sample(0.5 * (seg.t0 + seg.t1.min(seg.t0 + 1.0)));
+    match (mid.phase.transfer, mid.phase.is_double_support()) {
+        (Some(t), _) => 1.5 * (t.end_share - t.start_share).abs() / seg.length(),
+        (None, true) => {
+            let w = traj.omega();
+            let [m1, m2, _] = dcm_derivative_bounds(seg, w);
+            (m1 + m2 / w) / (mid.right_foot.position - mid.left_foot.position).norm()
+        }
+        (None, false) => 0.0,
+    }
+}
+
 #[test]
 fn load_shares_are_continuous_across_every_phase_boundary() {
     let mut plans: Vec<(String, Plan)> = ["double", "heel_to_toe", "walk"]
@@ -647,14 +734,25 @@ fn load_shares_are_continuous_across_every_phase_boundary() {
         for traj in &trajectories {
             let mut prev = right_share(&traj.sample(-0.01), plan.vrp_height);
             let mut t = -0.01;
+            let dt = 1e-3;
             while t < traj.duration() + 0.5 {
-                t += 1e-3;
+                t += dt;
                 let s = traj.sample(t);
                 let share = right_share(&s, plan.vrp_height);
-                // Steepest change inside a 0.2 s window: 1.5 per window, 0.0075 per ms.
+                // Derived: a share continuous across the boundaries changes over dt by at most
+                // dt times its largest rate on the segments that [t − dt, t] touches
+                // (`share_rate_bound`; 1.5 per 0.2 s window = 7.5e-3 per ms at most for the
+                // example plans), plus rounding. A jump at a boundary exceeds it.
+                let rate = traj
+                    .segments()
+                    .iter()
+                    .filter(|seg| seg.t0 <= t && seg.t1 >= t - dt)
+                    .map(|seg| share_rate_bound(traj, seg))
+                    .fold(0.0, f64::max);
+                let bound = rate * dt + 1e-12;
                 assert!(
-                    (share - prev).abs() < 8e-3,
-                    "{name}: t = {t}: share {prev} -> {share} ({:?})",
+                    (share - prev).abs() <= bound,
+                    "{name}: t = {t}: share {prev} -> {share} by more than {bound} ({:?})",
                     s.phase
                 );
                 prev = share;

@@ -1,5 +1,6 @@
 //! CoM plant: exact integration, pushes, lag, noise, delay, determinism, errors.
 
+use dcm_walking::core::check::{InvalidValue, Rule};
 use dcm_walking::core::plant::{ComPlant, PlantError, PlantParams, Push};
 use dcm_walking::core::{Vec3, GRAVITY};
 
@@ -156,7 +157,10 @@ fn noise_statistics_and_bias() {
     for axis in 0..3 {
         let mean_p = sum_p[axis] / nf;
         let mean_v = sum_v[axis] / nf;
-        // 4 standard errors.
+        // Derived statistical bounds (the stream is seeded, so the test is deterministic):
+        // the mean of n samples has the standard error σ/√n, allowed 4 of them; the sample
+        // standard deviation has the relative standard error 1/√(2n) = 0.5 % for n = 20 000,
+        // so 3 % is 6 of them.
         assert!(
             mean_p.abs() < 4.0 * sp / nf.sqrt(),
             "axis {axis} mean {mean_p}"
@@ -272,30 +276,33 @@ fn invalid_parameters_give_typed_errors() {
     let ideal = PlantParams::ideal(MASS);
     assert_eq!(
         bad(PlantParams::ideal(0.0)),
-        PlantError::NonPositive {
+        PlantError::Invalid(InvalidValue {
             field: "mass",
-            value: 0.0
-        }
+            value: 0.0,
+            rule: Rule::Positive
+        })
     );
     assert!(matches!(
         bad(PlantParams {
             force_lag: Some(f64::NAN),
             ..ideal.clone()
         }),
-        PlantError::NonFinite {
+        PlantError::Invalid(InvalidValue {
             field: "force_lag",
+            rule: Rule::Finite,
             ..
-        }
+        })
     ));
     assert!(matches!(
         bad(PlantParams {
             external_force: Vec3::new(0.0, f64::INFINITY, 0.0),
             ..ideal.clone()
         }),
-        PlantError::NonFiniteVector {
+        PlantError::Invalid(InvalidValue {
             field: "external_force",
+            rule: Rule::Finite,
             ..
-        }
+        })
     ));
     let push = Push {
         force: Vec3::zeros(),
@@ -315,8 +322,11 @@ fn invalid_parameters_give_typed_errors() {
         }),
         PlantError::InvalidPush {
             index: 1,
-            field: "duration",
-            value: -1.0
+            invalid: InvalidValue {
+                field: "duration",
+                value: -1.0,
+                rule: Rule::Positive
+            }
         }
     );
     assert!(matches!(
@@ -327,24 +337,36 @@ fn invalid_parameters_give_typed_errors() {
             }],
             ..ideal.clone()
         }),
-        PlantError::InvalidPushForce { index: 0, .. }
+        PlantError::InvalidPush {
+            index: 0,
+            invalid: InvalidValue {
+                field: "force",
+                rule: Rule::Finite,
+                ..
+            }
+        }
     ));
     assert_eq!(
         bad(PlantParams {
             noise_std_velocity: -0.1,
             ..ideal.clone()
         }),
-        PlantError::Negative {
+        PlantError::Invalid(InvalidValue {
             field: "noise_std_velocity",
-            value: -0.1
-        }
+            value: -0.1,
+            rule: Rule::NonNegative
+        })
     );
     assert!(matches!(
         bad(PlantParams {
             delay: -0.01,
             ..ideal.clone()
         }),
-        PlantError::Negative { field: "delay", .. }
+        PlantError::Invalid(InvalidValue {
+            field: "delay",
+            rule: Rule::NonNegative,
+            ..
+        })
     ));
     assert!(matches!(
         bad(PlantParams {
@@ -363,10 +385,11 @@ fn invalid_parameters_give_typed_errors() {
     ));
     assert!(matches!(
         ComPlant::new(ideal.clone(), Vec3::new(f64::NAN, 0.0, 0.0)),
-        Err(PlantError::NonFiniteVector {
+        Err(PlantError::Invalid(InvalidValue {
             field: "initial_com",
+            rule: Rule::Finite,
             ..
-        })
+        }))
     ));
     let msg = bad(PlantParams::ideal(-3.0)).to_string();
     assert!(msg.contains("mass") && msg.contains("-3"), "{msg}");
@@ -389,7 +412,11 @@ fn bad_step_inputs_change_nothing() {
     ));
     assert!(matches!(
         plant.step(t, f64::NAN, &weight()),
-        Err(PlantError::NonFinite { field: "dt", .. })
+        Err(PlantError::Invalid(InvalidValue {
+            field: "dt",
+            rule: Rule::Finite,
+            ..
+        }))
     ));
     assert!(matches!(
         plant.step(t + 0.5, 0.01, &weight()),
@@ -397,14 +424,19 @@ fn bad_step_inputs_change_nothing() {
     ));
     assert!(matches!(
         plant.step(f64::NAN, 0.01, &weight()),
-        Err(PlantError::NonFinite { field: "t", .. })
+        Err(PlantError::Invalid(InvalidValue {
+            field: "t",
+            rule: Rule::Finite,
+            ..
+        }))
     ));
     assert!(matches!(
         plant.step(t, 0.01, &Vec3::new(0.0, 0.0, f64::NAN)),
-        Err(PlantError::NonFiniteVector {
+        Err(PlantError::Invalid(InvalidValue {
             field: "commanded_contact_force",
+            rule: Rule::Finite,
             ..
-        })
+        }))
     ));
     assert!(plant.reset(Vec3::new(f64::INFINITY, 0.0, 0.0)).is_err());
     assert_eq!(plant.true_state(), before);

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::f64::consts::FRAC_PI_2;
 
 use approx::assert_relative_eq;
+use dcm_walking::core::check::{InvalidValue, Rule};
 use dcm_walking::core::robot::{RobotConfig, RobotError, RobotModel, SoleConfig};
 use dcm_walking::core::{Side, Vec3};
 use proptest::prelude::*;
@@ -337,7 +338,14 @@ fn every_bad_configuration_gives_its_own_error() {
         });
     });
     assert!(
-        matches!(&e, RobotError::InvalidSole { field: "width", .. }),
+        matches!(
+            &e,
+            RobotError::InvalidSole(InvalidValue {
+                field: "width",
+                value: 0.0,
+                rule: Rule::Positive
+            })
+        ),
         "{e:?}"
     );
     let e = with(|c| {

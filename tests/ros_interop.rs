@@ -11,7 +11,7 @@ mod ros_support;
 
 use std::time::{Duration, Instant};
 
-use dcm_walking::ros::context::{loopback_context, new_node, DdsConfig};
+use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
 use dcm_walking::ros::msg::{
     FootstepPlan, Header, PlanStatus, Point, PointStamped, Setpoint, Time,
 };
@@ -36,7 +36,7 @@ fn cyclone_subscriber_decodes_point_stamped_from_rust() {
         &interop_script("sub_point_stamped.py"),
         &[topics::VRP, &wanted.to_string(), "20"],
     );
-    let context = loopback_context(&DdsConfig::loopback(DOMAIN_POINT_STAMPED).unwrap()).unwrap();
+    let context = dds_context(&DdsConfig::loopback(DOMAIN_POINT_STAMPED).unwrap()).unwrap();
     let mut node = new_node(&context, "/", "interop_vrp_publisher", false).unwrap();
     let publisher =
         create_publisher::<PointStamped>(&mut node, topics::VRP, stream_publisher_qos()).unwrap();
@@ -106,7 +106,7 @@ fn sample_point(k: u32) -> PointStamped {
 #[test]
 fn rust_decodes_footstep_plan_from_cyclone_publisher() {
     let _serial = serial_dds_test();
-    let context = loopback_context(&DdsConfig::loopback(DOMAIN_FOOTSTEP_PLAN).unwrap()).unwrap();
+    let context = dds_context(&DdsConfig::loopback(DOMAIN_FOOTSTEP_PLAN).unwrap()).unwrap();
     let mut node = new_node(&context, "/", "interop_plan_listener", false).unwrap();
     let subscription = create_subscription::<FootstepPlan>(
         &mut node,

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use dcm_walking::core::types::GRAVITY;
 use dcm_walking::ros::args::{ArgsError, ParamValue, Parameters};
-use dcm_walking::ros::context::{loopback_context, new_node, DdsConfig};
+use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
 use dcm_walking::ros::mock::{run, MockConfig, MockError, MockReport};
 use dcm_walking::ros::msg::{ComState, Header, Vector3, Wrench, WrenchStamped};
 use dcm_walking::ros::qos::stream_publisher_qos;
@@ -82,7 +82,7 @@ struct Observer {
 
 impl Observer {
     fn new(domain: u16, name: &str, topic: &str) -> Observer {
-        let context = loopback_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
+        let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
         let mut node = new_node(&context, "/", name, false).unwrap();
         let states =
             create_subscription::<ComState>(&mut node, topic, reliable_subscription_qos()).unwrap();
@@ -448,6 +448,7 @@ fn binary_publishes_on_the_remapped_topic_and_stops_on_sigint() {
             "world_frame:=map",
         ])
         .env("ROS_DOMAIN_ID", DOMAIN_BINARY.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .env("RUST_LOG", "off")
         .stdin(Stdio::null())
         .spawn()

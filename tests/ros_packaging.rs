@@ -257,6 +257,8 @@ fn cases() -> Vec<(String, Vec<u8>, Value)> {
             saturated: true,
             estimate_age: 0.0625,
             estimate_stale: false,
+            feedback: Setpoint::FEEDBACK_RECOVERING,
+            guard: Setpoint::GUARD_CLAMPED,
         }),
     ]
 }
@@ -374,7 +376,7 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
             )
         })
         .collect();
-    let rust_consts: [(&str, &str, u8); 20] = [
+    let rust_consts: [(&str, &str, u8); 27] = [
         ("Footstep", "SIDE_LEFT", Footstep::SIDE_LEFT),
         ("Footstep", "SIDE_RIGHT", Footstep::SIDE_RIGHT),
         (
@@ -419,6 +421,21 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
             Setpoint::STATE_WAITING_FOR_ESTIMATE,
         ),
         ("Setpoint", "STATE_STANDING", Setpoint::STATE_STANDING),
+        ("Setpoint", "FEEDBACK_CLOSED", Setpoint::FEEDBACK_CLOSED),
+        ("Setpoint", "FEEDBACK_FAULT", Setpoint::FEEDBACK_FAULT),
+        (
+            "Setpoint",
+            "FEEDBACK_RECOVERING",
+            Setpoint::FEEDBACK_RECOVERING,
+        ),
+        ("Setpoint", "GUARD_PASSED", Setpoint::GUARD_PASSED),
+        ("Setpoint", "GUARD_CLAMPED", Setpoint::GUARD_CLAMPED),
+        (
+            "Setpoint",
+            "GUARD_FEED_FORWARD",
+            Setpoint::GUARD_FEED_FORWARD,
+        ),
+        ("Setpoint", "GUARD_HELD", Setpoint::GUARD_HELD),
     ];
     for (ty, name, value) in rust_consts {
         let key = (format!("dcm_walking/msg/{ty}"), name.to_owned());

@@ -1,16 +1,100 @@
-//! The shipped parameter file is what the nodes run with by default: every parameter of
-//! `config/dcm_walking.yaml` is accepted, and the values equal the built-in defaults.
+//! The parameter declarations are the one source of the parameter file, the README tables and
+//! `--help`: `config/dcm_walking.yaml` and the README sections between the
+//! `<!-- parameters:... -->` markers must equal what the tables generate
+//! (`DCM_WALKING_BLESS=1 cargo test --test ros_params` rewrites both), the shipped parameter
+//! file is what the nodes run with by default, and `--help` prints the table and exits 0.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 
 use dcm_walking::ros::args::Parameters;
-use dcm_walking::ros::mock::MockConfig;
-use dcm_walking::ros::node::NodeConfig;
+use dcm_walking::ros::mock::{MockConfig, MOCK_PARAMETERS};
+use dcm_walking::ros::node::{NodeConfig, NODE_PARAMETERS};
+use dcm_walking::ros::param_decl::{self, ParamDecl};
+
+fn crate_path(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
 
 fn params(node: &str) -> Parameters {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dcm_walking.yaml");
-    let text = std::fs::read_to_string(&path).unwrap();
+    let text = std::fs::read_to_string(crate_path("config/dcm_walking.yaml")).unwrap();
     Parameters::from_params_yaml(&text, node, "config/dcm_walking.yaml").unwrap()
+}
+
+fn bless() -> bool {
+    std::env::var_os("DCM_WALKING_BLESS").is_some_and(|v| v == "1")
+}
+
+const TABLES: [(&str, &[ParamDecl]); 2] = [
+    ("dcm_walking", NODE_PARAMETERS),
+    ("mock_estimator", MOCK_PARAMETERS),
+];
+
+#[test]
+fn the_params_file_is_generated_from_the_declarations() {
+    let path = crate_path("config/dcm_walking.yaml");
+    let expected = param_decl::params_file(&TABLES);
+    let actual = std::fs::read_to_string(&path).unwrap();
+    if bless() && actual != expected {
+        std::fs::write(&path, &expected).unwrap();
+        return;
+    }
+    assert_eq!(
+        actual, expected,
+        "config/dcm_walking.yaml differs from the declarations; \
+         DCM_WALKING_BLESS=1 cargo test --test ros_params rewrites it"
+    );
+}
+
+#[test]
+fn the_readme_tables_are_generated_from_the_declarations() {
+    let path = crate_path("README.md");
+    let mut readme = std::fs::read_to_string(&path).unwrap();
+    let mut stale = Vec::new();
+    for (node, decls) in TABLES {
+        let marker = format!("parameters:{node}");
+        let expected = param_decl::markdown_table(decls);
+        let actual = param_decl::between_markers(&readme, &marker)
+            .unwrap_or_else(|| panic!("README.md lacks the <!-- {marker}:begin/end --> markers"))
+            .to_owned();
+        if actual != expected {
+            stale.push(node);
+            let block =
+                |body: &str| format!("<!-- {marker}:begin -->\n{body}<!-- {marker}:end -->");
+            readme = readme.replacen(&block(&actual), &block(&expected), 1);
+        }
+    }
+    if bless() && !stale.is_empty() {
+        std::fs::write(&path, &readme).unwrap();
+        return;
+    }
+    assert!(
+        stale.is_empty(),
+        "the README parameter tables of {stale:?} differ from the declarations; \
+         DCM_WALKING_BLESS=1 cargo test --test ros_params rewrites them"
+    );
+}
+
+#[test]
+fn every_declared_default_passes_its_own_check_and_the_file_holds_every_parameter() {
+    for (node, decls) in TABLES {
+        let p = params(&format!("/{node}"));
+        let names: Vec<&str> = p.names().collect();
+        let mut declared = param_decl::names(decls);
+        declared.sort_unstable();
+        assert_eq!(names, declared, "{node}");
+        for d in decls {
+            assert_eq!(
+                d.check(&d.default.value()).unwrap(),
+                d.default.value(),
+                "{}",
+                d.name
+            );
+            let descriptor = d.descriptor();
+            assert_eq!(descriptor.read_only, d.read_only);
+            assert!(descriptor.description.starts_with(d.description));
+        }
+    }
 }
 
 #[test]
@@ -20,23 +104,10 @@ fn the_params_file_states_the_node_defaults() {
     assert_eq!(from_file.rate, default.rate);
     assert_eq!(from_file.world_frame, default.world_frame);
     assert_eq!(from_file.loop_priority, default.loop_priority);
-    let (f, d) = (&from_file.controller, &default.controller);
     assert_eq!(
-        (f.mass, f.vrp_height, f.k_xi, f.foot),
-        (d.mass, d.vrp_height, d.k_xi, d.foot)
+        format!("{:?}", from_file.controller),
+        format!("{:?}", default.controller)
     );
-    assert_eq!(f.initial_left_foot, d.initial_left_foot);
-    assert_eq!(f.initial_right_foot, d.initial_right_foot);
-    assert_eq!(f.distribution.friction, d.distribution.friction);
-    assert_eq!(
-        f.distribution.min_normal_force,
-        d.distribution.min_normal_force
-    );
-    assert_eq!(
-        (f.stance_position_tolerance, f.stance_yaw_tolerance),
-        (d.stance_position_tolerance, d.stance_yaw_tolerance)
-    );
-    assert_eq!(f.max_estimate_age, d.max_estimate_age);
 }
 
 #[test]
@@ -44,4 +115,37 @@ fn the_params_file_states_the_mock_defaults() {
     let from_file = MockConfig::from_parameters(&params("/mock_estimator")).unwrap();
     let default = MockConfig::default();
     assert_eq!(format!("{from_file:?}"), format!("{default:?}"));
+}
+
+#[test]
+fn help_prints_usage_and_every_parameter_and_exits_0() {
+    for (exe, decls) in [
+        (env!("CARGO_BIN_EXE_dcm_walking_node"), NODE_PARAMETERS),
+        (env!("CARGO_BIN_EXE_mock_estimator"), MOCK_PARAMETERS),
+    ] {
+        for flag in ["--help", "-h"] {
+            let out = Command::new(exe)
+                .arg(flag)
+                .env("RUST_LOG", "off")
+                .stdin(Stdio::null())
+                .output()
+                .unwrap();
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            assert_eq!(out.status.code(), Some(0), "{exe} {flag}: {stdout}");
+            assert!(stdout.starts_with("usage: "), "{exe} {flag}: {stdout}");
+            assert!(stdout.contains("--ros-args"), "{stdout}");
+            for d in decls {
+                assert!(
+                    stdout.contains(&format!(
+                        "  {} ({}) = {}",
+                        d.name,
+                        d.kind.type_name(),
+                        d.default_text()
+                    )),
+                    "{exe}: {} missing from:\n{stdout}",
+                    d.name
+                );
+            }
+        }
+    }
 }

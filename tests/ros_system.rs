@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::ros::context::DdsConfig;
-use dcm_walking::ros::context::{loopback_context, new_node};
+use dcm_walking::ros::context::{dds_context, new_node};
 use dcm_walking::ros::demo::{self, DemoOptions};
 use dcm_walking::ros::msg::{DiagnosticArray, DiagnosticStatus, PlanStatus, Setpoint, Time};
 use dcm_walking::ros::plan_msg::plan_to_msg;
@@ -178,7 +178,7 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
     let _serial = serial_dds_test();
     let mut running = Running::start(DOMAIN_STALE);
     let recorder = SetpointRecorder::new(DOMAIN_STALE);
-    let context = loopback_context(&DdsConfig::loopback(DOMAIN_STALE).unwrap()).unwrap();
+    let context = dds_context(&DdsConfig::loopback(DOMAIN_STALE).unwrap()).unwrap();
     let mut node = new_node(&context, "/", "test_diagnostics_reader", false).unwrap();
     let diagnostics = create_subscription::<DiagnosticArray>(
         &mut node,
@@ -214,6 +214,8 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
     for pair in later.windows(2) {
         let (a, b) = (&pair[0], &pair[1]);
         assert!(a.estimate_stale && b.estimate_stale, "{a:?}");
+        // The fault mode: DCM feedback faded out, the node runs feed-forward on its plan.
+        assert_eq!(b.feedback, Setpoint::FEEDBACK_FAULT, "{b:?}");
         let dt = b.header.stamp.as_secs_f64() - a.header.stamp.as_secs_f64();
         assert!(
             (b.estimate_age - a.estimate_age - dt).abs() < 1e-3,
@@ -250,6 +252,7 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
             .map(|kv| kv.value.clone())
     };
     assert_eq!(value("estimate_stale").as_deref(), Some("true"));
+    assert_eq!(value("feedback").as_deref(), Some("fault"));
     drop(diagnostics);
     drop(node);
     drop(context);

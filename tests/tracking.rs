@@ -1,5 +1,6 @@
 //! Tracking law (2.16)–(2.19): hand-computed values, and (2.17b) against (2.17a).
 
+use dcm_walking::core::check::{InvalidValue, Rule};
 use dcm_walking::core::tracking::{TrackingError, TrackingLaw, TrackingParams};
 use dcm_walking::core::{Vec3, GRAVITY};
 use proptest::prelude::*;
@@ -82,17 +83,22 @@ fn invalid_parameters_give_typed_errors() {
             vrp_height: 0.0,
             ..good
         }),
-        Err(TrackingError::NonPositive {
+        Err(TrackingError::Invalid(InvalidValue {
             field: "vrp_height",
-            value: 0.0
-        })
+            value: 0.0,
+            rule: Rule::Positive
+        }))
     );
     assert!(matches!(
         TrackingLaw::new(TrackingParams {
             k_xi: f64::INFINITY,
             ..good
         }),
-        Err(TrackingError::NonFinite { field: "k_xi", .. })
+        Err(TrackingError::Invalid(InvalidValue {
+            field: "k_xi",
+            rule: Rule::Finite,
+            ..
+        }))
     ));
     let msg = TrackingLaw::new(TrackingParams { mass: -2.0, ..good })
         .unwrap_err()

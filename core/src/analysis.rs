@@ -1,87 +1,40 @@
-//! Robustness analysis of the DCM tracking law (2.20)–(2.29), including the pieces the seed
-//! leaves out: a closed-form stability condition for the force lag, and the effect of a mass
-//! estimate m̂ ≠ m.
+//! Robustness analysis of the DCM tracking law (2.20)–(2.29): closed-loop eigenvalues,
+//! stability and static errors for one set of gains, including what the seed leaves out, a
+//! closed-form stability condition for the force lag and the effect of a mass estimate m̂ ≠ m.
+//!
+//! Build a [`GainAnalysis`] from [`AnalysisParams`] (k_ξ, Δz_vrp, the true mass m, optionally
+//! the force-lag rate k_f and the controller's mass m̂), then query its eigenvalues,
+//! [`GainAnalysis::stability`] and the static errors ([`GainAnalysis::static_error`] for a
+//! [`StaticDisturbance`]). Its `Display` is the report of `dcm_walking analyze`.
 //!
 //! All results are per axis: the closed loop is the same 2×2 (or 3×3 with force lag) system on
-//! each of the world x, y and z axes, so every eigenvalue below has multiplicity three.
-//! b = √(Δz_vrp / g) \[s\], ω = 1/b [1/s], μ = m̂/m (dimensionless).
+//! each of the world x, y and z axes, so every eigenvalue has multiplicity three.
+//! b = √(Δz_vrp / g) \[s\], ω = 1/b [1/s], μ = m̂/m (dimensionless). The plant is the point mass
+//! m ẍ = F_contact + m **g** + ΔF and the controller commands the contact force F_c − m̂ **g**
+//! with F_c from (2.20), so without lag m ẍ = F_c + (m − m̂) **g** + ΔF, (P15).
 //!
-//! # Plant and controller
+//! The results, derived in docs/theory.md §4:
 //!
-//! The plant is the point mass m ẍ = F_contact + m **g** + ΔF, with ΔF an unknown external
-//! force. The controller applies (2.20)
-//! F_c = (m̂/b²)(x̂ − ξ̂ − k_ξ b (ξ̂ − ξ_d) + b ξ̇_d) and commands the contact force
-//! F_c − m̂ **g**. Without force lag the contact force equals its setpoint, so
-//!
-//! m ẍ = F_c + (m − m̂) **g** + ΔF.
-//!
-//! # Mass estimate error (derivation; the seed lists the case but does not treat it)
-//!
-//! With exact estimates, ξ̇ = ẋ + b ẍ and ẋ = ω (ξ − x) give, per axis,
-//!
-//! ξ̇ = (1 − μ) ω (ξ − x) − μ k_ξ (ξ − ξ_d) + μ ξ̇_d + b (1 − μ) **g** + (b/m) ΔF,
-//!
-//! i.e. the (x, ξ) loop has the system matrix [[−ω, ω], [−(1 − μ) ω, (1 − μ) ω − μ k_ξ]],
-//! trace −μ (ω + k_ξ), determinant μ ω k_ξ, and the characteristic polynomial
-//!
-//! λ² + μ (ω + k_ξ) λ + μ ω k_ξ.
-//!
-//! For μ = 1 this is (λ + ω)(λ + k_ξ), the eigenvalues −ω, −k_ξ of (2.18). The loop is stable
-//! iff μ > 0, i.e. for every positive mass estimate. The DCM error obeys
-//! ė_ξ = −μ k_ξ e_ξ + (1 − μ)(ẋ − ξ̇_d + b **g**) + (b/m) ΔF: the *effective DCM gain* is
-//! k_ξ,eff = μ k_ξ = (m̂/m) k_ξ. At rest (ẋ = 0, ξ̇_d = 0, so ξ = x and ξ̇ = 0) the static error is
-//!
-//! e_ξ,∞ = b (ΔF + (m − m̂) **g**) / (m̂ k_ξ) = b (ΔF + (m − m̂) **g**) / (m k_ξ,eff):
-//!
-//! the gravity not compensated, (m − m̂) **g**, acts exactly like an external force, and the
-//! spring stiffness of (2.26) becomes m̂ k_ξ / b. For m̂ < m the DCM (and the CoM) settle below
-//! the plan by b g (m − m̂)/(m̂ k_ξ).
-//!
-//! # CoM estimate bias (2.21)–(2.24c), and velocity bias (an extension)
-//!
-//! With x̂ = x + Δx and x̂̇ = ẋ + Δẋ, ξ̂ = ξ + Δx + b Δẋ. At rest F_c must balance the mass and
-//! force terms above, which gives the static error
-//!
-//! e_ξ,∞ = −Δx − (b + 1/k_ξ) Δẋ + b (ΔF + (m − m̂) **g**) / (m̂ k_ξ).
-//!
-//! The first term is (2.24c); the velocity-bias term −(b + 1/k_ξ) Δẋ is not in the seed and
-//! follows in the same way. Neither bias term depends on μ.
-//!
-//! # Force lag (2.27)–(2.29), and its stability condition (derivation)
-//!
-//! With the contact force lagging its setpoint, Ḟ = −k_f (F − F_c − (m − m̂) **g**) for the total
-//! force F (constant terms do not change the lag), the loop in (x, ξ, F) is (2.28) with m̂ in the
-//! force row:
-//!
-//! ```text
-//! [ −ω            ω                    0    ]
-//! [ −ω            ω                   b/m   ]
-//! [ m̂ k_f ω²   −m̂ k_f (1 + k_ξ b) ω²  −k_f  ]
-//! ```
-//!
-//! Its characteristic polynomial (2.29a), from the trace, the principal 2×2 minors and the
-//! determinant, is λ³ + a₂ λ² + a₁ λ + a₀ with
-//!
-//! a₂ = k_f,   a₁ = μ k_f (ω + k_ξ) = μ (k_f + b k_f k_ξ)/b,   a₀ = μ k_f k_ξ ω = μ k_f k_ξ / b.
-//!
-//! For μ = 1 this is the seed's polynomial. Routh–Hurwitz for a cubic: all roots have negative
-//! real parts iff a₂, a₁, a₀ > 0 and a₂ a₁ > a₀. The first holds for k_f, k_ξ, μ > 0; the second
-//! reads k_f · μ k_f (ω + k_ξ) > μ k_f k_ξ ω, i.e.
-//!
-//! **k_f > k_ξ ω / (ω + k_ξ) = k_ξ / (1 + b k_ξ).**
-//!
-//! The bound does not depend on the mass or its estimate, is below both k_ξ and ω, and at
-//! equality the loop has the imaginary pair ±i √a₁. The roots are computed in closed form
-//! ([`cubic_roots`]: Cardano with one real root, the trigonometric form with three), not with a
-//! generic eigenvalue solver. As k_f → ∞ they tend to those of the lag-free loop. The static
-//! errors above hold with the lag too: at steady state Ḟ = 0, so the lagged force equals its
-//! command and the lag adds no error.
+//! * **Mass estimate error** (§4.2): the lag-free loop has the characteristic polynomial (P19),
+//!   λ² + μ (ω + k_ξ) λ + μ ω k_ξ, stable for every m̂ > 0 (for μ = 1 the eigenvalues −ω, −k_ξ
+//!   of (2.18)); the effective DCM gain is k_ξ,eff = μ k_ξ; the uncompensated weight
+//!   (m − m̂) **g** acts like an external force, (P20).
+//! * **Static error** (§4.3), CoM estimate biases Δx, Δẋ included, (P21):
+//!   e_ξ,∞ = −Δx − (b + 1/k_ξ) Δẋ + b (ΔF + (m − m̂) **g**) / (m̂ k_ξ). The first term is
+//!   (2.24c), the last (P20), which is (2.26) for m̂ = m; the velocity-bias term is not in the
+//!   seed.
+//! * **Force lag** (§4.1): the loop (2.28) with m̂ in the force row has the characteristic
+//!   polynomial (P16), λ³ + k_f λ² + μ k_f (ω + k_ξ) λ + μ k_f k_ξ ω ((2.29a) for μ = 1), and by
+//!   Routh–Hurwitz it is stable iff k_f > k_ξ / (1 + b k_ξ), (P17), independent of m and m̂.
+//!   The roots are computed in closed form ([`cubic_roots`]), not with a generic eigenvalue
+//!   solver. The static errors hold with the lag too (§4.4).
 
 use std::fmt;
 
 use nalgebra::Complex;
 use thiserror::Error;
 
+use super::check::{positive, InvalidValue};
 use super::types::{gravity_vector, Vec3, GRAVITY};
 
 /// Inputs of the gain analysis, validated by [`GainAnalysis::new`].
@@ -103,33 +56,9 @@ pub struct AnalysisParams {
 /// Invalid analysis parameters: the field and its value.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum AnalysisError {
-    /// A parameter is NaN or infinite.
-    #[error("analysis parameter `{field}` must be finite, got {value}")]
-    NonFinite {
-        /// Name of the field in [`AnalysisParams`].
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// A parameter that must be strictly positive is not.
-    #[error("analysis parameter `{field}` must be > 0, got {value}")]
-    NonPositive {
-        /// Name of the field in [`AnalysisParams`].
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-}
-
-/// Checks that `value` is finite and strictly positive.
-fn positive(field: &'static str, value: f64) -> Result<f64, AnalysisError> {
-    if !value.is_finite() {
-        Err(AnalysisError::NonFinite { field, value })
-    } else if value <= 0.0 {
-        Err(AnalysisError::NonPositive { field, value })
-    } else {
-        Ok(value)
-    }
+    /// A field of [`AnalysisParams`] is not finite and > 0.
+    #[error(transparent)]
+    Invalid(#[from] InvalidValue),
 }
 
 /// Stability verdict of the closed loop.
@@ -165,8 +94,8 @@ pub struct StaticDisturbance {
     pub velocity_bias: Vec3,
 }
 
-/// Closed-loop analysis of the tracking law for one set of gains (see the module docs for the
-/// derivations).
+/// Closed-loop analysis of the tracking law for one set of gains (derivations in docs/theory.md
+/// §4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GainAnalysis {
     params: AnalysisParams,
@@ -226,13 +155,13 @@ impl GainAnalysis {
     }
 
     /// Effective DCM gain k_ξ,eff = (m̂/m) k_ξ [1/s]: the gain on e_ξ in the error dynamics and
-    /// the one that sets the static stiffness m k_ξ,eff / b against forces (module docs).
+    /// the one that sets the static stiffness m k_ξ,eff / b against forces (docs/theory.md §4.2).
     pub fn effective_dcm_gain(&self) -> f64 {
         self.mass_ratio() * self.params.k_xi
     }
 
     /// Per-axis eigenvalues [1/s] of the lag-free loop: −ω and −k_ξ (2.18) when m̂ = m; in
-    /// general the roots of λ² + μ (ω + k_ξ) λ + μ ω k_ξ. Sorted by decreasing real part.
+    /// general the roots of (P19), λ² + μ (ω + k_ξ) λ + μ ω k_ξ. Sorted by decreasing real part.
     pub fn eigenvalues_without_lag(&self) -> [Complex<f64>; 2] {
         let mu = self.mass_ratio();
         let k = self.params.k_xi;
@@ -240,7 +169,7 @@ impl GainAnalysis {
     }
 
     /// Coefficients [a₂, a₁, a₀] of the per-axis characteristic polynomial
-    /// λ³ + a₂ λ² + a₁ λ + a₀ of the force-lag loop (2.29a), generalised to m̂ (module docs);
+    /// λ³ + a₂ λ² + a₁ λ + a₀ of the force-lag loop (2.29a), generalised to m̂ as (P16);
     /// `None` without force lag. Units [1/s], [1/s²], [1/s³].
     pub fn force_lag_polynomial(&self) -> Option<[f64; 3]> {
         let k_f = self.params.force_lag?;
@@ -257,7 +186,7 @@ impl GainAnalysis {
     }
 
     /// The smallest force-lag rate that keeps the loop stable, k_ξ / (1 + b k_ξ) [1/s], from
-    /// Routh–Hurwitz on (2.29a) (module docs). Independent of m and m̂.
+    /// Routh–Hurwitz on (P16), the bound (P17) (docs/theory.md §4.1). Independent of m and m̂.
     pub fn force_lag_bound(&self) -> f64 {
         let k = self.params.k_xi;
         k / (1.0 + self.b * k)
@@ -308,27 +237,27 @@ impl GainAnalysis {
         -1.0
     }
 
-    /// Static DCM error per unit CoM velocity bias, e_ξ,∞ / Δẋ = −(b + 1/k_ξ) \[s\] (an extension
-    /// of (2.24); module docs).
+    /// Static DCM error per unit CoM velocity bias, e_ξ,∞ / Δẋ = −(b + 1/k_ξ) \[s\], from (P21)
+    /// (an extension of (2.24); docs/theory.md §4.3).
     pub fn static_error_per_velocity_bias(&self) -> f64 {
         -(self.b + 1.0 / self.params.k_xi)
     }
 
-    /// Static DCM error per unit constant external force, e_ξ,∞ / ΔF = b / (m̂ k_ξ) [m/N]
-    /// (2.26), with the controller's mass m̂ (= m in the seed).
+    /// Static DCM error per unit constant external force, e_ξ,∞ / ΔF = b / (m̂ k_ξ) [m/N]:
+    /// (2.26) with the controller's mass m̂ (= m in the seed), (P20).
     pub fn static_error_per_force(&self) -> f64 {
         self.b / (self.mass_estimate * self.params.k_xi)
     }
 
     /// Static DCM error caused by the mass estimate error alone,
-    /// b (m − m̂) **g** / (m̂ k_ξ) \[m\], world frame (vertical only; module docs).
+    /// b (m − m̂) **g** / (m̂ k_ξ) \[m\], world frame (vertical only; (P20), docs/theory.md §4.2).
     pub fn mass_error_static_error(&self) -> Vec3 {
         gravity_vector() * ((self.params.mass - self.mass_estimate) * self.static_error_per_force())
     }
 
-    /// Total static DCM error e_ξ,∞ = ξ − ξ_d at rest \[m\], world frame, under the given constant
-    /// disturbances plus the mass estimate error (superposition; the loop is linear). Meaningful
-    /// only when [`GainAnalysis::stability`] is [`Stability::Stable`].
+    /// Total static DCM error e_ξ,∞ = ξ − ξ_d at rest \[m\], world frame, (P21), under the given
+    /// constant disturbances plus the mass estimate error (superposition; the loop is linear).
+    /// Meaningful only when [`GainAnalysis::stability`] is [`Stability::Stable`].
     pub fn static_error(&self, disturbance: &StaticDisturbance) -> Vec3 {
         disturbance.external_force * self.static_error_per_force()
             + self.mass_error_static_error()
@@ -451,7 +380,7 @@ impl fmt::Display for GainAnalysis {
 
 /// Roots of λ² + a₁ λ + a₀ (real coefficients), sorted by decreasing real part (then
 /// decreasing imaginary part). Uses the cancellation-free form of the quadratic formula.
-pub fn quadratic_roots(a1: f64, a0: f64) -> [Complex<f64>; 2] {
+fn quadratic_roots(a1: f64, a0: f64) -> [Complex<f64>; 2] {
     let half = -0.5 * a1;
     let disc = half * half - a0;
     let mut roots = if disc >= 0.0 {
@@ -563,7 +492,9 @@ mod tests {
         assert!((r[0] - Complex::new(-1.0, 2.0)).norm() < 1e-12, "{r:?}");
         assert!((r[1] - Complex::new(-1.0, -2.0)).norm() < 1e-12, "{r:?}");
         assert!((r[2] - Complex::new(-2.0, 0.0)).norm() < 1e-12, "{r:?}");
-        // Triple root (λ + 1)³.
+        // Triple root (λ + 1)³. Derived tolerance: a relative perturbation δ of the
+        // coefficients moves a triple root by about δ^{1/3}; the roundings of the solver are a
+        // few ε = 1.1e-16, so (8ε)^{1/3} ≈ 1e-5.
         let r = cubic_roots(3.0, 3.0, 1.0);
         for root in r {
             assert!((root - Complex::new(-1.0, 0.0)).norm() < 1e-5, "{r:?}");

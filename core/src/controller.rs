@@ -6,23 +6,32 @@
 //!   initial stance: midpoint of the two soles, Δz_vrp above them, CoM at rest there; after
 //!   a walk, the end point E of that walk, with the desired CoM continuing on the walk's
 //!   closed-form tail (2.9) as it converges onto E, so that it does not jump when the walk
-//!   ends).
+//!   ends; docs/theory.md §5.1 D7).
 //! * `Walking` — a plan is being executed: the desired state is sampled from its
 //!   [`Trajectory`], built from the desired state at the instant the plan was accepted, so the
 //!   desired DCM is continuous in position and velocity when a walk begins.
 //!
-//! At every tick: the latest estimate (x̂, x̂̇) and the desired (ξ_d, ξ̇_d) give the commanded
-//! VRP (2.17a), eCMP (2.6) and total force (2.19); the contact force F_c − m̂ **g** is then
-//! distributed to the loaded feet ([`ContactDistributor`]). The tick does not allocate.
+//! At every tick ([`Controller::tick`]): a new estimate passes the input guard or is counted
+//! and ignored ([`crate::guard`]); the fault mode gives the CoM state fed to the tracking law
+//! (the estimate, or a fade to the desired state while it is stale); that state and the desired
+//! (ξ_d, ξ̇_d) give the commanded VRP (2.17a), eCMP (2.6) and total force (2.19)
+//! (docs/theory.md §2.3); the contact force F_c − m̂ **g** is distributed to the loaded feet
+//! ([`ContactDistributor`], docs/theory.md §3.3); the output guard checks the result and
+//! replaces it if it fails ([`GuardAction`]). The tick does not allocate.
 //!
+//! Plans are prepared off the control thread ([`PlanBuilder::prepare`]: validation and the
+//! trajectory, for the [`StandingReference`] the controller reports) and started in O(1) by
+//! [`Controller::accept`]; [`Controller::submit_plan`] does both on one thread.
 //! Plans: accepted or rejected as a whole. A plan is rejected (nothing changes) when it is
 //! invalid ([`PlanError`]), when it uses `start: seed` (its initial DCM ξ_ini,1 is not the
 //! robot's state, so the desired DCM would jump), when its VRP height is not the controller's
 //! (the plan's DCM dynamics (2.7) would use another ω than the tracking law (2.17a), which
 //! then commands an eCMP away from the planned one), when its two stance footholds are not
-//! where the feet stand, or while another plan is being walked (no replanning during a walk:
-//! the seed leaves it open and a silent replacement would be unsafe). The plan's
-//! `initial_com` is validated but not used: the walk starts from the desired state.
+//! where the feet stand, while another plan is being walked (no replanning during a walk:
+//! the seed leaves it open and a silent replacement would be unsafe), or in the fault mode.
+//! The plan's
+//! `initial_com` is validated but not used: the walk starts from the desired state. These rules
+//! are docs/theory.md §5.1 D18.
 //!
 //! Heel-to-toe contacts: a `heel_to_toe` plan whose `heel_offset` or `toe_offset` exceeds
 //! half the sole length L/2 is rejected ([`ControllerError::FootOffsetOffSole`]): its VRP
@@ -32,20 +41,27 @@
 //! [`EDGE_CONTACT_TOLERANCE`]) is then a CoP target on a flat foot, not an edge: the
 //! controller replaces `Heel` (`Toe`) by `Flat` in the desired sample's phase itself, so the
 //! published phase and the distribution agree. With offsets on the edges the line contacts
-//! are kept.
+//! are kept (docs/theory.md §3.3, §5.1 D10).
 //!
 //! Time: a non-finite `now` is refused by [`Controller::submit_plan`] and ignored by
 //! [`Controller::tick`] (which then returns the previous setpoint unchanged).
 
+use super::check::{finite, finite_vec, non_negative, InvalidValue};
 use super::contact::{
     ContactDistributor, ContactError, ContactRequest, Distribution, DistributionParams,
-    FootGeometry,
+    FootGeometry, SupportPolygon,
+};
+use super::guard::{
+    EstimateContext, EstimateLimits, EstimateRejection, EstimateRejections, FadeRates,
+    FeedbackBlend, FeedbackMode, OutputCheck, OutputLimits, OutputViolation,
 };
 use super::plan::{EndingMode, Footstep, Plan, PlanError, PlanLimits, StartMode, SupportMode};
 use super::planner::{StartState, Trajectory};
 use super::robot::RobotModel;
 use super::tracking::{TrackingCommand, TrackingError, TrackingLaw, TrackingParams};
-use super::types::{FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3, Wrench};
+use super::types::{
+    wrap_angle, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3, Wrench,
+};
 
 /// Configuration of the controller, validated by [`Controller::new`].
 #[derive(Clone, Debug)]
@@ -66,15 +82,21 @@ pub struct ControllerConfig {
     pub distribution: DistributionParams,
     /// Limits every plan is validated against.
     pub plan_limits: PlanLimits,
-    /// How far a plan's stance footholds (`footsteps[0]`, `footsteps[1]`) may be from where the feet stand,
-    /// in position \[m\].
+    /// How far a plan's stance footholds (`footsteps[0]`, `footsteps[1]`) may be from where the
+    /// feet stand, in position \[m\].
     pub stance_position_tolerance: f64,
     /// The same for yaw \[rad\].
     pub stance_yaw_tolerance: f64,
-    /// An estimate older than this \[s\] at a tick is stale: the tick still runs on it (there
-    /// is nothing newer) but the setpoint says so ([`Setpoint::estimate_stale`]) and the
-    /// stale ticks are counted, for the node to report.
+    /// An estimate older than this \[s\] at a tick is stale: the setpoint says so
+    /// ([`Setpoint::estimate_stale`]), the stale ticks are counted, and the fault mode fades
+    /// the DCM feedback out until fresh estimates return ([`FeedbackBlend`]).
     pub max_estimate_age: f64,
+    /// Bounds an inbound estimate must meet to be used ([`EstimateLimits`]).
+    pub estimate_limits: EstimateLimits,
+    /// Bounds every setpoint must meet before it is published ([`OutputLimits`]).
+    pub output_limits: OutputLimits,
+    /// Rates at which the fault mode fades the DCM feedback out and back in ([`FadeRates`]).
+    pub fade: FadeRates,
 }
 
 impl Default for ControllerConfig {
@@ -103,6 +125,9 @@ impl Default for ControllerConfig {
             stance_position_tolerance: 0.02,
             stance_yaw_tolerance: 0.05,
             max_estimate_age: 0.05,
+            estimate_limits: EstimateLimits::default(),
+            output_limits: OutputLimits::default(),
+            fade: FadeRates::default(),
         }
     }
 }
@@ -177,16 +202,9 @@ pub enum PlanEvent {
 /// Why a configuration or a plan was refused.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum ControllerError {
-    /// A controller parameter is out of range.
-    #[error("controller parameter `{field}` = {value} is invalid: {reason}")]
-    InvalidParameter {
-        /// Parameter name.
-        field: &'static str,
-        /// Offending value.
-        value: f64,
-        /// What it must be.
-        reason: &'static str,
-    },
+    /// A field of [`ControllerConfig`] is out of range or not finite.
+    #[error(transparent)]
+    Invalid(#[from] InvalidValue),
     /// The tracking law refused its parameters.
     #[error(transparent)]
     Tracking(#[from] TrackingError),
@@ -244,6 +262,13 @@ pub enum ControllerError {
         /// Half the sole length L/2 \[m\].
         half_length: f64,
     },
+    /// The estimate is stale (fault mode): no walk starts without a trusted CoM state.
+    #[error("plan rejected: the CoM estimate is stale (DCM feedback faded out); send the plan when estimates are back")]
+    EstimateFault,
+    /// The plan was prepared for a stance the robot no longer stands in (a walk began or
+    /// ended between preparation and hand-over).
+    #[error("plan rejected: it was planned from a stance the robot has left; send it again")]
+    StanceChanged,
     /// The submission time is NaN or infinite.
     #[error("plan rejected: submission time now = {value} s is not finite")]
     NonFiniteTime {
@@ -275,9 +300,32 @@ pub struct Setpoint {
     pub estimate_age: f64,
     /// The estimate is older than [`ControllerConfig::max_estimate_age`].
     pub estimate_stale: bool,
+    /// How the tick used the estimate (closed loop, fault mode, fading back in).
+    pub feedback: FeedbackMode,
+    /// What the output guard did to this setpoint.
+    pub guard: GuardAction,
+}
+
+/// What the output guard did to a tick's setpoint ([`OutputLimits::check`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GuardAction {
+    /// The computed setpoint passed.
+    #[default]
+    Passed,
+    /// It failed; the commanded eCMP was moved to the nearest point of the support polygon
+    /// (force and distribution recomputed, (2.19), (2.8)) and that passed.
+    Clamped,
+    /// That failed too; the feed-forward setpoint of the plan (the tracking law fed the
+    /// desired CoM state: commanded VRP = planned VRP) passed.
+    FeedForward,
+    /// Everything failed; the last setpoint that passed is repeated.
+    Held,
 }
 
 const EVENT_CAPACITY: usize = 8;
+
+/// The support polygon of no contact (a phase with no loaded foot).
+const EMPTY_POLYGON: SupportPolygon = SupportPolygon::EMPTY;
 
 /// A heel or toe offset within this distance \[m\] of the sole edge (L/2) counts as on the
 /// edge (line contact kept); further inside, the foot is modelled `Flat` (1 mm).
@@ -315,9 +363,32 @@ pub struct Controller {
     dropped_events: u64,
     distribution_errors: u64,
     stale_ticks: u64,
-    /// The walked plan's heel (toe) point is inside the sole: `Heel` (`Toe`) contacts are
-    /// modelled `Flat`.
+    /// How the walked plan's `Heel` and `Toe` contacts are modelled.
+    edges: EdgeContacts,
+    /// Desired CoM correction at plan time 0 \[m\]: the walked trajectory was planned from
+    /// rest at the standing DCM, while the desired CoM was still converging on a previous
+    /// walk's tail; the difference decays as e^(−ω t) (the homogeneous solution of (2.9)).
+    com_correction: Vec3,
+    /// Plans the controller prepares itself ([`Controller::submit_plan`]).
+    builder: PlanBuilder,
+    blend: FeedbackBlend,
+    rejections: EstimateRejections,
+    last_rejection: Option<EstimateRejection>,
+    last_violation: Option<OutputViolation>,
+    guard_interventions: u64,
+    guard_holds: u64,
+    /// The last setpoint that passed the output guard.
+    last_safe: Option<Setpoint>,
+    last_tick: Option<f64>,
+}
+
+/// Which of a plan's edge contacts are modelled `Flat`: a heel (toe) VRP point inside the sole
+/// is a CoP target on a flat foot, not a line contact on the sole's edge.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct EdgeContacts {
+    /// `Heel` contacts are modelled `Flat` (the heel point is inside the sole).
     flat_heel: bool,
+    /// `Toe` contacts are modelled `Flat` (the toe point is inside the sole).
     flat_toe: bool,
 }
 
@@ -342,31 +413,17 @@ impl Controller {
             ("stance_yaw_tolerance", config.stance_yaw_tolerance),
             ("max_estimate_age", config.max_estimate_age),
         ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(ControllerError::InvalidParameter {
-                    field,
-                    value,
-                    reason: "must be finite and non-negative",
-                });
-            }
+            non_negative(field, value)?;
         }
+        config.estimate_limits.validate()?;
+        config.output_limits.validate()?;
+        config.fade.validate()?;
         for (field, pose) in [
             ("initial_left_foot", &config.initial_left_foot),
             ("initial_right_foot", &config.initial_right_foot),
         ] {
-            let bad = pose
-                .position
-                .iter()
-                .copied()
-                .chain([pose.yaw])
-                .find(|v| !v.is_finite());
-            if let Some(value) = bad {
-                return Err(ControllerError::InvalidParameter {
-                    field,
-                    value,
-                    reason: "pose must be finite",
-                });
-            }
+            finite_vec(field, &pose.position)?;
+            finite(field, pose.yaw)?;
         }
         let tracking = TrackingLaw::new(TrackingParams {
             mass: config.mass,
@@ -379,11 +436,8 @@ impl Controller {
             &config.initial_right_foot,
             config.vrp_height,
         );
-        // A trajectory object to rebuild into later: its buffers are sized once here for the
-        // largest accepted plan (up to RESERVED_FOOTSTEPS), so submitting a plan does not
-        // allocate.
-        let mut trajectory = Trajectory::new(&stance_plan(&standing, config.vrp_height))?;
-        trajectory.reserve(config.plan_limits.max_footsteps.min(RESERVED_FOOTSTEPS));
+        let builder = PlanBuilder::new(&config)?;
+        let trajectory = builder.new_trajectory()?;
         let zero_command = tracking.command(
             &standing.com_position,
             &Vec3::zeros(),
@@ -400,6 +454,8 @@ impl Controller {
             distribution: Distribution::default(),
             estimate_age: 0.0,
             estimate_stale: false,
+            feedback: FeedbackMode::Closed,
+            guard: GuardAction::Passed,
         };
         Ok(Controller {
             config,
@@ -420,8 +476,17 @@ impl Controller {
             dropped_events: 0,
             distribution_errors: 0,
             stale_ticks: 0,
-            flat_heel: false,
-            flat_toe: false,
+            edges: EdgeContacts::default(),
+            com_correction: Vec3::zeros(),
+            builder,
+            blend: FeedbackBlend::default(),
+            rejections: EstimateRejections::default(),
+            last_rejection: None,
+            last_violation: None,
+            guard_interventions: 0,
+            guard_holds: 0,
+            last_safe: None,
+            last_tick: None,
         })
     }
 
@@ -465,7 +530,59 @@ impl Controller {
         self.stale_ticks
     }
 
-    /// Offers a plan at controller time `now` \[s\]. On success the plan starts at once from the
+    /// Estimates rejected by the input guard, by reason.
+    pub fn estimate_rejections(&self) -> &EstimateRejections {
+        &self.rejections
+    }
+
+    /// The most recent estimate rejection.
+    pub fn last_rejection(&self) -> Option<&EstimateRejection> {
+        self.last_rejection.as_ref()
+    }
+
+    /// Setpoints the output guard replaced (clamped, feed-forward or held).
+    pub fn guard_interventions(&self) -> u64 {
+        self.guard_interventions
+    }
+
+    /// Of those, setpoints for which the last safe one was repeated.
+    pub fn guard_holds(&self) -> u64 {
+        self.guard_holds
+    }
+
+    /// The most recent output-guard violation.
+    pub fn last_violation(&self) -> Option<&OutputViolation> {
+        self.last_violation.as_ref()
+    }
+
+    /// The fault-mode state machine (mode, faults entered, recoveries).
+    pub fn feedback(&self) -> &FeedbackBlend {
+        &self.blend
+    }
+
+    /// The gains and limits in force that may change while the controller runs.
+    pub fn tuning(&self) -> Tuning {
+        Tuning {
+            mass: self.tracking.mass(),
+            k_xi: self.tracking.k_xi(),
+            max_estimate_age: self.config.max_estimate_age,
+        }
+    }
+
+    /// Changes m̂, k_ξ and the maximum estimate age from the next tick on. Validated as
+    /// [`Controller::new`] validates them ([`Tuning::validate`]); on error nothing changes.
+    /// Allocation-free, O(1): callable on the control thread between ticks.
+    pub fn retune(&mut self, tuning: &Tuning) -> Result<(), ControllerError> {
+        let tracking = tuning.validate(self.config.vrp_height)?;
+        self.tracking = tracking;
+        self.config.mass = tuning.mass;
+        self.config.k_xi = tuning.k_xi;
+        self.config.max_estimate_age = tuning.max_estimate_age;
+        Ok(())
+    }
+
+    /// Offers a plan at controller time `now` \[s\]: [`PlanBuilder::prepare`] then
+    /// [`Controller::accept`] on this thread. On success the plan starts at once from the
     /// current desired state; on error nothing changes.
     pub fn submit_plan(
         &mut self,
@@ -476,62 +593,69 @@ impl Controller {
         if !now.is_finite() {
             return Err(ControllerError::NonFiniteTime { value: now });
         }
-        plan.validate(&self.config.plan_limits)?;
+        let reference = self.standing_reference()?;
+        let mut prepared = self.builder.prepare(plan, plan_id, &reference)?;
+        let accepted = self.accept(&mut prepared, now);
+        self.builder.recycle(prepared);
+        accepted
+    }
+
+    /// What a plan is planned from now: the stance and rest DCM while standing; or why no
+    /// plan can start now (no estimate yet, walking, fault mode). It changes only when the
+    /// state or the feedback mode does.
+    pub fn standing_reference(&self) -> Result<StandingReference, ControllerError> {
         match self.state {
-            ControllerState::WaitingForEstimate => return Err(ControllerError::NoEstimate),
-            ControllerState::Walking => {
-                return Err(ControllerError::Busy {
-                    active: self.plan_id,
-                })
+            ControllerState::WaitingForEstimate => Err(ControllerError::NoEstimate),
+            ControllerState::Walking => Err(ControllerError::Busy {
+                active: self.plan_id,
+            }),
+            ControllerState::Standing if self.blend.mode() != FeedbackMode::Closed => {
+                Err(ControllerError::EstimateFault)
             }
-            ControllerState::Standing => {}
+            ControllerState::Standing => Ok(StandingReference {
+                rest: self.standing,
+            }),
         }
-        if plan.start == StartMode::Seed {
-            return Err(ControllerError::SeedStart);
+    }
+
+    /// Starts a prepared plan at controller time `now` \[s\] in O(1), without allocating or
+    /// freeing: its trajectory is swapped with the controller's, so on success `prepared`
+    /// holds the previous trajectory (recycle it off the control thread,
+    /// [`PlanBuilder::recycle`]). Refused (nothing changes) while waiting for an estimate,
+    /// walking or in the fault mode, or when the plan was prepared for another stance than the
+    /// one the robot stands in.
+    pub fn accept(&mut self, prepared: &mut PreparedPlan, now: f64) -> Result<(), ControllerError> {
+        if !now.is_finite() {
+            return Err(ControllerError::NonFiniteTime { value: now });
         }
-        let height_tolerance = 1e-9 * self.config.vrp_height.max(1.0);
-        if (plan.vrp_height - self.config.vrp_height).abs() > height_tolerance {
-            return Err(ControllerError::VrpHeightMismatch {
-                plan: plan.vrp_height,
-                controller: self.config.vrp_height,
-            });
+        let reference = self.standing_reference()?;
+        if !reference.same_stance(&prepared.reference) {
+            return Err(ControllerError::StanceChanged);
         }
-        self.check_stance(plan)?;
-        let (flat_heel, flat_toe) = self.heel_toe_contacts(plan)?;
-        let start = StartState::from_sample(&self.standing_desired(now));
-        self.trajectory.rebuild(plan, Some(&start))?;
-        self.flat_heel = flat_heel;
-        self.flat_toe = flat_toe;
+        // The trajectory starts at rest at the standing DCM; the desired CoM may still be on
+        // the previous walk's tail, converging onto it: carry the difference (see
+        // `com_correction`).
+        let now_desired = self.standing_desired(now);
+        self.com_correction = now_desired.com_position - prepared.reference.rest.com_position;
+        std::mem::swap(&mut self.trajectory, &mut prepared.trajectory);
+        self.edges = prepared.edges;
         self.standing_on_tail = false;
         self.plan_start = now;
-        self.plan_id = plan_id;
+        self.plan_id = prepared.plan_id;
         self.started_reported = false;
         self.state = ControllerState::Walking;
         Ok(())
     }
 
-    /// For a `heel_to_toe` plan: refuses heel / toe offsets beyond L/2 (VRP off the sole) and
-    /// says whether the heel and the toe point are inside the sole (then modelled `Flat`).
-    fn heel_toe_contacts(&self, plan: &Plan) -> Result<(bool, bool), ControllerError> {
-        if plan.support != SupportMode::HeelToToe {
-            return Ok((false, false));
+    /// The walked trajectory at plan time `t` \[s\], with the CoM correction applied.
+    fn walked_sample(&self, t: f64) -> TrajectorySample {
+        let mut s = self.trajectory.sample(t);
+        if self.com_correction != Vec3::zeros() {
+            let decay = (-self.tracking.omega() * t.max(0.0)).exp();
+            s.com_position += self.com_correction * decay;
+            s.com_velocity -= self.com_correction * (self.tracking.omega() * decay);
         }
-        let half_length = 0.5 * self.config.foot.length;
-        let mut inside = [false; 2];
-        for (flag, (field, value)) in inside.iter_mut().zip([
-            ("heel_offset", plan.heel_offset),
-            ("toe_offset", plan.toe_offset),
-        ]) {
-            if value > half_length + OFFSET_ROUNDING {
-                return Err(ControllerError::FootOffsetOffSole {
-                    field,
-                    value,
-                    half_length,
-                });
-            }
-            *flag = value < half_length - EDGE_CONTACT_TOLERANCE;
-        }
-        Ok((inside[0], inside[1]))
+        s
     }
 
     /// The contact model of the walked plan applied to a planned phase: heel / toe points
@@ -539,8 +663,8 @@ impl Controller {
     fn model_contacts(&self, phase: &mut SupportPhase) {
         for contact in [&mut phase.left, &mut phase.right] {
             let flat = match *contact {
-                FootContact::Heel => self.flat_heel,
-                FootContact::Toe => self.flat_toe,
+                FootContact::Heel => self.edges.flat_heel,
+                FootContact::Toe => self.edges.flat_toe,
                 _ => false,
             };
             if flat {
@@ -549,35 +673,10 @@ impl Controller {
         }
     }
 
-    fn check_stance(&self, plan: &Plan) -> Result<(), ControllerError> {
-        let [first, second, ..] = plan.footsteps.as_slice() else {
-            return Err(ControllerError::StanceSides);
-        };
-        if first.side == second.side {
-            return Err(ControllerError::StanceSides);
-        }
-        for (index, step) in [(0, first), (1, second)] {
-            let stands = self.standing.foot(step.side);
-            let distance = (step.position - stands.position).norm();
-            let yaw_error = wrap_angle(step.yaw - stands.yaw).abs();
-            if distance > self.config.stance_position_tolerance
-                || yaw_error > self.config.stance_yaw_tolerance
-            {
-                return Err(ControllerError::StanceMismatch {
-                    index,
-                    side: step.side.as_str(),
-                    distance,
-                    yaw_error,
-                });
-            }
-        }
-        Ok(())
-    }
-
     /// The desired state while standing at controller time `now` \[s\].
     fn standing_desired(&self, now: f64) -> TrajectorySample {
         if self.standing_on_tail {
-            let mut s = self.trajectory.sample(now - self.plan_start);
+            let mut s = self.walked_sample(now - self.plan_start);
             s.time = 0.0;
             s
         } else {
@@ -610,16 +709,55 @@ impl Controller {
 
     /// One control tick at controller time `now` \[s\] with the latest estimate, if a new one
     /// arrived (otherwise the previous one is used). Allocation-free.
+    ///
+    /// 1. The desired state (walking: the trajectory at `now − plan_start`; standing: the
+    ///    rest, or the previous walk's tail).
+    /// 2. A new estimate is checked ([`EstimateLimits::check`]) against the desired CoM and
+    ///    the support polygon of the desired phase; a rejected one is counted and not used.
+    /// 3. The fault mode ([`FeedbackBlend`]) gives the CoM state fed to the tracking law: the
+    ///    estimate while it is fresh (age ≤ `max_estimate_age`), fading to the desired state
+    ///    while it is stale and back once fresh ones return.
+    /// 4. The tracking law (2.16)–(2.19) and the contact distribution.
+    /// 5. The output guard ([`OutputLimits::check`]); a failing setpoint is replaced
+    ///    ([`GuardAction`]).
     pub fn tick(&mut self, now: f64, estimate: Option<&ComEstimate>) -> &Setpoint {
         if !now.is_finite() {
             return &self.setpoint;
         }
+        let mut desired = match self.state {
+            ControllerState::Walking => self.walking_desired(now),
+            _ => self.standing_desired(now),
+        };
+        self.model_contacts(&mut desired.phase);
+        let ground = desired.vrp.z - self.config.vrp_height;
+        let support = SupportPolygon::of_contacts(
+            &desired.phase,
+            &desired.left_foot,
+            &desired.right_foot,
+            &self.config.foot,
+            &self.config.foot,
+            &desired.com_position,
+            ground,
+        )
+        .unwrap_or(EMPTY_POLYGON);
+
         if let Some(e) = estimate {
-            let finite = e.time.is_finite()
-                && e.com_position.iter().all(|v| v.is_finite())
-                && e.com_velocity.iter().all(|v| v.is_finite());
-            if finite {
-                self.estimate = Some(*e);
+            let at = EstimateContext {
+                now,
+                last_used: self.estimate.map(|e| e.time),
+                desired_com: &desired.com_position,
+                support: &support,
+            };
+            match self
+                .config
+                .estimate_limits
+                .check(e.time, &e.com_position, &e.com_velocity, &at)
+            {
+                Ok(()) => self.estimate = Some(*e),
+                Err(rejection) => {
+                    self.rejections.record(&rejection);
+                    self.last_rejection = Some(rejection);
+                }
             }
         }
         let Some(estimate) = self.estimate else {
@@ -631,76 +769,419 @@ impl Controller {
             self.state = ControllerState::Standing;
         }
 
-        let mut desired = match self.state {
-            ControllerState::Walking => {
-                let t = now - self.plan_start;
-                if !self.started_reported {
-                    self.started_reported = true;
-                    self.push_event(PlanEvent::Started {
-                        plan_id: self.plan_id,
-                    });
-                }
-                let sample = self.trajectory.sample(t);
-                if t > self.trajectory.duration() {
-                    // Back to standing at the plan's final rest, the desired CoM on its tail.
-                    self.standing = self.trajectory.sample(f64::INFINITY);
-                    self.standing.time = 0.0;
-                    self.standing_on_tail = true;
-                    self.state = ControllerState::Standing;
-                    self.push_event(PlanEvent::Finished {
-                        plan_id: self.plan_id,
-                    });
-                }
-                sample
-            }
-            _ => self.standing_desired(now),
-        };
-        self.model_contacts(&mut desired.phase);
-
         let estimate_age = now - estimate.time;
         let estimate_stale = estimate_age > self.config.max_estimate_age;
         if estimate_stale {
             self.stale_ticks += 1;
         }
+        let dt = self.last_tick.map_or(0.0, |t| now - t);
+        self.last_tick = Some(now);
+        let (com_position, com_velocity) = self.blend.step(
+            (&estimate.com_position, &estimate.com_velocity),
+            !estimate_stale,
+            (&desired.com_position, &desired.com_velocity),
+            dt,
+            &self.config.fade,
+        );
         let command = self.tracking.command(
-            &estimate.com_position,
-            &estimate.com_velocity,
+            &com_position,
+            &com_velocity,
             &desired.dcm,
             &desired.dcm_velocity,
         );
-        let request = ContactRequest {
-            contact_force: command.contact_force,
-            com_position: estimate.com_position,
-            ecmp: command.ecmp,
-            phase: desired.phase,
-            left_foot: desired.left_foot,
-            right_foot: desired.right_foot,
+        let mut setpoint = Setpoint {
+            time: now,
+            state: self.state,
+            plan_id: self.plan_id,
+            desired,
+            command,
+            contact_wrench: Wrench::zero(),
+            distribution: Distribution::default(),
+            estimate_age,
+            estimate_stale,
+            feedback: self.blend.mode(),
+            guard: GuardAction::Passed,
         };
-        // The request is built from finite, validated values; should the distributor still
-        // refuse it (e.g. a CoM estimate below the soles), nothing is sent to the feet and
-        // the refusal is counted.
-        let distribution = match self.distributor.distribute(&request) {
+        self.complete(&mut setpoint, &com_position);
+        if let Err(violation) = self.check_output(&setpoint, &support) {
+            self.last_violation = Some(violation);
+            self.guard_interventions += 1;
+            self.replace_unsafe(&mut setpoint, &com_position, &support);
+        }
+        if setpoint.guard == GuardAction::Held {
+            self.guard_holds += 1;
+        } else {
+            self.last_safe = Some(setpoint);
+        }
+        self.setpoint = setpoint;
+        &self.setpoint
+    }
+
+    /// The desired state while walking at `now` \[s\]; reports the start and, past the end,
+    /// turns to standing at the plan's final rest (the desired CoM on its tail).
+    fn walking_desired(&mut self, now: f64) -> TrajectorySample {
+        let t = now - self.plan_start;
+        if !self.started_reported {
+            self.started_reported = true;
+            self.push_event(PlanEvent::Started {
+                plan_id: self.plan_id,
+            });
+        }
+        let sample = self.walked_sample(t);
+        if t > self.trajectory.duration() {
+            self.standing = self.trajectory.sample(f64::INFINITY);
+            self.standing.time = 0.0;
+            self.standing_on_tail = true;
+            self.state = ControllerState::Standing;
+            self.push_event(PlanEvent::Finished {
+                plan_id: self.plan_id,
+            });
+        }
+        sample
+    }
+
+    /// Fills the contact wrench and its distribution from the setpoint's command, for the
+    /// CoM at `com_position` \[m\] (the one fed to the tracking law).
+    fn complete(&mut self, setpoint: &mut Setpoint, com_position: &Vec3) {
+        let d = &setpoint.desired;
+        let request = ContactRequest {
+            contact_force: setpoint.command.contact_force,
+            com_position: *com_position,
+            ecmp: setpoint.command.ecmp,
+            phase: d.phase,
+            left_foot: d.left_foot,
+            right_foot: d.right_foot,
+        };
+        // Should the distributor refuse the request (non-finite values), nothing is sent to
+        // the feet, the refusal is counted, and the output guard then rejects the setpoint.
+        setpoint.distribution = match self.distributor.distribute(&request) {
             Ok(d) => d,
             Err(_) => {
                 self.distribution_errors += 1;
                 Distribution::default()
             }
         };
-        self.setpoint = Setpoint {
-            time: now,
-            state: self.state,
-            plan_id: self.plan_id,
-            desired,
-            command,
-            contact_wrench: Wrench {
-                force: command.contact_force,
-                torque: Vec3::zeros(),
-            },
-            distribution,
-            estimate_age,
-            estimate_stale,
+        setpoint.contact_wrench = Wrench {
+            force: setpoint.command.contact_force,
+            torque: Vec3::zeros(),
         };
-        &self.setpoint
+    }
+
+    fn check_output(
+        &self,
+        setpoint: &Setpoint,
+        support: &SupportPolygon,
+    ) -> Result<(), OutputViolation> {
+        let d = &setpoint.desired;
+        let c = &setpoint.command;
+        self.config.output_limits.check(
+            &OutputCheck {
+                desired: [
+                    &d.com_position,
+                    &d.com_velocity,
+                    &d.dcm,
+                    &d.dcm_velocity,
+                    &d.vrp,
+                ],
+                vrp: &c.vrp,
+                ecmp: &c.ecmp,
+                contact_force: &setpoint.contact_wrench.force,
+                distribution: &setpoint.distribution,
+                phase: &d.phase,
+                feet: [&d.left_foot, &d.right_foot],
+                support,
+            },
+            &self.distributor,
+        )
+    }
+
+    /// Replaces a setpoint that failed the output guard, trying in turn: the commanded eCMP
+    /// moved to the nearest point of the support polygon; the feed-forward setpoint of the
+    /// plan; the last setpoint that passed.
+    fn replace_unsafe(
+        &mut self,
+        setpoint: &mut Setpoint,
+        com_position: &Vec3,
+        support: &SupportPolygon,
+    ) {
+        if let Some(ecmp) = support.closest_point(&setpoint.command.ecmp) {
+            let vrp = ecmp + Vec3::new(0.0, 0.0, self.config.vrp_height);
+            setpoint.command = self
+                .tracking
+                .with_vrp(&setpoint.command, com_position, &vrp);
+            self.complete(setpoint, com_position);
+            setpoint.guard = GuardAction::Clamped;
+            if self.check_output(setpoint, support).is_ok() {
+                return;
+            }
+        }
+        let d = setpoint.desired;
+        setpoint.command =
+            self.tracking
+                .command(&d.com_position, &d.com_velocity, &d.dcm, &d.dcm_velocity);
+        self.complete(setpoint, &d.com_position);
+        setpoint.guard = GuardAction::FeedForward;
+        if self.check_output(setpoint, support).is_ok() {
+            return;
+        }
+        let fresh = (
+            setpoint.time,
+            setpoint.state,
+            setpoint.estimate_age,
+            setpoint.estimate_stale,
+        );
+        *setpoint = self.last_safe.unwrap_or(self.setpoint);
+        (
+            setpoint.time,
+            setpoint.state,
+            setpoint.estimate_age,
+            setpoint.estimate_stale,
+        ) = fresh;
+        setpoint.guard = GuardAction::Held;
+    }
+}
+
+/// The gains and limits of a running controller that may change between two ticks
+/// ([`Controller::retune`]); everything else of [`ControllerConfig`] is fixed at
+/// [`Controller::new`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tuning {
+    /// Mass estimate m̂ of the tracking law \[kg\] (finite, > 0).
+    pub mass: f64,
+    /// DCM feedback gain k_ξ of (2.16) \[1/s\] (finite, > 0).
+    pub k_xi: f64,
+    /// [`ControllerConfig::max_estimate_age`] \[s\] (finite, ≥ 0).
+    pub max_estimate_age: f64,
+}
+
+impl Tuning {
+    /// The tuning of a configuration.
+    pub fn of(config: &ControllerConfig) -> Tuning {
+        Tuning {
+            mass: config.mass,
+            k_xi: config.k_xi,
+            max_estimate_age: config.max_estimate_age,
+        }
+    }
+
+    /// Checks the values as [`Controller::new`] does, for a controller with VRP height
+    /// `vrp_height` \[m\], and returns the tracking law they give.
+    pub fn validate(&self, vrp_height: f64) -> Result<TrackingLaw, ControllerError> {
+        non_negative("max_estimate_age", self.max_estimate_age)?;
+        Ok(TrackingLaw::new(TrackingParams {
+            mass: self.mass,
+            vrp_height,
+            k_xi: self.k_xi,
+        })?)
+    }
+}
+
+/// What a plan is planned from while the controller stands: the rest sample (stance feet,
+/// DCM = CoM at rest Δz_vrp above the stance midpoint or at the last walk's end point).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StandingReference {
+    /// The rest state (desired CoM and DCM at rest, feet).
+    pub rest: TrajectorySample,
+}
+
+impl StandingReference {
+    /// Same feet and rest DCM (exactly: both come from the same controller state).
+    fn same_stance(&self, other: &StandingReference) -> bool {
+        self.rest.dcm == other.rest.dcm
+            && self.rest.left_foot == other.rest.left_foot
+            && self.rest.right_foot == other.rest.right_foot
+    }
+}
+
+/// A plan validated and planned from a [`StandingReference`], ready for
+/// [`Controller::accept`]. Box it to hand it between threads by moving a pointer.
+#[derive(Debug)]
+pub struct PreparedPlan {
+    plan_id: u32,
+    reference: StandingReference,
+    trajectory: Trajectory,
+    edges: EdgeContacts,
+}
+
+impl PreparedPlan {
+    /// The id the plan was sent with.
+    pub fn plan_id(&self) -> u32 {
+        self.plan_id
+    }
+
+    /// Its trajectory (after [`Controller::accept`]: the one it replaced).
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+}
+
+/// Validates footstep plans and plans their trajectories off the control thread
+/// (docs/theory.md §5.1 D18 lists the rules). Trajectories handed back with
+/// [`PlanBuilder::recycle`] are rebuilt in place, so once warm, preparing a plan of up to
+/// [`RESERVED_FOOTSTEPS`] footsteps reuses their buffers.
+#[derive(Debug)]
+pub struct PlanBuilder {
+    vrp_height: f64,
+    foot: FootGeometry,
+    plan_limits: PlanLimits,
+    stance_position_tolerance: f64,
+    stance_yaw_tolerance: f64,
+    spare: Vec<Trajectory>,
+}
+
+/// Spare trajectories a [`PlanBuilder`] keeps.
+const SPARE_TRAJECTORIES: usize = 4;
+
+impl PlanBuilder {
+    /// A builder for the controller configuration `config` (validated by
+    /// [`Controller::new`]).
+    pub fn new(config: &ControllerConfig) -> Result<PlanBuilder, ControllerError> {
+        let mut builder = PlanBuilder {
+            vrp_height: config.vrp_height,
+            foot: config.foot,
+            plan_limits: config.plan_limits,
+            stance_position_tolerance: config.stance_position_tolerance,
+            stance_yaw_tolerance: config.stance_yaw_tolerance,
+            spare: Vec::with_capacity(SPARE_TRAJECTORIES),
+        };
+        let warm = builder.new_trajectory()?;
+        builder.spare.push(warm);
+        Ok(builder)
+    }
+
+    /// A trajectory object (standing on the initial stance) whose buffers hold the largest
+    /// accepted plan (up to [`RESERVED_FOOTSTEPS`]).
+    fn new_trajectory(&self) -> Result<Trajectory, ControllerError> {
+        let standing = standing_sample(
+            &FootPose {
+                position: Vec3::new(0.0, 0.1, 0.0),
+                yaw: 0.0,
+            },
+            &FootPose {
+                position: Vec3::new(0.0, -0.1, 0.0),
+                yaw: 0.0,
+            },
+            self.vrp_height,
+        );
+        let mut trajectory = Trajectory::new(&stance_plan(&standing, self.vrp_height))?;
+        trajectory.reserve(self.plan_limits.max_footsteps.min(RESERVED_FOOTSTEPS));
+        Ok(trajectory)
+    }
+
+    /// Validates `plan` (sent with `plan_id`) for the stance of `reference` and plans its
+    /// trajectory from rest there. Errors say which rule it breaks; nothing changes.
+    pub fn prepare(
+        &mut self,
+        plan: &Plan,
+        plan_id: u32,
+        reference: &StandingReference,
+    ) -> Result<PreparedPlan, ControllerError> {
+        plan.validate(&self.plan_limits)?;
+        if plan.start == StartMode::Seed {
+            return Err(ControllerError::SeedStart);
+        }
+        let height_tolerance = 1e-9 * self.vrp_height.max(1.0);
+        if (plan.vrp_height - self.vrp_height).abs() > height_tolerance {
+            return Err(ControllerError::VrpHeightMismatch {
+                plan: plan.vrp_height,
+                controller: self.vrp_height,
+            });
+        }
+        self.check_stance(plan, &reference.rest)?;
+        let edges = self.edge_contacts(plan)?;
+        let mut trajectory = match self.spare.pop() {
+            Some(t) => t,
+            None => self.new_trajectory()?,
+        };
+        let start = StartState::from_sample(&reference.rest);
+        if let Err(e) = trajectory.rebuild(plan, Some(&start)) {
+            self.spare.push(trajectory);
+            return Err(e.into());
+        }
+        Ok(PreparedPlan {
+            plan_id,
+            reference: *reference,
+            trajectory,
+            edges,
+        })
+    }
+
+    /// Takes back a prepared plan's trajectory (an accepted plan returns the one it
+    /// replaced) to rebuild into later.
+    pub fn recycle(&mut self, plan: PreparedPlan) {
+        if self.spare.len() < SPARE_TRAJECTORIES {
+            self.spare.push(plan.trajectory);
+        }
+    }
+
+    /// How far \[m\] and \[rad\] a plan's stance footholds may be from where the feet stand,
+    /// from the next plan on. Both must be finite and ≥ 0; on error nothing changes.
+    pub fn set_stance_tolerances(
+        &mut self,
+        position: f64,
+        yaw: f64,
+    ) -> Result<(), ControllerError> {
+        non_negative("stance_position_tolerance", position)?;
+        non_negative("stance_yaw_tolerance", yaw)?;
+        self.stance_position_tolerance = position;
+        self.stance_yaw_tolerance = yaw;
+        Ok(())
+    }
+
+    /// The stance tolerances in force (position \[m\], yaw \[rad\]).
+    pub fn stance_tolerances(&self) -> (f64, f64) {
+        (self.stance_position_tolerance, self.stance_yaw_tolerance)
+    }
+
+    /// For a `heel_to_toe` plan: refuses heel / toe offsets beyond L/2 (VRP off the sole) and
+    /// says whether the heel and the toe point are inside the sole (then modelled `Flat`).
+    fn edge_contacts(&self, plan: &Plan) -> Result<EdgeContacts, ControllerError> {
+        let mut edges = EdgeContacts::default();
+        if plan.support != SupportMode::HeelToToe {
+            return Ok(edges);
+        }
+        let half_length = 0.5 * self.foot.length;
+        for (flag, field, value) in [
+            (&mut edges.flat_heel, "heel_offset", plan.heel_offset),
+            (&mut edges.flat_toe, "toe_offset", plan.toe_offset),
+        ] {
+            if value > half_length + OFFSET_ROUNDING {
+                return Err(ControllerError::FootOffsetOffSole {
+                    field,
+                    value,
+                    half_length,
+                });
+            }
+            *flag = value < half_length - EDGE_CONTACT_TOLERANCE;
+        }
+        Ok(edges)
+    }
+
+    fn check_stance(
+        &self,
+        plan: &Plan,
+        standing: &TrajectorySample,
+    ) -> Result<(), ControllerError> {
+        let [first, second, ..] = plan.footsteps.as_slice() else {
+            return Err(ControllerError::StanceSides);
+        };
+        if first.side == second.side {
+            return Err(ControllerError::StanceSides);
+        }
+        for (index, step) in [(0, first), (1, second)] {
+            let stands = standing.foot(step.side);
+            let distance = (step.position - stands.position).norm();
+            let yaw_error = wrap_angle(step.yaw - stands.yaw).abs();
+            if distance > self.stance_position_tolerance || yaw_error > self.stance_yaw_tolerance {
+                return Err(ControllerError::StanceMismatch {
+                    index,
+                    side: step.side.as_str(),
+                    distance,
+                    yaw_error,
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -753,16 +1234,6 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
             foot(Side::Right, &standing.right_foot),
         ],
     }
-}
-
-/// Angle wrapped into (−π, π] \[rad\].
-fn wrap_angle(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let mut w = a.rem_euclid(two_pi);
-    if w > std::f64::consts::PI {
-        w -= two_pi;
-    }
-    w
 }
 
 #[cfg(test)]
@@ -824,27 +1295,11 @@ mod tests {
         };
         assert!(matches!(
             Controller::new(bad),
-            Err(ControllerError::InvalidParameter {
+            Err(ControllerError::Invalid(InvalidValue {
                 field: "max_estimate_age",
+                rule: crate::check::Rule::Finite,
                 ..
-            })
+            }))
         ));
-    }
-
-    #[test]
-    fn wrap_angle_maps_into_minus_pi_pi() {
-        use std::f64::consts::PI;
-        for (a, w) in [
-            (0.0, 0.0),
-            (3.0 * PI, PI),
-            (-3.0 * PI, PI),
-            (PI / 2.0 + 2.0 * PI, PI / 2.0),
-        ] {
-            assert!(
-                (wrap_angle(a) - w).abs() < 1e-12,
-                "{a} -> {}",
-                wrap_angle(a)
-            );
-        }
     }
 }

@@ -2,6 +2,10 @@
 //!
 //! Every public item names its physical quantity, unit and frame. The world frame has z up;
 //! units are SI.
+//!
+//! Equation numbers in the docs, such as (2.14b) or (P1), and section numbers such as §3.3 refer
+//! to the project's theory document, `docs/theory.md`; its §5.1 lists where the code departs
+//! from the seed paper (D1–D18).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -9,8 +13,11 @@
 #![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod analysis;
+pub mod check;
 pub mod contact;
 pub mod controller;
+pub mod guard;
+pub mod health;
 pub mod plan;
 pub mod planner;
 pub mod plant;

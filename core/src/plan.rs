@@ -1,7 +1,8 @@
-//! Footstep plans: the YAML plan file (and, later, the ROS plan message) as typed data, with
-//! validation.
+//! Footstep plans: the YAML plan file (e.g. `config/plans/walk.yaml`) as typed data, with
+//! validation. The ROS plan message converts to the same [`Plan`] and is validated the same way.
 //!
-//! A [`Plan`] mirrors the plan file of issue 2 field by field (`deny_unknown_fields`):
+//! A [`Plan`] mirrors the plan file field by field (`deny_unknown_fields`); the modes and
+//! timing fields are explained in docs/theory.md §2.2:
 //!
 //! ```yaml
 //! support: double            # single | double | heel_to_toe
@@ -29,22 +30,24 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::types::{FootPose, Side, Vec3};
+use super::types::{wrap_angle, FootPose, Side, Vec3};
 
-/// Which support model the DCM plan uses (spec §2.2).
+/// Which support model the DCM plan uses (docs/theory.md §2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SupportMode {
-    /// Single support with point feet and instantaneous switches (2.10)–(2.12): the DCM is
-    /// C0 and the VRP jumps at every corner point.
+    /// Single support with point feet and instantaneous switches (2.10)–(2.12), docs/theory.md
+    /// §2.2.1: the DCM is C0 and the VRP jumps at every corner point.
     Single,
-    /// Continuous double support (2.13)–(2.15): cubic DCM windows around every corner point.
+    /// Continuous double support (2.13)–(2.15), docs/theory.md §2.2.2: cubic DCM windows around
+    /// every corner point.
     Double,
-    /// Heel-to-toe (§2.2.3): heel and toe VRP points per foot, DS windows at heel corners.
+    /// Heel-to-toe (docs/theory.md §2.2.3): heel and toe VRP points per foot, DS windows at heel
+    /// corners.
     HeelToToe,
 }
 
-/// How the plan begins.
+/// How the plan begins (docs/theory.md §2.2.5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StartMode {
@@ -57,7 +60,7 @@ pub enum StartMode {
     Seed,
 }
 
-/// Where the robot comes to rest.
+/// Where the robot comes to rest (docs/theory.md §2.2.1, §5.1 D2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EndingMode {
@@ -113,7 +116,7 @@ fn default_toe_offset() -> f64 {
     0.08
 }
 
-/// A footstep plan (the plan file of issue 2). All points in the world frame, z up.
+/// A footstep plan (a YAML plan file, see the module docs). All points in the world frame, z up.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
@@ -387,16 +390,6 @@ fn out_of_range(
     }
 }
 
-/// Wraps an angle \[rad\] to (−π, π].
-fn wrap_angle(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let mut w = a.rem_euclid(two_pi);
-    if w > std::f64::consts::PI {
-        w -= two_pi;
-    }
-    w
-}
-
 impl Plan {
     /// Parses a plan from YAML text and validates it with [`PlanLimits::default`].
     /// Unknown keys, wrong types and missing fields give [`PlanError::Parse`].
@@ -407,7 +400,8 @@ impl Plan {
         Ok(plan)
     }
 
-    /// ω = √(g / Δz_vrp) [1/s] (spec "Conventions"); meaningful once the plan is valid.
+    /// ω = √(g / Δz_vrp) [1/s] (docs/theory.md, "Conventions"); meaningful once the plan is
+    /// valid.
     pub fn omega(&self) -> f64 {
         (super::types::GRAVITY / self.vrp_height).sqrt()
     }
@@ -431,9 +425,10 @@ impl Plan {
     }
 
     /// Checks everything the planner's mathematics needs: at least two footsteps, finite
-    /// numbers, Δz_vrp > 0, durations > 0, Δt_DS ≥ [`MIN_DOUBLE_SUPPORT_DURATION`] and α ∈ [0, 1] (double, heel_to_toe),
-    /// α_HT ∈ (0, 1) and offsets ≥ 0 (heel_to_toe), alternating feet, and DS windows that
-    /// fit strictly inside the step parts that contain them. Does not apply [`PlanLimits`].
+    /// numbers, Δz_vrp > 0, durations > 0, Δt_DS ≥ [`MIN_DOUBLE_SUPPORT_DURATION`] and
+    /// α ∈ [0, 1] (double, heel_to_toe), α_HT ∈ (0, 1) and offsets ≥ 0 (heel_to_toe),
+    /// alternating feet, and DS windows that fit strictly inside the step parts that contain
+    /// them (docs/theory.md §5.1 D6). Does not apply [`PlanLimits`].
     pub fn check_structure(&self) -> Result<(), PlanError> {
         let n = self.footsteps.len();
         if n < 2 {
@@ -765,12 +760,5 @@ footsteps:
         let plan = Plan::from_yaml_str(EXAMPLE).expect("plan");
         let text = crate::yaml::to_string(&plan).expect("serialise");
         assert_eq!(Plan::from_yaml_str(&text).expect("reparse"), plan);
-    }
-
-    #[test]
-    fn wrap_angle_maps_into_half_open_interval() {
-        assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
-        assert!((wrap_angle(-0.25) + 0.25).abs() < 1e-15);
-        assert!((wrap_angle(std::f64::consts::TAU + 0.5) - 0.5).abs() < 1e-12);
     }
 }

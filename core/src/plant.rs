@@ -18,6 +18,7 @@
 
 use thiserror::Error;
 
+use super::check::{finite, finite_vec, non_negative, positive, InvalidValue};
 use super::types::{gravity_vector, Vec3, GRAVITY};
 
 /// Time tolerance \[s\] for matching step start times and delayed sample times.
@@ -92,55 +93,18 @@ impl PlantParams {
 /// Invalid plant parameters or step inputs: the field and its value. On error nothing changes.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum PlantError {
-    /// A scalar is NaN or infinite.
-    #[error("plant `{field}` must be finite, got {value}")]
-    NonFinite {
-        /// Name of the parameter or argument.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// A vector has a NaN or infinite component.
-    #[error("plant `{field}` must be finite, got [{}, {}, {}]", value.x, value.y, value.z)]
-    NonFiniteVector {
-        /// Name of the parameter or argument.
-        field: &'static str,
-        /// The offending value.
-        value: Vec3,
-    },
-    /// A scalar that must be > 0 is not.
-    #[error("plant `{field}` must be > 0, got {value}")]
-    NonPositive {
-        /// Name of the parameter.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// A scalar that must be ≥ 0 is negative.
-    #[error("plant `{field}` must be >= 0, got {value}")]
-    Negative {
-        /// Name of the parameter.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// A push has a non-finite start or duration, or a duration ≤ 0.
-    #[error("push {index}: `{field}` is invalid: {value}")]
+    /// A parameter or step argument is not finite, or not > 0 or ≥ 0 where it must be (its
+    /// name is the field of [`PlantParams`] or the argument of [`ComPlant::new`],
+    /// [`ComPlant::step`] or [`ComPlant::reset`]).
+    #[error(transparent)]
+    Invalid(#[from] InvalidValue),
+    /// A push has a non-finite start or force, or a duration that is not finite and > 0.
+    #[error("push {index}: {invalid}")]
     InvalidPush {
         /// Index into [`PlantParams::pushes`].
         index: usize,
-        /// `start` or `duration`.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// A push force has a NaN or infinite component.
-    #[error("push {index}: `force` must be finite, got [{}, {}, {}]", value.x, value.y, value.z)]
-    InvalidPushForce {
-        /// Index into [`PlantParams::pushes`].
-        index: usize,
-        /// The offending force \[N\].
-        value: Vec3,
+        /// The field of [`Push`] (`start`, `duration` or `force`) and its value.
+        invalid: InvalidValue,
     },
     /// `min_step` exceeds `max_step`.
     #[error("plant `min_step` ({min_step} s) exceeds `max_step` ({max_step} s)")]
@@ -205,7 +169,18 @@ pub struct ComMeasurement {
     pub com_velocity: Vec3,
 }
 
-/// splitmix64 generator with Box–Muller normals.
+/// One step of the splitmix64 generator (Steele, Lea and Flood 2014): advances `state` and
+/// returns the next 64 pseudo-random bits. The same seed gives the same stream on every
+/// platform; good enough for noise and test inputs, not for cryptography.
+pub fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// [`splitmix64`] generator with Box–Muller normals.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct NoiseSource {
     state: u64,
@@ -213,11 +188,7 @@ struct NoiseSource {
 
 impl NoiseSource {
     fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        splitmix64(&mut self.state)
     }
 
     /// Two independent standard normal numbers (Box–Muller).
@@ -265,40 +236,6 @@ fn phi2(a: f64) -> f64 {
     }
 }
 
-/// Checks that `value` is finite and strictly positive.
-fn positive(field: &'static str, value: f64) -> Result<f64, PlantError> {
-    if !value.is_finite() {
-        Err(PlantError::NonFinite { field, value })
-    } else if value <= 0.0 {
-        Err(PlantError::NonPositive { field, value })
-    } else {
-        Ok(value)
-    }
-}
-
-/// Checks that `value` is finite and ≥ 0.
-fn non_negative(field: &'static str, value: f64) -> Result<f64, PlantError> {
-    if !value.is_finite() {
-        Err(PlantError::NonFinite { field, value })
-    } else if value < 0.0 {
-        Err(PlantError::Negative { field, value })
-    } else {
-        Ok(value)
-    }
-}
-
-/// Checks that every component of `value` is finite.
-fn finite_vector(field: &'static str, value: &Vec3) -> Result<(), PlantError> {
-    if value.iter().all(|c| c.is_finite()) {
-        Ok(())
-    } else {
-        Err(PlantError::NonFiniteVector {
-            field,
-            value: *value,
-        })
-    }
-}
-
 /// The point-mass CoM simulator.
 #[derive(Clone, Debug)]
 pub struct ComPlant {
@@ -319,31 +256,15 @@ impl ComPlant {
         if let Some(k_f) = params.force_lag {
             positive("force_lag", k_f)?;
         }
-        finite_vector("external_force", &params.external_force)?;
+        finite_vec("external_force", &params.external_force)?;
         for (index, push) in params.pushes.iter().enumerate() {
-            if !push.start.is_finite() {
-                return Err(PlantError::InvalidPush {
-                    index,
-                    field: "start",
-                    value: push.start,
-                });
-            }
-            if !(push.duration.is_finite() && push.duration > 0.0) {
-                return Err(PlantError::InvalidPush {
-                    index,
-                    field: "duration",
-                    value: push.duration,
-                });
-            }
-            if !push.force.iter().all(|c| c.is_finite()) {
-                return Err(PlantError::InvalidPushForce {
-                    index,
-                    value: push.force,
-                });
-            }
+            finite("start", push.start)
+                .and(positive("duration", push.duration))
+                .and(finite_vec("force", &push.force))
+                .map_err(|invalid| PlantError::InvalidPush { index, invalid })?;
         }
-        finite_vector("position_bias", &params.position_bias)?;
-        finite_vector("velocity_bias", &params.velocity_bias)?;
+        finite_vec("position_bias", &params.position_bias)?;
+        finite_vec("velocity_bias", &params.velocity_bias)?;
         non_negative("noise_std_position", params.noise_std_position)?;
         non_negative("noise_std_velocity", params.noise_std_velocity)?;
         non_negative("delay", params.delay)?;
@@ -355,7 +276,7 @@ impl ComPlant {
                 max_step: params.max_step,
             });
         }
-        finite_vector("initial_com", &initial_com)?;
+        finite_vec("initial_com", &initial_com)?;
         // Samples newer than t − delay, at most floor(delay/min_step) + 1, plus the one at or
         // before it, plus slack for rounding.
         let samples = (params.delay / params.min_step).ceil() + 3.0;
@@ -397,7 +318,7 @@ impl ComPlant {
     /// time 0, noise generator re-seeded, delay buffer holding one fresh sample. A non-finite
     /// position is an error and changes nothing.
     pub fn reset(&mut self, com: Vec3) -> Result<(), PlantError> {
-        finite_vector("com", &com)?;
+        finite_vec("com", &com)?;
         self.state = Self::rest_state(&self.params, com);
         self.noise = NoiseSource {
             state: self.params.seed,
@@ -433,27 +354,18 @@ impl ComPlant {
             .fold(self.params.external_force, |sum, p| sum + p.force)
     }
 
-    /// Advances the plant from time `t` (which must be [`ComPlant::time`] within 1e-9 · max(1, |t|) s) by `dt`
-    /// \[s\], with the contact-force command \[N\] (world frame) held constant over the step; then
-    /// takes a measurement sample. No allocation. On error nothing changes.
+    /// Advances the plant from time `t` \[s\] (which must be [`ComPlant::time`] within
+    /// 1e-9 · max(1, |t|) s) by `dt` \[s\], with the contact-force command \[N\] (world frame)
+    /// held constant over the step; then takes a measurement sample. No allocation. On error
+    /// nothing changes.
     pub fn step(
         &mut self,
         t: f64,
         dt: f64,
         commanded_contact_force: &Vec3,
     ) -> Result<(), PlantError> {
-        if !t.is_finite() {
-            return Err(PlantError::NonFinite {
-                field: "t",
-                value: t,
-            });
-        }
-        if !dt.is_finite() {
-            return Err(PlantError::NonFinite {
-                field: "dt",
-                value: dt,
-            });
-        }
+        finite("t", t)?;
+        finite("dt", dt)?;
         let (min_step, max_step) = (self.params.min_step, self.params.max_step);
         if dt < min_step * (1.0 - 1e-9) || dt > max_step {
             return Err(PlantError::StepOutOfRange {
@@ -468,7 +380,7 @@ impl ComPlant {
                 got: t,
             });
         }
-        finite_vector("commanded_contact_force", commanded_contact_force)?;
+        finite_vec("commanded_contact_force", commanded_contact_force)?;
 
         let end = t + dt;
         let mut now = t;
@@ -622,6 +534,9 @@ mod tests {
         }
         let mean = sum / f64::from(2 * count);
         let var = sq / f64::from(2 * count) - mean * mean;
+        // Derived statistical bounds (seeded, deterministic): over 2n = 40 000 standard
+        // normals the mean has the standard error 1/√(2n) = 0.005 (0.03 is 6 of them) and the
+        // sample variance √(2/(2n)) = 0.007 (0.03 is 4.2 of them).
         assert!(mean.abs() < 0.03, "mean {mean}");
         assert!((var - 1.0).abs() < 0.03, "var {var}");
     }

@@ -1,6 +1,6 @@
 //! The robot model from a URDF string: total mass, centre of mass at a nominal joint
 //! configuration, the sole frames and rectangles of the two feet, and the nominal CoM height
-//! above the soles (a default for Δz_vrp, spec "Conventions" and (2.6)).
+//! above the soles (a default for Δz_vrp of (2.6); docs/theory.md §6).
 //!
 //! Parsing a string is pure; reading the file is the caller's job.
 //!
@@ -25,6 +25,7 @@ use nalgebra::{Isometry3, Rotation3, Translation3, Unit, UnitQuaternion};
 use serde::Deserialize;
 use thiserror::Error;
 
+use super::check::{positive, InvalidValue};
 use super::types::{Side, Vec3};
 
 /// The rectangle of a foot sole given in the configuration (instead of a collision box).
@@ -197,14 +198,9 @@ pub enum RobotError {
         /// The joint.
         joint: String,
     },
-    /// A sole dimension (configured or from a box) is not positive.
-    #[error("sole {field} must be positive, got {value} m")]
-    InvalidSole {
-        /// "length" or "width".
-        field: &'static str,
-        /// The offending value \[m\].
-        value: f64,
-    },
+    /// A sole dimension (configured or from a box), `length` or `width` \[m\], is not > 0.
+    #[error("sole {0}")]
+    InvalidSole(InvalidValue),
     /// The CoM is not above the soles at the nominal configuration.
     #[error("nominal CoM height above the soles must be positive, got {height} m")]
     ComNotAboveSoles {
@@ -578,18 +574,9 @@ impl RobotModel {
                     (pose_to_isometry(&collision.origin) * bottom, sx, sy)
                 }
             };
-            if length <= 0.0 {
-                return Err(RobotError::InvalidSole {
-                    field: "length",
-                    value: length,
-                });
-            }
-            if width <= 0.0 {
-                return Err(RobotError::InvalidSole {
-                    field: "width",
-                    value: width,
-                });
-            }
+            positive("length", length)
+                .and(positive("width", width))
+                .map_err(RobotError::InvalidSole)?;
             let frame = pose * sole_in_link;
             Ok(SoleFrame {
                 position: frame.translation.vector,

@@ -1,4 +1,4 @@
-//! DCM tracking law (2.16)–(2.19).
+//! DCM tracking law (2.16)–(2.19) (docs/theory.md §2.3).
 //!
 //! From the estimated CoM position x̂ and velocity, and the desired DCM state (ξ_d, ξ̇_d) of a
 //! planned trajectory, the law gives the commanded VRP (2.17a), the commanded eCMP (2.6), the
@@ -11,6 +11,7 @@
 
 use thiserror::Error;
 
+use super::check::{positive, InvalidValue};
 use super::types::{gravity_vector, Vec3, GRAVITY};
 
 /// Parameters of the tracking law, validated by [`TrackingLaw::new`].
@@ -27,33 +28,9 @@ pub struct TrackingParams {
 /// Invalid tracking parameters: the field and its value.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum TrackingError {
-    /// A parameter is NaN or infinite.
-    #[error("tracking parameter `{field}` must be finite, got {value}")]
-    NonFinite {
-        /// Name of the field in [`TrackingParams`].
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// A parameter that must be strictly positive is not.
-    #[error("tracking parameter `{field}` must be > 0, got {value}")]
-    NonPositive {
-        /// Name of the field in [`TrackingParams`].
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-}
-
-/// Checks that `value` is finite and strictly positive.
-fn positive(field: &'static str, value: f64) -> Result<f64, TrackingError> {
-    if !value.is_finite() {
-        Err(TrackingError::NonFinite { field, value })
-    } else if value <= 0.0 {
-        Err(TrackingError::NonPositive { field, value })
-    } else {
-        Ok(value)
-    }
+    /// A field of [`TrackingParams`] is not finite and > 0.
+    #[error(transparent)]
+    Invalid(#[from] InvalidValue),
 }
 
 /// Output of one evaluation of the tracking law. All points in the world frame \[m\], forces in
@@ -162,6 +139,27 @@ impl TrackingLaw {
         }
     }
 
+    /// The same command with the VRP replaced by `vrp` \[m\] (world frame) for the CoM at
+    /// `com_position` \[m\]: eCMP (2.6) and forces (2.19), (2.8) follow the new VRP; the measured
+    /// DCM and its error stay those of `command`. The output guard uses it to move a VRP into
+    /// the support polygon.
+    pub fn with_vrp(
+        &self,
+        command: &TrackingCommand,
+        com_position: &Vec3,
+        vrp: &Vec3,
+    ) -> TrackingCommand {
+        let m = self.params.mass;
+        let total_force = (com_position - vrp) * (m / (self.b * self.b));
+        TrackingCommand {
+            vrp: *vrp,
+            ecmp: vrp - Vec3::new(0.0, 0.0, self.params.vrp_height),
+            total_force,
+            contact_force: total_force - gravity_vector() * m,
+            ..*command
+        }
+    }
+
     /// Commanded VRP by (2.17b), r_vrp = r_vrp,d + (1 + k_ξ b)(ξ − ξ_d) \[m\], valid when the
     /// planned VRP r_vrp,d is constant over the current segment, so that the desired DCM obeys
     /// ξ̇_d = ω (ξ_d − r_vrp,d) (2.7). Under that condition it equals the VRP of
@@ -179,6 +177,7 @@ impl TrackingLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::check::Rule;
 
     #[test]
     fn rejects_each_bad_parameter_with_its_name() {
@@ -191,10 +190,11 @@ mod tests {
         let e = TrackingLaw::new(TrackingParams { mass: 0.0, ..good });
         assert_eq!(
             e,
-            Err(TrackingError::NonPositive {
+            Err(TrackingError::Invalid(InvalidValue {
                 field: "mass",
-                value: 0.0
-            })
+                value: 0.0,
+                rule: Rule::Positive
+            }))
         );
         let e = TrackingLaw::new(TrackingParams {
             vrp_height: f64::NAN,
@@ -202,18 +202,20 @@ mod tests {
         });
         assert!(matches!(
             e,
-            Err(TrackingError::NonFinite {
+            Err(TrackingError::Invalid(InvalidValue {
                 field: "vrp_height",
+                rule: Rule::Finite,
                 ..
-            })
+            }))
         ));
         let e = TrackingLaw::new(TrackingParams { k_xi: -1.0, ..good });
         assert_eq!(
             e,
-            Err(TrackingError::NonPositive {
+            Err(TrackingError::Invalid(InvalidValue {
                 field: "k_xi",
-                value: -1.0
-            })
+                value: -1.0,
+                rule: Rule::Positive
+            }))
         );
     }
 }

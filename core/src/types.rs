@@ -6,12 +6,27 @@ use serde::{Deserialize, Serialize};
 /// at each use.
 pub type Vec3 = nalgebra::Vector3<f64>;
 
-/// Standard gravity g \[m/s²\] (spec "Conventions").
+/// Standard gravity g \[m/s²\] (docs/theory.md, "Conventions").
 pub const GRAVITY: f64 = 9.81;
 
 /// The gravity vector **g** = (0, 0, −g) \[m/s²\] in the world frame.
 pub fn gravity_vector() -> Vec3 {
     Vec3::new(0.0, 0.0, -GRAVITY)
+}
+
+/// Wraps an angle \[rad\] to (−π, π]. An angle already in that interval is returned unchanged
+/// (bit for bit); NaN and ±∞ give NaN.
+pub fn wrap_angle(angle: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if angle > -PI && angle <= PI {
+        return angle;
+    }
+    let wrapped = angle.rem_euclid(TAU);
+    if wrapped > PI {
+        wrapped - TAU
+    } else {
+        wrapped
+    }
 }
 
 /// Which foot.
@@ -90,9 +105,10 @@ impl FootContact {
 /// The leading foot (`from.opposite()`) is to carry the share
 /// `start_share + (end_share − start_share) · s(progress)` of the normal load, s the smooth
 /// 0 → 1 profile of [`crate::contact::smooth_transfer_share`], the trailing foot the rest
-/// ([`crate::contact::transfer_share`]). The planner sets the two shares so that the share is continuous with the phases
-/// before and after the window (see [`crate::planner`], "Support phase"): 0 → 1 between single
-/// supports, and from / to what standing gives where the robot stands on both feet.
+/// ([`crate::contact::transfer_share`]; (P12)–(P13), docs/theory.md §3.3). The planner sets
+/// the two shares so that the share is continuous with the phases before and after the window:
+/// 0 → 1 between single supports, and from / to what standing gives where the robot stands on
+/// both feet (see [`crate::planner`], "Support phase").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoadTransfer {
     /// The trailing foot, which is being unloaded.
@@ -150,7 +166,7 @@ impl Wrench {
     }
 
     /// The same wrench expressed about another reference point: with r = old − new,
-    /// τ_new = τ_old + r × f.
+    /// τ_new = τ_old + r × f. Both points \[m\] are in the frame of the wrench's axes.
     pub fn moved_to(&self, old_point: &Vec3, new_point: &Vec3) -> Wrench {
         Wrench {
             force: self.force,
@@ -200,7 +216,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn wrench_moved_to_keeps_moment_about_a_third_point() {
+    fn wrench_moved_to_matches_a_hand_computed_moment() {
+        // f = (1, −2, 30) N, τ_a = (0.5, 0.1, −0.2) N·m about a = (0.1, 0.2, 0), moved to
+        // b = (−0.3, 0.05, 0.7). By hand: r = a − b = (0.4, 0.15, −0.7),
+        // r × f = (0.15·30 − (−0.7)(−2), (−0.7)·1 − 0.4·30, 0.4·(−2) − 0.15·1)
+        //       = (3.1, −12.7, −0.95), so τ_b = (3.6, −12.6, −1.15).
         let w = Wrench {
             force: Vec3::new(1.0, -2.0, 30.0),
             torque: Vec3::new(0.5, 0.1, -0.2),
@@ -208,11 +228,63 @@ mod tests {
         let a = Vec3::new(0.1, 0.2, 0.0);
         let b = Vec3::new(-0.3, 0.05, 0.7);
         let moved = w.moved_to(&a, &b);
-        let back = moved.moved_to(&b, &a);
-        assert!((back.torque - w.torque).norm() < 1e-12);
-        // Moment about the new point computed directly: τ_b = τ_a + (a − b) × f.
-        let direct = w.torque + (a - b).cross(&w.force);
-        assert!((moved.torque - direct).norm() < 1e-12);
+        assert_eq!(moved.force, w.force);
+        assert!((moved.torque - Vec3::new(3.6, -12.6, -1.15)).norm() < 1e-12);
+        // Moving to the same point changes nothing.
+        assert_eq!(w.moved_to(&a, &a), w);
+    }
+
+    #[test]
+    fn wrench_moved_to_agrees_with_the_moments_of_point_forces() {
+        // Independent reference: the definition of a moment. Point forces f_i at p_i have the
+        // moment Σ (p_i − o) × f_i about any point o; their wrench about a, moved to b, must be
+        // their wrench about b computed from the forces directly.
+        let forces = [
+            (Vec3::new(0.3, -0.1, 0.0), Vec3::new(4.0, 1.0, 50.0)),
+            (Vec3::new(-0.2, 0.25, 0.1), Vec3::new(-3.0, 2.5, 20.0)),
+            (Vec3::new(0.05, 0.0, -0.4), Vec3::new(0.0, -7.0, 1.0)),
+        ];
+        let about = |o: &Vec3| Wrench {
+            force: forces.iter().map(|(_, f)| f).sum(),
+            torque: forces.iter().map(|(p, f)| (p - o).cross(f)).sum(),
+        };
+        let a = Vec3::new(0.1, 0.2, 0.0);
+        for b in [
+            Vec3::new(-0.3, 0.05, 0.7),
+            Vec3::new(2.0, -1.0, 0.0),
+            Vec3::zeros(),
+        ] {
+            let moved = about(&a).moved_to(&a, &b);
+            let direct = about(&b);
+            assert_eq!(moved.force, direct.force);
+            // Sums of products of values ≤ 50 · 2.7: rounding ≤ a few 1e-14.
+            assert!((moved.torque - direct.torque).norm() < 1e-12, "b = {b}");
+        }
+    }
+
+    #[test]
+    fn wrap_angle_maps_into_the_half_open_interval() {
+        use std::f64::consts::{FRAC_PI_2, PI, TAU};
+        for (angle, wrapped) in [
+            (0.0, 0.0),
+            (PI, PI),
+            (-PI, PI),
+            (3.0 * PI, PI),
+            (-3.0 * PI, PI),
+            (FRAC_PI_2 + TAU, FRAC_PI_2),
+            (TAU + 0.5, 0.5),
+            (-TAU - 0.5, -0.5),
+            (1.5 * PI, -0.5 * PI),
+        ] {
+            let got = wrap_angle(angle);
+            assert!((got - wrapped).abs() < 1e-12, "{angle} -> {got}");
+            assert!(got > -PI && got <= PI, "{angle} -> {got}");
+        }
+        // Inside the interval: unchanged, to the bit.
+        for angle in [-0.25, 1e-300, -PI + 1e-15, 3.0] {
+            assert_eq!(wrap_angle(angle), angle);
+        }
+        assert!(wrap_angle(f64::NAN).is_nan() && wrap_angle(f64::INFINITY).is_nan());
     }
 
     #[test]

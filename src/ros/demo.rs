@@ -1,5 +1,6 @@
 //! The demo walk (`dcm_walking demo`): the node, the mock estimator, a plan publisher and a
-//! recorder as four DDS participants (separate `Context`s, threads of one process) on loopback.
+//! recorder as four DDS participants (separate `Context`s, threads of one process), on
+//! `LOCALHOST` unless the environment sets a discovery range ([`dds_config`]).
 //!
 //! [`run`] starts the node ([`node::run`]) and the mock estimator ([`mock::run`]) on threads of
 //! their own, waits for the first setpoints on `/dcm/setpoint`, sends the plan
@@ -29,7 +30,9 @@ use crate::core::planner::Trajectory;
 use crate::core::types::{FootPose, Side, SupportPhase, TrajectorySample, Vec3, GRAVITY};
 use crate::plot::{plot_walk, ExecutedSample, PlotError, WalkPlot};
 
-use super::context::{loopback_context, new_node, ContextError, DdsConfig};
+use super::context::{
+    dds_context, new_node, ContextError, DdsConfig, DdsConfigError, DiscoveryRange,
+};
 use super::mock::{self, MockConfig, MockError, MockReport};
 use super::msg::{self, contact_from_u8, FootWrench, PlanStatus};
 use super::node::{self, NodeConfig, NodeError, NodeReport};
@@ -40,7 +43,7 @@ use super::topics;
 /// What the demo walks and how it judges the walk.
 #[derive(Clone, Debug)]
 pub struct DemoOptions {
-    /// Domain (loopback only).
+    /// Domain and discovery range ([`dds_config`]: `LOCALHOST` unless the environment sets one).
     pub dds: DdsConfig,
     /// The plan.
     pub plan: Plan,
@@ -66,6 +69,18 @@ pub struct DemoOptions {
 
 /// Default bound on the DCM error of the demo walk \[m\]: 2 cm.
 pub const DEFAULT_MAX_DCM_ERROR: f64 = 0.02;
+
+/// The demo's DDS configuration: the environment's (`ROS_DOMAIN_ID`,
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY`, `ROS_STATIC_PEERS`), except that the
+/// range is `LOCALHOST` when no variable sets one (the demo is self-contained: its four
+/// participants are on this machine), and `domain`, when given, replaces `ROS_DOMAIN_ID`.
+pub fn dds_config(domain: Option<u16>) -> Result<DdsConfig, DdsConfigError> {
+    let mut dds = DdsConfig::from_env_or(DiscoveryRange::Localhost)?;
+    if let Some(id) = domain {
+        dds.domain_id = DdsConfig::new(id, dds.discovery_range)?.domain_id;
+    }
+    Ok(dds)
+}
 
 impl DemoOptions {
     /// `plan` on `dds` with the default node and mock configurations, plan id 1, 10 s startup
@@ -356,7 +371,7 @@ fn walk(
     trajectory: &Trajectory,
     stopped: &dyn Fn() -> bool,
 ) -> Result<DemoReport, DemoError> {
-    let recorder_context = loopback_context(&options.dds)?;
+    let recorder_context = dds_context(&options.dds)?;
     let mut recorder_node = new_node(&recorder_context, "/", "dcm_walking_demo_recorder", false)?;
     let setpoints = create_subscription::<msg::Setpoint>(
         &mut recorder_node,

@@ -1,64 +1,138 @@
 //! What the executables (`dcm_walking_node`, `mock_estimator`) share: logging, `--ros-args`,
 //! the signal handler and exit statuses.
 
-use std::fmt::Display;
+use std::error::Error;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use super::args::RosArgs;
+use super::param_decl::{help_table, ParamDecl};
 
-/// Exit status for a bad command line, parameter or environment variable.
-pub const EXIT_USAGE: u8 = 2;
-/// Exit status when DDS could not be set up or the loop died.
-pub const EXIT_RUNTIME: u8 = 1;
-
-/// Why an executable stops early: its exit status and a one-line message.
-pub type Failure = (u8, String);
-
-/// A usage failure (exit status [`EXIT_USAGE`]) with `error`'s message.
-pub fn usage(error: &dyn Display) -> Failure {
-    (EXIT_USAGE, error.to_string())
+/// How an executable that stops early exits (a clean stop exits 0).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExitStatus {
+    /// Exit status 1: DDS could not be set up, the signal handler could not be installed, or
+    /// the loop died.
+    Runtime,
+    /// Exit status 2: a bad command line, parameter or environment variable.
+    Usage,
 }
 
-/// Runs an executable's body: sets up logging (RustDDS logs every discovery event at info and
-/// warn, so its level defaults to error; `RUST_LOG` overrides), runs `body`, and turns a
-/// failure into `NAME: message` on stderr and its exit status.
-pub fn main_with(name: &str, body: impl FnOnce() -> Result<(), Failure>) -> ExitCode {
-    env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=error"),
-    )
-    .init();
-    match body() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("{name}: {message}");
-            ExitCode::from(code)
+impl ExitStatus {
+    /// The process exit status.
+    pub fn code(self) -> u8 {
+        match self {
+            ExitStatus::Runtime => 1,
+            ExitStatus::Usage => 2,
         }
     }
 }
 
-/// The process's `--ros-args`; any other argument is a usage failure.
-pub fn ros_args() -> Result<RosArgs, Failure> {
-    let args = RosArgs::parse(std::env::args().skip(1)).map_err(|e| usage(&e))?;
-    if let Some(extra) = args.other.first() {
-        return Err((
-            EXIT_USAGE,
-            format!("unexpected argument {extra:?} (only --ros-args ... is accepted)"),
-        ));
+/// Why an executable stops early: its exit status and the error, which [`main_with`] prints
+/// as one line.
+#[derive(Debug, thiserror::Error)]
+#[error("{error}")]
+pub struct Failure {
+    /// How the process exits.
+    pub status: ExitStatus,
+    /// What went wrong.
+    pub error: Box<dyn Error + Send + Sync>,
+}
+
+impl Failure {
+    /// A failure with exit status [`ExitStatus::Usage`].
+    pub fn usage(error: impl Into<Box<dyn Error + Send + Sync>>) -> Failure {
+        Failure {
+            status: ExitStatus::Usage,
+            error: error.into(),
+        }
     }
-    Ok(args)
+
+    /// A failure with exit status [`ExitStatus::Runtime`].
+    pub fn runtime(error: impl Into<Box<dyn Error + Send + Sync>>) -> Failure {
+        Failure {
+            status: ExitStatus::Runtime,
+            error: error.into(),
+        }
+    }
+}
+
+/// What the shared start-up of the executables refuses or fails at.
+#[derive(Debug, thiserror::Error)]
+pub enum ExeError {
+    /// An argument outside `--ros-args`.
+    #[error("unexpected argument {0:?} (only --help or --ros-args ... is accepted)")]
+    UnexpectedArgument(String),
+    /// The signal handler could not be installed.
+    #[error("cannot install the signal handler: {0}")]
+    SignalHandler(#[source] ctrlc::Error),
+}
+
+/// Runs an executable's body: sets up logging (RustDDS logs every discovery event at info and
+/// warn, so its level defaults to error; `RUST_LOG` overrides; the node's DDS threads also log
+/// to `/rosout`, [`super::rosout`]), runs `body`, and turns a
+/// failure into `NAME: message` on stderr and its exit status.
+pub fn main_with(name: &str, body: impl FnOnce() -> Result<(), Failure>) -> ExitCode {
+    super::rosout::install("info,rustdds=error,ros2_client=error");
+    match body() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure { status, error }) => {
+            eprintln!("{name}: {error}");
+            ExitCode::from(status.code())
+        }
+    }
+}
+
+/// What `--help` prints for an executable.
+#[derive(Clone, Copy, Debug)]
+pub struct Help<'a> {
+    /// The executable's name.
+    pub name: &'a str,
+    /// What it does (one paragraph, already wrapped).
+    pub about: &'a str,
+    /// Its parameter declarations.
+    pub parameters: &'a [ParamDecl],
+}
+
+/// The `--help` text: usage, `about`, the ROS arguments understood, and the parameter table
+/// ([`help_table`]).
+pub fn help_text(help: &Help<'_>) -> String {
+    format!(
+        "usage: {name} [--help] [--ros-args [-p NAME:=VALUE]... [--params-file FILE]... \
+         [-r __node:=NAME] [-r __ns:=/NS] [-r FROM:=TO]... [--log-level LEVEL]]\n\n\
+         {about}\n\n\
+         Environment: ROS_DOMAIN_ID (0-232), ROS_AUTOMATIC_DISCOVERY_RANGE / \
+         ROS_LOCALHOST_ONLY, RUST_LOG.\n\
+         Exit status: 0 after a clean stop (SIGINT/SIGTERM) or --help, 2 on a bad command \
+         line or parameter, 1 when DDS cannot be set up or a thread died.\n\n\
+         Parameters (NAME (type) = default unit, range; \"settable while running\": \
+         ros2 param set takes effect at the next tick):\n{table}",
+        name = help.name,
+        about = help.about,
+        table = help_table(help.parameters),
+    )
+}
+
+/// The process's `--ros-args`; `None` after printing `help` for `-h`/`--help` (outside
+/// `--ros-args`); any other argument is a usage failure.
+pub fn ros_args(help: &Help<'_>) -> Result<Option<RosArgs>, Failure> {
+    let args = RosArgs::parse(std::env::args().skip(1)).map_err(Failure::usage)?;
+    if args.other.iter().any(|a| a == "--help" || a == "-h") {
+        print!("{}", help_text(help));
+        return Ok(None);
+    }
+    if let Some(extra) = args.other.first() {
+        return Err(Failure::usage(ExeError::UnexpectedArgument(extra.clone())));
+    }
+    Ok(Some(args))
 }
 
 /// A flag that SIGINT, SIGTERM and SIGHUP set (ctrlc with its `termination` feature).
 pub fn shutdown_on_signal() -> Result<Arc<AtomicBool>, Failure> {
     let shutdown = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&shutdown);
-    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)).map_err(|e| {
-        (
-            EXIT_RUNTIME,
-            format!("cannot install the signal handler: {e}"),
-        )
-    })?;
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .map_err(|e| Failure::runtime(ExeError::SignalHandler(e)))?;
     Ok(shutdown)
 }

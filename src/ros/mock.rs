@@ -20,6 +20,10 @@
 //!   time at which the mock started plus the plant time of the sample. `frame_id` is
 //!   [`MockConfig::world_frame`].
 //!
+//! * Its parameters are declared in [`MOCK_PARAMETERS`]; a second thread runs the node's
+//!   ros2-client `Spinner` and its parameter services ([`crate::ros::param_server`]; every
+//!   parameter is read-only, sets are refused with the reason) and logs to `/rosout`.
+//!
 //! A command with a non-finite force is ignored (the previous command stays) and counted in
 //! [`MockReport::commands_rejected`].
 
@@ -30,37 +34,201 @@ use crate::core::plant::{ComPlant, PlantError, PlantParams, Push};
 use crate::core::types::{Vec3, GRAVITY};
 
 use super::args::{ArgsError, ParamValue, Parameters};
-use super::context::{loopback_context, new_node, ContextError, DdsConfig};
+use super::context::{dds_context, new_node_with, ContextError, DdsConfig};
 use super::msg::{ComState, Header, Time, WrenchStamped};
+use super::param_decl::{self, Checked, DefaultValue, Length, ParamDecl, ParamKind, Range};
+use super::param_server::{
+    refuse_all, serve_with_spinner, ParamServer, ParamServerError, ParamStore,
+};
 use super::qos::{
     create_publisher, create_subscription, latest_only_subscription_qos, stream_publisher_qos,
     EndpointError, SendOutcome,
 };
 use super::rate::{FixedRate, RateError, RATE_RANGE_HZ};
+use super::rosout::{logger_name, RosoutHandle};
 use super::topics;
+use ros2_client::NodeOptions;
 
 /// Default node base name of the mock estimator.
 pub const DEFAULT_NODE_NAME: &str = "mock_estimator";
 
-/// Every parameter name [`MockConfig::from_parameters`] accepts.
-pub const PARAMETER_NAMES: [&str; 16] = [
-    "rate",
-    "world_frame",
-    "mass",
-    "initial_com",
-    "external_force",
-    "push_forces",
-    "push_starts",
-    "push_durations",
-    "position_bias",
-    "velocity_bias",
-    "noise_std_position",
-    "noise_std_velocity",
-    "seed",
-    "force_lag",
-    "delay",
-    // Accepted by every ROS 2 node (launch files may set it); only `false` is supported.
-    "use_sim_time",
+const fn scalar(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    (min, max): (f64, f64),
+    description: &'static str,
+) -> ParamDecl {
+    ParamDecl {
+        name,
+        kind: ParamKind::Double,
+        unit,
+        default: DefaultValue::Double(default),
+        range: Range::Double { min, max },
+        length: Length::Any,
+        description,
+        read_only: true,
+    }
+}
+
+const fn vector(
+    name: &'static str,
+    unit: &'static str,
+    default: &'static [f64],
+    length: Length,
+    (min, max): (f64, f64),
+    description: &'static str,
+) -> ParamDecl {
+    ParamDecl {
+        name,
+        kind: ParamKind::DoubleArray,
+        unit,
+        default: DefaultValue::DoubleArray(default),
+        range: Range::Double { min, max },
+        length,
+        description,
+        read_only: true,
+    }
+}
+
+const COMPONENTS: (f64, f64) = (-COMPONENT_MAX, COMPONENT_MAX);
+const ZERO3: &[f64] = &[0.0, 0.0, 0.0];
+
+/// Every parameter of the mock estimator: the one table that
+/// [`MockConfig::from_parameters`], its parameter services, `--help`, the README and
+/// `config/dcm_walking.yaml` come from. All are read-only: the plant is built once at start.
+pub const MOCK_PARAMETERS: &[ParamDecl] = &[
+    scalar(
+        "rate",
+        "Hz",
+        1000.0,
+        RATE_RANGE_HZ,
+        "simulation and publication rate",
+    ),
+    ParamDecl {
+        name: "world_frame",
+        kind: ParamKind::String,
+        unit: "",
+        default: DefaultValue::String("world"),
+        range: Range::NonEmpty,
+        length: Length::Any,
+        description: "frame_id of the published states",
+        read_only: true,
+    },
+    scalar(
+        "mass",
+        "kg",
+        36.0,
+        MASS_RANGE_KG,
+        "true plant mass m (differ from the node's m̂ to test a mass error)",
+    ),
+    vector(
+        "initial_com",
+        "m",
+        &[0.0, 0.0, 0.8],
+        Length::Exactly(3),
+        COMPONENTS,
+        "initial CoM position (at rest)",
+    ),
+    vector(
+        "external_force",
+        "N",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant unknown external force ΔF on the CoM (2.25)",
+    ),
+    vector(
+        "push_forces",
+        "N",
+        &[],
+        Length::MultipleOf(3),
+        COMPONENTS,
+        "pushes: 3 force components per push",
+    ),
+    vector(
+        "push_starts",
+        "s",
+        &[],
+        Length::Any,
+        (0.0, COMPONENT_MAX),
+        "pushes: start time of each (plant clock)",
+    ),
+    vector(
+        "push_durations",
+        "s",
+        &[],
+        Length::Any,
+        (0.0, COMPONENT_MAX),
+        "pushes: duration of each (> 0)",
+    ),
+    vector(
+        "position_bias",
+        "m",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant CoM position measurement bias Δx (2.21)",
+    ),
+    vector(
+        "velocity_bias",
+        "m/s",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant CoM velocity measurement bias",
+    ),
+    scalar(
+        "noise_std_position",
+        "m",
+        0.0,
+        (0.0, NOISE_STD_MAX),
+        "white position measurement noise, standard deviation per axis",
+    ),
+    scalar(
+        "noise_std_velocity",
+        "m/s",
+        0.0,
+        (0.0, NOISE_STD_MAX),
+        "white velocity measurement noise, standard deviation per axis",
+    ),
+    ParamDecl {
+        name: "seed",
+        kind: ParamKind::Integer,
+        unit: "",
+        default: DefaultValue::Integer(0),
+        range: Range::Integer {
+            min: 0,
+            max: i64::MAX,
+        },
+        length: Length::Any,
+        description: "seed of the measurement noise",
+        read_only: true,
+    },
+    scalar(
+        "force_lag",
+        "1/s",
+        0.0,
+        FORCE_LAG_RANGE,
+        "contact-force lag rate k_f of (2.27); 0: the command acts at once",
+    ),
+    scalar(
+        "delay",
+        "s",
+        0.0,
+        DELAY_RANGE_S,
+        "publication delay: the state published at t is the one true at t − delay",
+    ),
+    ParamDecl {
+        name: "use_sim_time",
+        kind: ParamKind::Bool,
+        unit: "",
+        default: DefaultValue::Bool(false),
+        range: Range::Only(false),
+        length: Length::Any,
+        description: "accepted for launch files; the mock runs on the system clock",
+        read_only: true,
+    },
 ];
 
 /// Accepted true plant mass m \[kg\].
@@ -179,6 +347,24 @@ pub enum MockError {
     /// A topic, publisher or subscription could not be created.
     #[error(transparent)]
     Endpoint(#[from] EndpointError),
+    /// The parameter services could not be created.
+    #[error(transparent)]
+    Services(#[from] ParamServerError),
+    /// The node's `Spinner` could not be created.
+    #[error("cannot create the mock estimator's spinner: {0}")]
+    Spinner(String),
+    /// The parameter service thread could not be started.
+    #[error("cannot start the mock estimator's parameter thread: {0}")]
+    ThreadSpawn(#[source] std::io::Error),
+}
+
+/// Sets the flag when dropped (stops the service thread on every way out of the loop).
+struct StopOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
 }
 
 /// What a [`run`] did, returned when it stops.
@@ -227,43 +413,90 @@ impl Default for MockEndpoints {
 }
 
 impl MockConfig {
-    /// Reads the configuration from ROS parameters (names in [`PARAMETER_NAMES`]; unknown
-    /// names are refused), with the defaults of [`MockConfig::default`], and validates it.
+    /// Reads the configuration from ROS parameters, checked against [`MOCK_PARAMETERS`]
+    /// (unknown names, wrong types, lengths and ranges are refused), with the defaults of
+    /// [`MockConfig::default`], and validates it.
     pub fn from_parameters(params: &Parameters) -> Result<MockConfig, MockError> {
-        params.refuse_unknown(&PARAMETER_NAMES)?;
-        if params.bool_or("use_sim_time", false)? {
+        if params.get("use_sim_time") == Some(&ParamValue::Bool(true)) {
             return Err(MockError::SimTime);
         }
-        let d = MockConfig::default();
-        let noise = |name: &str| params.f64_in(name, 0.0, 0.0, NOISE_STD_MAX);
-        let seed = params.i64_or("seed", 0)?;
-        let seed = u64::try_from(seed).map_err(|_| ArgsError::ParamRange {
-            name: "seed".to_owned(),
-            value: seed.to_string(),
-            reason: "expected a non-negative integer".to_owned(),
-        })?;
+        if params.get("world_frame") == Some(&ParamValue::String(String::new())) {
+            return Err(MockError::EmptyFrame);
+        }
+        for name in [
+            "initial_com",
+            "external_force",
+            "position_bias",
+            "velocity_bias",
+        ] {
+            match params.get(name) {
+                Some(ParamValue::DoubleArray(v)) if v.len() != 3 => {
+                    return Err(MockError::VectorLength { name, len: v.len() })
+                }
+                Some(ParamValue::IntegerArray(v)) if v.len() != 3 => {
+                    return Err(MockError::VectorLength { name, len: v.len() })
+                }
+                _ => {}
+            }
+        }
+        let checked = param_decl::check_all(MOCK_PARAMETERS, params)?;
+        let v3 = |name: &str| Vec3::from_column_slice(checked.f64s(name));
         let config = MockConfig {
-            rate: params.f64_in("rate", d.rate, RATE_RANGE_HZ.0, RATE_RANGE_HZ.1)?,
-            world_frame: params.string_or("world_frame", &d.world_frame)?,
-            mass: params.f64_in("mass", d.mass, MASS_RANGE_KG.0, MASS_RANGE_KG.1)?,
-            initial_com: vector_param(params, "initial_com", d.initial_com)?,
-            external_force: vector_param(params, "external_force", d.external_force)?,
-            pushes: pushes_param(params)?,
-            position_bias: vector_param(params, "position_bias", d.position_bias)?,
-            velocity_bias: vector_param(params, "velocity_bias", d.velocity_bias)?,
-            noise_std_position: noise("noise_std_position")?,
-            noise_std_velocity: noise("noise_std_velocity")?,
-            seed,
-            force_lag: params.f64_in(
-                "force_lag",
-                d.force_lag,
-                FORCE_LAG_RANGE.0,
-                FORCE_LAG_RANGE.1,
-            )?,
-            delay: params.f64_in("delay", d.delay, DELAY_RANGE_S.0, DELAY_RANGE_S.1)?,
+            rate: checked.f64("rate"),
+            world_frame: checked.string("world_frame").to_owned(),
+            mass: checked.f64("mass"),
+            initial_com: v3("initial_com"),
+            external_force: v3("external_force"),
+            pushes: pushes_param(&checked)?,
+            position_bias: v3("position_bias"),
+            velocity_bias: v3("velocity_bias"),
+            noise_std_position: checked.f64("noise_std_position"),
+            noise_std_velocity: checked.f64("noise_std_velocity"),
+            seed: u64::try_from(checked.i64("seed")).unwrap_or(0),
+            force_lag: checked.f64("force_lag"),
+            delay: checked.f64("delay"),
         };
         config.validate()?;
         Ok(config)
+    }
+
+    /// The value of every declared parameter for this configuration, in table order (what
+    /// the parameter services report).
+    pub fn parameter_values(&self) -> Vec<(&'static str, ParamValue)> {
+        let v = |x: &Vec3| ParamValue::DoubleArray(vec![x.x, x.y, x.z]);
+        MOCK_PARAMETERS
+            .iter()
+            .map(|d| {
+                let value = match d.name {
+                    "rate" => ParamValue::Double(self.rate),
+                    "world_frame" => ParamValue::String(self.world_frame.clone()),
+                    "mass" => ParamValue::Double(self.mass),
+                    "initial_com" => v(&self.initial_com),
+                    "external_force" => v(&self.external_force),
+                    "push_forces" => ParamValue::DoubleArray(
+                        self.pushes
+                            .iter()
+                            .flat_map(|p| [p.force.x, p.force.y, p.force.z])
+                            .collect(),
+                    ),
+                    "push_starts" => {
+                        ParamValue::DoubleArray(self.pushes.iter().map(|p| p.start).collect())
+                    }
+                    "push_durations" => {
+                        ParamValue::DoubleArray(self.pushes.iter().map(|p| p.duration).collect())
+                    }
+                    "position_bias" => v(&self.position_bias),
+                    "velocity_bias" => v(&self.velocity_bias),
+                    "noise_std_position" => ParamValue::Double(self.noise_std_position),
+                    "noise_std_velocity" => ParamValue::Double(self.noise_std_velocity),
+                    "seed" => ParamValue::Integer(i64::try_from(self.seed).unwrap_or(i64::MAX)),
+                    "force_lag" => ParamValue::Double(self.force_lag),
+                    "delay" => ParamValue::Double(self.delay),
+                    _ => d.default.value(),
+                };
+                (d.name, value)
+            })
+            .collect()
     }
 
     /// Checks what the fields cannot state by their types (rate range, non-empty frame, and
@@ -318,67 +551,17 @@ fn max_step(period: f64) -> f64 {
     (2.0 * period).max(0.1)
 }
 
-/// A 3-vector parameter (`double[]` or `integer[]` of length 3).
-fn vector_param(params: &Parameters, name: &'static str, default: Vec3) -> Result<Vec3, MockError> {
-    let values = params.f64_array_or(name, default.as_slice())?;
-    match values[..] {
-        [x, y, z] => {
-            check_components(name, &values)?;
-            Ok(Vec3::new(x, y, z))
-        }
-        _ => Err(MockError::VectorLength {
-            name,
-            len: values.len(),
-        }),
-    }
-}
-
-/// Refuses non-finite or absurdly large components (larger than [`COMPONENT_MAX`]).
-fn check_components(name: &str, values: &[f64]) -> Result<(), ArgsError> {
-    match values
-        .iter()
-        .find(|v| !(v.is_finite() && v.abs() <= COMPONENT_MAX))
-    {
-        None => Ok(()),
-        Some(bad) => Err(ArgsError::ParamRange {
-            name: name.to_owned(),
-            value: bad.to_string(),
-            reason: format!("every value must be finite and within ±{COMPONENT_MAX}"),
-        }),
-    }
-}
-
-/// A list of doubles; also accepts integers and the empty list (which YAML types as
-/// `string[]`).
-fn list_param(params: &Parameters, name: &str) -> Result<Vec<f64>, ArgsError> {
-    match params.get(name) {
-        Some(ParamValue::StringArray(v)) if v.is_empty() => Ok(Vec::new()),
-        _ => params.f64_array_or(name, &[]),
-    }
-}
-
 /// The pushes from `push_forces` (3 per push), `push_starts` and `push_durations`.
-fn pushes_param(params: &Parameters) -> Result<Vec<Push>, MockError> {
-    let forces = list_param(params, "push_forces")?;
-    let starts = list_param(params, "push_starts")?;
-    let durations = list_param(params, "push_durations")?;
+fn pushes_param(checked: &Checked) -> Result<Vec<Push>, MockError> {
+    let forces = checked.f64s("push_forces");
+    let starts = checked.f64s("push_starts");
+    let durations = checked.f64s("push_durations");
     if forces.len() != 3 * starts.len() || starts.len() != durations.len() {
         return Err(MockError::PushArrays {
             forces: forces.len(),
             starts: starts.len(),
             durations: durations.len(),
         });
-    }
-    check_components("push_forces", &forces)?;
-    for (name, values) in [("push_starts", &starts), ("push_durations", &durations)] {
-        if let Some(bad) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-            return Err(ArgsError::ParamRange {
-                name: name.to_owned(),
-                value: bad.to_string(),
-                reason: "every value must be finite and >= 0 [s]".to_owned(),
-            }
-            .into());
-        }
     }
     if let Some(bad) = durations.iter().find(|d| **d <= 0.0) {
         return Err(ArgsError::ParamRange {
@@ -390,7 +573,7 @@ fn pushes_param(params: &Parameters) -> Result<Vec<Push>, MockError> {
     }
     Ok(forces
         .chunks_exact(3)
-        .zip(starts.iter().zip(&durations))
+        .zip(starts.iter().zip(durations))
         .map(|(f, (start, duration))| Push {
             force: Vec3::from_column_slice(f),
             start: *start,
@@ -399,7 +582,7 @@ fn pushes_param(params: &Parameters) -> Result<Vec<Push>, MockError> {
         .collect())
 }
 
-/// Runs the mock estimator on its own loopback participant with the default node name and
+/// Runs the mock estimator on its own participant with the default node name and
 /// topics ([`MockEndpoints::default`]) until `shutdown` is set (checked every tick). See
 /// [`run_with`].
 pub fn run(
@@ -411,7 +594,7 @@ pub fn run(
 }
 
 /// Runs the mock estimator as node `endpoints` on its own participant
-/// ([`loopback_context`]) until `shutdown` is set, then drops the endpoints, node and context
+/// ([`dds_context`]) until `shutdown` is set, then drops the endpoints, node and context
 /// (in that order) and returns the counts. Blocks the calling thread. Errors while setting up
 /// (bad configuration, DDS); once the loop runs, only a plant step refusing its input could
 /// end it with an error, which the step sizes chosen here rule out.
@@ -423,8 +606,19 @@ pub fn run_with(
 ) -> Result<MockReport, MockError> {
     config.validate()?;
     let mut plant = ComPlant::new(config.plant_params(), config.initial_com)?;
-    let context = loopback_context(dds)?;
-    let mut node = new_node(&context, &endpoints.namespace, &endpoints.node_name, false)?;
+    let context = dds_context(dds)?;
+    let options = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(false);
+    let mut node = new_node_with(
+        &context,
+        &endpoints.namespace,
+        &endpoints.node_name,
+        options,
+    )?;
+    let logger = logger_name(&endpoints.namespace, &endpoints.node_name);
+    // Declared after the node: detached before it is dropped.
+    let main_log = RosoutHandle::new(&node, logger.clone()).attach();
     let commands = create_subscription::<WrenchStamped>(
         &mut node,
         &endpoints.command_topic,
@@ -443,77 +637,97 @@ pub fn run_with(
         config.mass
     );
 
-    let start = Instant::now();
-    let start_wall = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap_or_default();
-    let mut clock = FixedRate::starting_at(config.rate, start)?;
-    let max_step = plant.params().max_step;
-    let mut command = Vec3::new(0.0, 0.0, config.mass * GRAVITY);
-    let mut report = MockReport::default();
+    let spinner = node
+        .spinner()
+        .map_err(|e| MockError::Spinner(e.to_string()))?;
+    let store = ParamStore::new(MOCK_PARAMETERS, config.parameter_values());
+    let mut params = ParamServer::create(&mut node, &context, store)?;
+    let params_log = RosoutHandle::new(&node, logger);
+    let stop_services = AtomicBool::new(false);
+    let report = std::thread::scope(|scope| -> Result<MockReport, MockError> {
+        let _stop = StopOnDrop(&stop_services);
+        std::thread::Builder::new()
+            .name("mock_estimator_params".into())
+            .spawn_scoped(scope, || {
+                let _rosout = params_log.attach();
+                serve_with_spinner(spinner, &mut params, &mut refuse_all, &stop_services);
+            })
+            .map_err(MockError::ThreadSpawn)?;
+        let start = Instant::now();
+        let start_wall = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .unwrap_or_default();
+        let mut clock = FixedRate::starting_at(config.rate, start)?;
+        let max_step = plant.params().max_step;
+        let mut command = Vec3::new(0.0, 0.0, config.mass * GRAVITY);
+        let mut report = MockReport::default();
 
-    while !shutdown.load(Ordering::Relaxed) {
-        let tick = clock.wait();
-        // The newest command that arrived since the last tick.
-        loop {
-            match commands.take() {
-                Ok(Some((wrench, _info))) => {
-                    report.commands_received += 1;
-                    match wrench.wrench.force.to_finite_vec3("wrench.force") {
-                        Ok(force) => command = force,
-                        Err(e) => {
-                            report.commands_rejected += 1;
-                            if report.commands_rejected.is_power_of_two() {
-                                log::warn!(
-                                    "ignoring command ({} so far): {e}",
-                                    report.commands_rejected
-                                );
+        while !shutdown.load(Ordering::Relaxed) {
+            let tick = clock.wait();
+            // The newest command that arrived since the last tick.
+            loop {
+                match commands.take() {
+                    Ok(Some((wrench, _info))) => {
+                        report.commands_received += 1;
+                        match wrench.wrench.force.to_finite_vec3("wrench.force") {
+                            Ok(force) => command = force,
+                            Err(e) => {
+                                report.commands_rejected += 1;
+                                if report.commands_rejected.is_power_of_two() {
+                                    log::warn!(
+                                        "ignoring command ({} so far): {e}",
+                                        report.commands_rejected
+                                    );
+                                }
                             }
                         }
                     }
-                }
-                Ok(None) => break,
-                Err(e) => {
-                    log::warn!("cannot read a command on {}: {e}", endpoints.command_topic);
-                    break;
+                    Ok(None) => break,
+                    Err(e) => {
+                        log::warn!("cannot read a command on {}: {e}", endpoints.command_topic);
+                        break;
+                    }
                 }
             }
-        }
-        // Advance the plant to the tick's time, in pieces when a stall skipped ticks.
-        let target = tick.deadline.duration_since(start).as_secs_f64();
-        let gap = target - plant.time();
-        if gap > 0.0 {
-            let pieces = (gap / max_step).ceil().max(1.0);
-            let dt = gap / pieces;
-            for _ in 0..pieces as u64 {
-                let t = plant.time();
-                plant.step(t, dt, &command)?;
+            // Advance the plant to the tick's time, in pieces when a stall skipped ticks.
+            let target = tick.deadline.duration_since(start).as_secs_f64();
+            let gap = target - plant.time();
+            if gap > 0.0 {
+                let pieces = (gap / max_step).ceil().max(1.0);
+                let dt = gap / pieces;
+                for _ in 0..pieces as u64 {
+                    let t = plant.time();
+                    plant.step(t, dt, &command)?;
+                }
             }
-        }
-        let m = plant.measurement();
-        let stamp = start_wall + Duration::from_secs_f64(m.time.max(0.0));
-        let state = ComState {
-            header: Header {
-                stamp: Time {
-                    sec: i32::try_from(stamp.as_secs()).unwrap_or(i32::MAX),
-                    nanosec: stamp.subsec_nanos(),
+            let m = plant.measurement();
+            let stamp = start_wall + Duration::from_secs_f64(m.time.max(0.0));
+            let state = ComState {
+                header: Header {
+                    stamp: Time {
+                        sec: i32::try_from(stamp.as_secs()).unwrap_or(i32::MAX),
+                        nanosec: stamp.subsec_nanos(),
+                    },
+                    frame_id: config.world_frame.clone(),
                 },
-                frame_id: config.world_frame.clone(),
-            },
-            position: m.com_position.into(),
-            velocity: m.com_velocity.into(),
-        };
-        match publisher.publish(state) {
-            SendOutcome::Sent => {}
-            SendOutcome::Dropped => report.dropped_sends += 1,
-            SendOutcome::Failed => report.failed_sends += 1,
+                position: m.com_position.into(),
+                velocity: m.com_velocity.into(),
+            };
+            match publisher.publish(state) {
+                SendOutcome::Sent => {}
+                SendOutcome::Dropped => report.dropped_sends += 1,
+                SendOutcome::Failed => report.failed_sends += 1,
+            }
+            report.steps += 1;
         }
-        report.steps += 1;
-    }
-    let stats = clock.stats();
-    report.overruns = stats.overruns;
-    report.missed_ticks = stats.missed_ticks;
+        let stats = clock.stats();
+        report.overruns = stats.overruns;
+        report.missed_ticks = stats.missed_ticks;
+        Ok(report)
+    })?;
     log::info!("mock estimator stopping: {report:?}");
+    drop(main_log);
+    drop(params);
     drop(publisher);
     drop(commands);
     drop(node);

@@ -1,17 +1,20 @@
 //! The ROS 2 adapter over `ros2-client` (RustDDS): it only translates and schedules.
 //!
 //! * [`msg`] — wire structs of `msg/*.msg` and of the standard types (std_msgs, geometry_msgs,
-//!   diagnostic_msgs), with conversions to core types.
-//! * [`context`] — `ROS_DOMAIN_ID` / discovery-range handling and the loopback-only participant.
+//!   diagnostic_msgs, visualization_msgs), with conversions to core types.
+//! * [`context`] — `ROS_DOMAIN_ID`, discovery range and static peers, and the participant
+//!   built to match them.
 //! * [`qos`] — the QoS of every topic (matching default `rclcpp`/`rclpy` endpoints) and
 //!   publishers that never block and count what they drop.
 //! * [`args`] — `--ros-args` (`-p`, `--params-file`, `-r`, `__node`, `__ns`) and parameters.
 //! * [`rate`] — the fixed-rate loop clock with absolute deadlines.
 //! * [`plan_msg`] — `FootstepPlan` messages ⇄ plans, validated like plan files.
 //! * [`node`] — the `dcm_walking` node: the controller at a fixed rate over DDS.
+//! * [`markers`] — the RViz `MarkerArray` of a setpoint and the plan being walked.
 //! * [`publish`] — sending a plan to a running node and reading its answer.
 //! * [`exe`] — what the executables share (logging, `--ros-args`, signals, exit statuses).
-//! * [`demo`] — node, mock estimator, plan publisher and recorder walking a plan on loopback.
+//! * [`demo`] — node, mock estimator, plan publisher and recorder walking a plan (on `LOCALHOST` by
+//!   default).
 //!
 //! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
 
@@ -19,13 +22,17 @@ pub mod args;
 pub mod context;
 pub mod demo;
 pub mod exe;
+pub mod markers;
 pub mod mock;
 pub mod msg;
 pub mod node;
+pub mod param_decl;
+pub mod param_server;
 pub mod plan_msg;
 pub mod publish;
 pub mod qos;
 pub mod rate;
+pub mod rosout;
 
 /// Absolute names of the node's topics.
 pub mod topics {
@@ -51,4 +58,8 @@ pub mod topics {
     pub const PLAN_STATUS: &str = "/dcm/plan_status";
     /// Diagnostics out (`diagnostic_msgs/DiagnosticArray`).
     pub const DIAGNOSTICS: &str = "/diagnostics";
+    /// RViz markers out (`visualization_msgs/MarkerArray`, about 10 Hz): footholds, support
+    /// polygon, DCM and CoM paths ahead, commanded VRP, per-foot contact forces
+    /// ([`markers`](super::markers)).
+    pub const MARKERS: &str = "/dcm/markers";
 }

@@ -2,22 +2,27 @@
 //! node uses, as serde structs in `.msg` field order (the CDR encoding is the field order; the
 //! field names do not travel).
 //!
-//! `ros2-client` ships no std_msgs/geometry_msgs types, so they are written here. Rules of the
-//! wire (see `shared/design.md`): no `Option` and no Rust enums on the wire — enumerations are
-//! `u8` constants as in the `.msg` files, with typed conversions to the core enums; sequences are
-//! `Vec<T>` (CDR `uint32` length + elements).
+//! `ros2-client` ships no std_msgs/geometry_msgs types, so they are written here (the
+//! visualization_msgs ones after ROS 2 Jazzy, `ros2-client`'s default `jazzy` feature). No `Option`
+//! and no Rust enum travels on the wire: a `.msg` type has neither optional fields nor tagged
+//! unions, and CDR encodes the fields by position only, so serde's encoding of either would
+//! give bytes no other ROS 2 node can decode. Enumerations are `u8` constants as in the `.msg`
+//! files, with typed conversions to the core enums; sequences are `Vec<T>` (a CDR `uint32`
+//! length, then the elements).
 //!
 //! The per-tick messages carry a `String` frame id, so building one allocates; RustDDS also
-//! allocates while serializing, so publishing is not allocation-free in any case (a departure
-//! from the house rule that the adapter cannot avoid with this library).
+//! allocates while serializing, so publishing is not allocation-free in any case (the control
+//! tick itself is; the adapter cannot avoid these allocations with this library).
 //!
 //! `tests/ros_packaging.rs` checks that every struct serializes to the same CDR bytes as `rosbags`
 //! does from the `.msg` definitions, which pins the field order.
+//! `tests/ros_markers.rs` does the same for the visualization_msgs structs against rosbags'
+//! Jazzy type store.
 
 use ros2_client::MessageTypeName;
 use serde::{Deserialize, Serialize};
 
-use crate::core::types::{FootContact, Side, Vec3};
+use crate::core::types::{wrap_angle, FootContact, Side, Vec3};
 
 /// A ROS 2 message type: its package and type name, for `ros2_client::MessageTypeName`
 /// (the DDS type name is `PACKAGE::msg::dds_::NAME_`).
@@ -286,23 +291,11 @@ impl Quaternion {
         }
         // Pure yaw: q = (0, 0, sin(ψ/2), cos(ψ/2)), so ψ = 2 atan2(q_z, q_w) in (−2π, 2π].
         let yaw = 2.0 * self.z.atan2(self.w);
-        Ok(yaw - wrap_correction(yaw))
+        Ok(wrap_angle(yaw))
     }
 
     fn display(&self) -> String {
         format!("({}, {}, {}, {})", self.x, self.y, self.z, self.w)
-    }
-}
-
-/// 2π when `angle` > π, −2π when `angle` ≤ −π, else 0: subtracting it maps an angle in
-/// (−2π, 2π] into (−π, π].
-fn wrap_correction(angle: f64) -> f64 {
-    if angle > std::f64::consts::PI {
-        2.0 * std::f64::consts::PI
-    } else if angle <= -std::f64::consts::PI {
-        -2.0 * std::f64::consts::PI
-    } else {
-        0.0
     }
 }
 
@@ -621,6 +614,10 @@ pub struct Setpoint {
     pub estimate_age: f64,
     /// `estimate_age` exceeds the node's `max_estimate_age`: the tick ran on an old estimate.
     pub estimate_stale: bool,
+    /// How the tick used the estimate (`FEEDBACK_*`).
+    pub feedback: u8,
+    /// What the output guard did (`GUARD_*`).
+    pub guard: u8,
 }
 ros_message!(Setpoint, "dcm_walking", "Setpoint");
 
@@ -631,6 +628,20 @@ impl Setpoint {
     pub const STATE_STANDING: u8 = 1;
     /// `STATE_WALKING`.
     pub const STATE_WALKING: u8 = 2;
+    /// `FEEDBACK_CLOSED`: closed loop on the estimate.
+    pub const FEEDBACK_CLOSED: u8 = 0;
+    /// `FEEDBACK_FAULT`: stale estimate, feedback fading out.
+    pub const FEEDBACK_FAULT: u8 = 1;
+    /// `FEEDBACK_RECOVERING`: feedback fading back in.
+    pub const FEEDBACK_RECOVERING: u8 = 2;
+    /// `GUARD_PASSED`.
+    pub const GUARD_PASSED: u8 = 0;
+    /// `GUARD_CLAMPED`: eCMP moved into the support polygon.
+    pub const GUARD_CLAMPED: u8 = 1;
+    /// `GUARD_FEED_FORWARD`: the plan's feed-forward setpoint.
+    pub const GUARD_FEED_FORWARD: u8 = 2;
+    /// `GUARD_HELD`: the last safe setpoint repeated.
+    pub const GUARD_HELD: u8 = 3;
 }
 
 /// `dcm_walking/PlanStatus`: what the node did with a plan (see `msg/PlanStatus.msg`).
@@ -671,6 +682,162 @@ impl PlanStatus {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// visualization_msgs (RViz markers), ROS 2 Jazzy definitions
+
+/// `builtin_interfaces/Duration`: a signed span as whole seconds plus nanoseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Duration {
+    /// Whole seconds \[s\].
+    pub sec: i32,
+    /// Nanoseconds within the second \[ns\], in 0..1e9.
+    pub nanosec: u32,
+}
+ros_message!(Duration, "builtin_interfaces", "Duration");
+
+/// `std_msgs/ColorRGBA`: a colour, each channel in \[0, 1\] (`float32` on the wire).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ColorRGBA {
+    /// Red.
+    pub r: f32,
+    /// Green.
+    pub g: f32,
+    /// Blue.
+    pub b: f32,
+    /// Opacity (0 is invisible in RViz).
+    pub a: f32,
+}
+ros_message!(ColorRGBA, "std_msgs", "ColorRGBA");
+
+/// `sensor_msgs/CompressedImage` (Jazzy: header, format, data), the texture field of a
+/// [`Marker`]; the node leaves it empty.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CompressedImage {
+    /// Stamp and optical frame.
+    pub header: Header,
+    /// Format of `data` (e.g. `jpeg`, `png`).
+    pub format: String,
+    /// The compressed image.
+    pub data: Vec<u8>,
+}
+ros_message!(CompressedImage, "sensor_msgs", "CompressedImage");
+
+/// `visualization_msgs/UVCoordinate` (Jazzy: `float32` u, v; Rolling later made them
+/// `float64`): a texture coordinate of a marker vertex.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UVCoordinate {
+    /// Horizontal ratio \[0, 1\].
+    pub u: f32,
+    /// Vertical ratio \[0, 1\].
+    pub v: f32,
+}
+ros_message!(UVCoordinate, "visualization_msgs", "UVCoordinate");
+
+/// `visualization_msgs/MeshFile`: a mesh sent inside a marker; the node leaves it empty.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeshFile {
+    /// File name (its extension picks the parser).
+    pub filename: String,
+    /// The raw file.
+    pub data: Vec<u8>,
+}
+ros_message!(MeshFile, "visualization_msgs", "MeshFile");
+
+/// `visualization_msgs/Marker` with the fields of ROS 2 **Jazzy** (`ros2-client`'s default
+/// `jazzy` feature), in `.msg` order: header, ns, id, type, action, pose, scale, color,
+/// lifetime, frame_locked, points, colors, texture_resource, texture, uv_coordinates, text,
+/// mesh_resource, mesh_file, mesh_use_embedded_materials. Humble's wire fields are the same
+/// (it lacks only the `ARROW_STRIP` constant); distributions before the texture and mesh
+/// fields cannot decode it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Marker {
+    /// Stamp and the frame of `pose` and `points`.
+    pub header: Header,
+    /// Namespace: with `id`, names the marker (a marker of the same name replaces it).
+    pub ns: String,
+    /// Identifier within `ns`.
+    pub id: i32,
+    /// Shape, a `Marker::ARROW`, ... constant.
+    pub r#type: i32,
+    /// `Marker::ADD`, `DELETE` or `DELETEALL`.
+    pub action: i32,
+    /// Pose of the shape in the header's frame (identity for point-list shapes).
+    pub pose: Pose,
+    /// Size \[m\]; for lines `x` is the line width, for an arrow given by two points `x` the
+    /// shaft diameter, `y` the head diameter, `z` the head length.
+    pub scale: Vector3,
+    /// Colour of the whole marker.
+    pub color: ColorRGBA,
+    /// Time before RViz deletes the marker (zero: never).
+    pub lifetime: Duration,
+    /// Re-transform into the frame every frame.
+    pub frame_locked: bool,
+    /// Vertices (lines, point lists, an arrow's start and end) \[m\].
+    pub points: Vec<Point>,
+    /// Per-vertex colours (empty, or one per point).
+    pub colors: Vec<ColorRGBA>,
+    /// Texture URI (unused here).
+    pub texture_resource: String,
+    /// Embedded texture (unused here).
+    pub texture: CompressedImage,
+    /// Per-vertex texture coordinates (unused here).
+    pub uv_coordinates: Vec<UVCoordinate>,
+    /// Text of a `TEXT_VIEW_FACING` marker.
+    pub text: String,
+    /// Mesh URI of a `MESH_RESOURCE` marker.
+    pub mesh_resource: String,
+    /// Embedded mesh (unused here).
+    pub mesh_file: MeshFile,
+    /// Use the mesh's own materials.
+    pub mesh_use_embedded_materials: bool,
+}
+ros_message!(Marker, "visualization_msgs", "Marker");
+
+impl Marker {
+    /// An arrow (from `pose`, or from `points[0]` to `points[1]`).
+    pub const ARROW: i32 = 0;
+    /// A box.
+    pub const CUBE: i32 = 1;
+    /// A sphere (ellipsoid of diameters `scale`).
+    pub const SPHERE: i32 = 2;
+    /// A cylinder.
+    pub const CYLINDER: i32 = 3;
+    /// A polyline through `points`.
+    pub const LINE_STRIP: i32 = 4;
+    /// Segments between consecutive pairs of `points`.
+    pub const LINE_LIST: i32 = 5;
+    /// A box at each point.
+    pub const CUBE_LIST: i32 = 6;
+    /// A sphere at each point.
+    pub const SPHERE_LIST: i32 = 7;
+    /// A square at each point.
+    pub const POINTS: i32 = 8;
+    /// Text facing the camera.
+    pub const TEXT_VIEW_FACING: i32 = 9;
+    /// A mesh.
+    pub const MESH_RESOURCE: i32 = 10;
+    /// Triangles of consecutive point triples.
+    pub const TRIANGLE_LIST: i32 = 11;
+    /// Arrows between consecutive points.
+    pub const ARROW_STRIP: i32 = 12;
+    /// Add or replace the marker `ns`/`id`.
+    pub const ADD: i32 = 0;
+    /// Same as `ADD`.
+    pub const MODIFY: i32 = 0;
+    /// Delete the marker `ns`/`id`.
+    pub const DELETE: i32 = 2;
+    /// Delete every marker (of `ns`, if set).
+    pub const DELETEALL: i32 = 3;
+}
+
+/// `visualization_msgs/MarkerArray`, published on `/dcm/markers`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MarkerArray {
+    /// The markers, each with its own header.
+    pub markers: Vec<Marker>,
+}
+ros_message!(MarkerArray, "visualization_msgs", "MarkerArray");
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,7 @@
 //! Sending a plan to a running node and reading its answer (`dcm_walking publish-plan`, the
 //! demo, the system tests).
 //!
-//! A [`PlanClient`] is a participant of its own (loopback only) with a publisher on
+//! A [`PlanClient`] is a participant of its own ([`dds_context`]) with a publisher on
 //! `/dcm/footstep_plan` and a subscription to `/dcm/plan_status`. The plan topic is volatile
 //! (a default ROS 2 publisher must match the node), so a plan sent before the node's
 //! subscription is matched is lost: [`PlanClient::wait_for_node`] waits for the match first.
@@ -22,7 +22,7 @@ use ros2_client::{Context, Node, QosProfile, Subscription};
 
 use crate::core::plan::Plan;
 
-use super::context::{loopback_context, new_node, ContextError, DdsConfig};
+use super::context::{dds_context, new_node, ContextError, DdsConfig};
 use super::msg::{FootstepPlan, PlanStatus, Time};
 use super::plan_msg::plan_to_msg;
 use super::qos::{
@@ -52,9 +52,12 @@ pub enum PublishError {
     /// The publisher or subscription could not be created.
     #[error(transparent)]
     Endpoint(#[from] EndpointError),
+    /// The node's spinner could not be created.
+    #[error("cannot create the discovery spinner: {0}")]
+    Spinner(#[source] ros2_client::CreateError),
     /// The spinner thread could not be started.
     #[error("cannot start the discovery thread: {0}")]
-    Spinner(String),
+    SpinnerThread(#[source] std::io::Error),
     /// No node subscribed to the plan topic in time.
     #[error("no node subscribed to {topic} within {waited:?} (is dcm_walking_node running on domain {domain_id}?)")]
     NoNode {
@@ -139,7 +142,7 @@ impl PlanClient {
         plan_topic: &str,
         status_topic: &str,
     ) -> Result<PlanClient, PublishError> {
-        let context = loopback_context(dds)?;
+        let context = dds_context(dds)?;
         let mut node = new_node(&context, "/", node_name, false)?;
         let publisher = create_publisher::<FootstepPlan>(
             &mut node,
@@ -151,9 +154,7 @@ impl PlanClient {
             status_topic,
             plan_status_subscription_qos(),
         )?;
-        let spinner = node
-            .spinner()
-            .map_err(|e| PublishError::Spinner(format!("{e:?}")))?;
+        let spinner = node.spinner().map_err(PublishError::Spinner)?;
         let handle = std::thread::Builder::new()
             .name(format!("{node_name}_spinner"))
             .spawn(move || {
@@ -161,7 +162,7 @@ impl PlanClient {
                     log::warn!("plan client spinner stopped: {e:?}");
                 }
             })
-            .map_err(|e| PublishError::Spinner(e.to_string()))?;
+            .map_err(PublishError::SpinnerThread)?;
         Ok(PlanClient {
             publisher,
             statuses,
@@ -230,11 +231,24 @@ impl PlanClient {
     /// The next status about `plan_id` (statuses of other plans are discarded), waiting at
     /// most until `deadline`; `None` when none arrived.
     pub fn next_status(&self, plan_id: u32, deadline: Instant) -> Option<PlanStatus> {
+        self.next_matching(deadline, |s| s.plan_id == plan_id)
+    }
+
+    /// The next status about any plan, oldest first, waiting at most until `deadline`.
+    pub fn next_any_status(&self, deadline: Instant) -> Option<PlanStatus> {
+        self.next_matching(deadline, |_| true)
+    }
+
+    fn next_matching(
+        &self,
+        deadline: Instant,
+        wanted: impl Fn(&PlanStatus) -> bool,
+    ) -> Option<PlanStatus> {
         loop {
             self.drain();
             if let Ok(mut pending) = self.pending.lock() {
                 while let Some(status) = pending.pop_front() {
-                    if status.plan_id == plan_id {
+                    if wanted(&status) {
                         return Some(status);
                     }
                 }

@@ -133,7 +133,7 @@ pub enum EndpointError {
 
 /// Parses an absolute topic name such as `/dcm/vrp`. Relative names are refused, because
 /// `ros2-client` mangles relative names under the root namespace (`rt//name`).
-pub fn absolute_topic_name(name: &str) -> Result<Name, EndpointError> {
+fn absolute_topic_name(name: &str) -> Result<Name, EndpointError> {
     if !name.starts_with('/') {
         return Err(EndpointError::TopicName {
             name: name.to_owned(),

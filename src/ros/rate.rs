@@ -27,6 +27,8 @@ pub struct Tick {
     pub deadline: Instant,
     /// How late the wait returned after the deadline.
     pub lateness: Duration,
+    /// Deadlines skipped before this tick (an overrun when > 0).
+    pub skipped: u64,
 }
 
 /// Counters of a [`FixedRate`] loop.
@@ -89,6 +91,7 @@ impl FixedRate {
     /// the latest passed one is returned at once, with its lateness.
     pub fn wait(&mut self) -> Tick {
         let now = Instant::now();
+        let missed_before = self.stats.missed_ticks;
         let (index, deadline) = self.next_due(now);
         if deadline > now {
             std::thread::sleep(deadline - now);
@@ -99,6 +102,7 @@ impl FixedRate {
             index,
             deadline,
             lateness,
+            skipped: self.stats.missed_ticks - missed_before,
         }
     }
 
@@ -131,12 +135,26 @@ impl FixedRate {
     }
 }
 
+/// Why [`set_realtime_priority`] left the thread's scheduling as it was.
+#[derive(Debug, thiserror::Error)]
+pub enum PriorityError {
+    /// The priority is outside the `SCHED_FIFO` range 1..=99.
+    #[error("priority {priority} is outside 1..=99")]
+    OutOfRange {
+        /// The priority asked for.
+        priority: u8,
+    },
+    /// The system refused the policy (usually a missing `CAP_SYS_NICE` or rtprio limit).
+    #[error(transparent)]
+    Refused(std::io::Error),
+}
+
 /// Puts the calling thread under the real-time policy `SCHED_FIFO` with `priority` (1–99,
 /// as ros2_control does for its loop), so a busy machine delays the control loop less.
 /// Usually needs root or `CAP_SYS_NICE` (or an rtprio limit); the error says why it failed.
-pub fn set_realtime_priority(priority: u8) -> Result<(), String> {
+pub fn set_realtime_priority(priority: u8) -> Result<(), PriorityError> {
     if !(1..=99).contains(&priority) {
-        return Err(format!("priority {priority} is outside 1..=99"));
+        return Err(PriorityError::OutOfRange { priority });
     }
     let param = libc::sched_param {
         sched_priority: i32::from(priority),
@@ -147,7 +165,34 @@ pub fn set_realtime_priority(priority: u8) -> Result<(), String> {
     if code == 0 {
         Ok(())
     } else {
-        Err(std::io::Error::from_raw_os_error(code).to_string())
+        Err(PriorityError::Refused(std::io::Error::from_raw_os_error(
+            code,
+        )))
+    }
+}
+
+/// Locks every current and future page of the process in memory (`mlockall`), so the loop
+/// never waits for a page fault. Needs root or `CAP_IPC_LOCK` (or a large `RLIMIT_MEMLOCK`).
+pub fn lock_memory() -> Result<(), std::io::Error> {
+    // SAFETY: mlockall takes flags only and has no memory-safety preconditions.
+    let code = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+    if code == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+/// Sets the calling thread's timer slack to `nanoseconds` (Linux `PR_SET_TIMERSLACK`; the
+/// default 50 µs lets every sleep end up to 50 µs late).
+pub fn set_timer_slack(nanoseconds: u64) -> Result<(), std::io::Error> {
+    let slack = libc::c_ulong::try_from(nanoseconds.max(1)).unwrap_or(libc::c_ulong::MAX);
+    // SAFETY: PR_SET_TIMERSLACK takes an integer argument and affects only this thread.
+    let code = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, slack, 0, 0, 0) };
+    if code == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
     }
 }
 
@@ -156,8 +201,14 @@ mod tests {
 
     #[test]
     fn realtime_priority_is_range_checked_and_applied_or_refused_with_a_reason() {
-        assert!(set_realtime_priority(0).is_err());
-        assert!(set_realtime_priority(100).is_err());
+        assert!(matches!(
+            set_realtime_priority(0),
+            Err(PriorityError::OutOfRange { priority: 0 })
+        ));
+        assert!(matches!(
+            set_realtime_priority(100),
+            Err(PriorityError::OutOfRange { priority: 100 })
+        ));
         // On a thread of its own: it ends right after, whatever the outcome.
         let outcome = std::thread::spawn(|| {
             let result = set_realtime_priority(10);
@@ -174,7 +225,8 @@ mod tests {
                 assert_eq!((policy, priority), (libc::SCHED_FIFO, 10));
             }
             (Err(why), policy, _) => {
-                assert!(why.to_lowercase().contains("permit"), "{why}");
+                assert!(matches!(why, PriorityError::Refused(_)), "{why:?}");
+                assert!(why.to_string().to_lowercase().contains("permit"), "{why}");
                 assert_ne!(policy, libc::SCHED_FIFO);
             }
         }

@@ -40,11 +40,13 @@ pub fn join_within<T>(handle: JoinHandle<T>, timeout: Duration, what: &str) -> R
 
 /// Runs the executable `exe` (named `name` in its messages) with `--ros-args -p param`
 /// and asserts it refuses it: exit status 2 and one line on stderr, `name: ...`, containing
-/// `needle`. It must stop before DDS; `ROS_DOMAIN_ID` is set to `domain` in case it does not.
+/// `needle`. It must stop before DDS; `ROS_DOMAIN_ID` is set to `domain` (and the range to
+/// `LOCALHOST`) in case it does not.
 pub fn assert_refuses_parameter(exe: &str, name: &str, param: &str, needle: &str, domain: u16) {
     let out = Command::new(exe)
         .args(["--ros-args", "-p", param])
         .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .env("RUST_LOG", "off")
         .stdin(Stdio::null())
         .output()
@@ -219,14 +221,18 @@ const MOCK_THREAD: &str = "mock estimator thread (dcm_walking::ros::mock::run)";
 impl Running {
     /// Starts the node (default configuration) and the mock estimator (default) on `domain`.
     pub fn start(domain: u16) -> Running {
+        Running::start_with(domain, dcm_walking::ros::node::NodeConfig::default())
+    }
+
+    /// Starts the node with `config` and the mock estimator (default) on `domain`.
+    pub fn start_with(domain: u16, config: dcm_walking::ros::node::NodeConfig) -> Running {
         use dcm_walking::ros::context::DdsConfig;
         let dds = DdsConfig::loopback(domain).unwrap();
         let node_stop = Arc::new(AtomicBool::new(false));
         let mock_stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&node_stop);
         let node = std::thread::spawn(move || {
-            dcm_walking::ros::node::run(&dds, dcm_walking::ros::node::NodeConfig::default(), &flag)
-                .map_err(|e| e.to_string())
+            dcm_walking::ros::node::run(&dds, config, &flag).map_err(|e| e.to_string())
         });
         let flag = Arc::clone(&mock_stop);
         let mock = std::thread::spawn(move || {
@@ -321,9 +327,9 @@ pub struct SetpointRecorder {
 impl SetpointRecorder {
     /// A recorder on `domain`.
     pub fn new(domain: u16) -> SetpointRecorder {
-        use dcm_walking::ros::context::{loopback_context, new_node, DdsConfig};
+        use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
         use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
-        let context = loopback_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
+        let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
         let mut node = new_node(&context, "/", "test_setpoint_recorder", false).unwrap();
         let subscription = create_subscription(
             &mut node,

@@ -1,8 +1,10 @@
-//! Contact wrench cone of a rectangular contact area (spec 3.2; Caron, Pham and Nakamura,
-//! "Stability of surface contacts for humanoid robots: closed-form formulae of the contact
-//! wrench cone for rectangular support areas", ICRA 2015).
+//! Contact wrench cone of a rectangular contact area, (P6)–(P8) of docs/theory.md §3.2 (Caron,
+//! Pham and Nakamura, "Stability of surface contacts for humanoid robots: closed-form formulae
+//! of the contact wrench cone for rectangular support areas", ICRA 2015), and its closed-form
+//! saturation.
 
-use super::{check_non_negative, check_positive, ContactError, ContactRegion};
+use super::{ContactError, ContactRegion};
+use crate::check::{non_negative, positive};
 use crate::types::{Vec3, Wrench};
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
@@ -55,26 +57,26 @@ impl ContactWrenchCone {
         friction: f64,
         pyramid: Pyramid,
     ) -> Result<ContactWrenchCone, ContactError> {
-        check_non_negative("cone.half_length", half_length)?;
-        check_positive("cone.half_width", half_width)?;
-        check_positive("friction", friction)?;
+        non_negative("cone.half_length", half_length)?;
+        positive("cone.half_width", half_width)?;
+        positive("friction", friction)?;
         let (x, y) = (half_length, half_width);
         let m = pyramid.effective_friction(friction);
         let mxy = m * (x + y);
         let mut rows = [[0.0; 6]; CWC_ROWS];
-        // Friction: |f_x| ≤ μ f_z, |f_y| ≤ μ f_z.
+        // (P6) friction: |f_x| ≤ μ_p f_z, |f_y| ≤ μ_p f_z (μ_p is `m`).
         rows[0] = [1.0, 0.0, -m, 0.0, 0.0, 0.0];
         rows[1] = [-1.0, 0.0, -m, 0.0, 0.0, 0.0];
         rows[2] = [0.0, 1.0, -m, 0.0, 0.0, 0.0];
         rows[3] = [0.0, -1.0, -m, 0.0, 0.0, 0.0];
-        // CoP inside the rectangle: |τ_x| ≤ Y f_z, |τ_y| ≤ X f_z.
+        // (P7) CoP inside the rectangle: |τ_x| ≤ Y f_z, |τ_y| ≤ X f_z.
         rows[4] = [0.0, 0.0, -y, 1.0, 0.0, 0.0];
         rows[5] = [0.0, 0.0, -y, -1.0, 0.0, 0.0];
         rows[6] = [0.0, 0.0, -x, 0.0, 1.0, 0.0];
         rows[7] = [0.0, 0.0, -x, 0.0, -1.0, 0.0];
-        // Yaw torque, one row per sign choice (s1, s2) of the absolute values:
-        // τ_min = −μ(X+Y) f_z + |Y f_x − μ τ_x| + |X f_y − μ τ_y| ≤ τ_z,
-        // τ_z ≤ τ_max = μ(X+Y) f_z − |Y f_x + μ τ_x| − |X f_y + μ τ_y|.
+        // (P8) yaw torque, one row per sign choice (s1, s2) of the absolute values:
+        // τ_min = −μ_p(X+Y) f_z + |Y f_x − μ_p τ_x| + |X f_y − μ_p τ_y| ≤ τ_z,
+        // τ_z ≤ τ_max = μ_p(X+Y) f_z − |Y f_x + μ_p τ_x| − |X f_y + μ_p τ_y|.
         let signs = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
         for (i, (s1, s2)) in signs.iter().enumerate() {
             rows[8 + i] = [s1 * y, s2 * x, -mxy, -s1 * m, -s2 * m, -1.0];
@@ -219,10 +221,11 @@ mod tests {
         assert!(ContactWrenchCone::new(0.1, 0.0, 0.7, Pyramid::Inscribed).is_err());
         assert!(matches!(
             ContactWrenchCone::new(0.1, 0.05, -1.0, Pyramid::Inscribed),
-            Err(ContactError::InvalidParameter {
-                name: "friction",
+            Err(ContactError::Invalid(crate::check::InvalidValue {
+                field: "friction",
+                rule: crate::check::Rule::Positive,
                 ..
-            })
+            }))
         ));
     }
 

@@ -10,15 +10,20 @@
 //!   used as is (no solver call). Outside, the closed-form saturation
 //!   [`ContactWrenchCone::saturate`] gives the closest feasible wrench (lexicographic: normal
 //!   force kept, then tangential force and CoP projected, then yaw torque clamped).
-//! * Double support: one clarabel QP, (P9)–(P11), built once in [`ContactDistributor::new`]
-//!   and updated per tick (written out in the comment block above the private `QpData`). When
-//!   the solver does not return a solution, a closed-form ratio split followed by saturation is
-//!   used, counted in [`DistributorStats`].
+//! * Double support: one QP, (P9)–(P11), written out in this file's "Double-support QP"
+//!   comment block. With [`DistributionParams::fast_path`] its optimum is first sought without
+//!   a solver (closed form, else a dense active-set method; the private `active_set` module)
+//!   whenever its net-wrench slack is zero; otherwise clarabel solves it, set up once in
+//!   [`ContactDistributor::new`] and updated per tick. When clarabel returns no solution, a
+//!   closed-form ratio split followed by saturation is used, counted in [`DistributorStats`].
 
-use super::{
-    center_of_pressure, check_finite, check_finite_vec, check_non_negative, check_positive,
-    ContactError, ContactRegion, ContactWrenchCone, FootGeometry, Pyramid,
+use super::active_set::{
+    self, FastPath, HardEqualityQp, NE as FAST_NE, NI as FAST_NI, NW as FAST_NW,
 };
+use super::{
+    center_of_pressure, ContactError, ContactRegion, ContactWrenchCone, FootGeometry, Pyramid,
+};
+use crate::check::{finite, finite_vec, in_range, non_negative, positive};
 use crate::types::{FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -52,6 +57,11 @@ pub struct DistributionParams {
     pub max_iter: u32,
     /// Residual [N, N·m] above which a result counts as saturated, > 0; default 1e-4.
     pub saturation_tolerance: f64,
+    /// Try the fast path of the double-support QP before clarabel (default true): the same
+    /// QP's optimum in closed form or by a dense active-set method whenever its net-wrench
+    /// slack is zero, checked against the QP's KKT conditions (`active_set.rs`); clarabel
+    /// otherwise. False sends every double-support tick to clarabel (the reference).
+    pub fast_path: bool,
 }
 
 impl Default for DistributionParams {
@@ -67,6 +77,7 @@ impl Default for DistributionParams {
             transfer_weight: 0.1,
             max_iter: 50,
             saturation_tolerance: 1e-4,
+            fast_path: true,
         }
     }
 }
@@ -74,21 +85,15 @@ impl Default for DistributionParams {
 impl DistributionParams {
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ContactError> {
-        check_positive("friction", self.friction)?;
-        check_non_negative("min_normal_force", self.min_normal_force)?;
-        check_positive("slack_weight", self.slack_weight)?;
-        check_positive("slack_l1_weight", self.slack_l1_weight)?;
-        check_positive("cop_weight", self.cop_weight)?;
-        check_positive("tangential_weight", self.tangential_weight)?;
-        check_non_negative("transfer_weight", self.transfer_weight)?;
-        check_positive("saturation_tolerance", self.saturation_tolerance)?;
-        if self.max_iter == 0 {
-            return Err(ContactError::InvalidParameter {
-                name: "max_iter",
-                value: 0.0,
-                reason: "must be ≥ 1",
-            });
-        }
+        positive("friction", self.friction)?;
+        non_negative("min_normal_force", self.min_normal_force)?;
+        positive("slack_weight", self.slack_weight)?;
+        positive("slack_l1_weight", self.slack_l1_weight)?;
+        positive("cop_weight", self.cop_weight)?;
+        positive("tangential_weight", self.tangential_weight)?;
+        non_negative("transfer_weight", self.transfer_weight)?;
+        positive("saturation_tolerance", self.saturation_tolerance)?;
+        positive("max_iter", f64::from(self.max_iter))?;
         Ok(())
     }
 }
@@ -138,13 +143,36 @@ pub enum DistributionMethod {
     SingleSupportDirect,
     /// Single support, the request was outside the cone: closed-form saturation.
     SingleSupportProjected,
-    /// Double support, the QP returned a solution after `iterations` iterations.
+    /// Double support, the QP's optimum in closed form: no inequality active, zero slack
+    /// (no solver call).
+    ClosedForm,
+    /// Double support, the QP's optimum from the dense active-set method (zero slack, some
+    /// inequalities active) after `iterations` steps (no solver call).
+    ActiveSet {
+        /// Active-set steps (constraints added or dropped).
+        iterations: u32,
+    },
+    /// Double support, the QP solver (clarabel) returned a solution after `iterations`
+    /// iterations.
     Qp {
         /// Interior-point iterations.
         iterations: u32,
     },
     /// Double support, the QP returned no solution: ratio split then saturation.
     Fallback,
+}
+
+impl DistributionMethod {
+    /// True when the result is the double-support QP's optimum, from any of its solvers:
+    /// [`Self::ClosedForm`], [`Self::ActiveSet`] or [`Self::Qp`].
+    pub fn is_double_support_optimum(self) -> bool {
+        matches!(
+            self,
+            DistributionMethod::ClosedForm
+                | DistributionMethod::ActiveSet { .. }
+                | DistributionMethod::Qp { .. }
+        )
+    }
 }
 
 /// One tick's result.
@@ -183,7 +211,14 @@ pub struct DistributorStats {
     pub single_support_direct: u64,
     /// Single-support ticks saturated in closed form.
     pub single_support_projected: u64,
-    /// Calls of the double-support QP solver.
+    /// Double-support ticks served by the fast path in closed form (no solver call).
+    pub closed_form: u64,
+    /// Double-support ticks served by the fast path's active-set method (no solver call).
+    pub active_set: u64,
+    /// Double-support ticks on which the fast path was tried and handed the tick to the
+    /// solver (the optimum needs a slack, or a check failed); each is also a solver call.
+    pub fast_path_misses: u64,
+    /// Calls of the double-support QP solver (clarabel).
     pub solver_calls: u64,
     /// Solver calls that returned no solution (any status other than Solved / AlmostSolved,
     /// a data-update error, or a non-finite solution).
@@ -260,6 +295,15 @@ impl Yaw {
     }
 }
 
+/// The wrench of the one loaded foot in single support.
+#[derive(Clone, Copy, Debug)]
+struct SingleSupport {
+    /// Wrench on the foot about its contact centre, sole frame.
+    wrench: Wrench,
+    /// The request was inside the cone and is used as is; `false`: it was saturated.
+    direct: bool,
+}
+
 /// A loaded foot in this tick: its cone, rotation and contact centre.
 #[derive(Clone, Copy, Debug)]
 struct LoadedFoot {
@@ -334,7 +378,8 @@ fn add(a: &Wrench, b: &Wrench) -> Wrench {
 }
 
 // ---------------------------------------------------------------------------------------
-// Double-support QP (clarabel form: min ½xᵀPx + qᵀx  s.t.  Ax + s = b, s ∈ K)
+// Double-support QP (P9)–(P11) of docs/theory.md §3.3, in clarabel form:
+// min ½xᵀPx + qᵀx  s.t.  Ax + s = b, s ∈ K
 //
 // Variables (24):
 //   w_L, w_R ∈ R⁶  wrench of each foot about its contact centre r_k, sole frame
@@ -373,13 +418,21 @@ const DIRECT_TOLERANCE: f64 = 1e-10;
 /// so the weight stays bounded when both the target and `min_normal_force` are zero.
 const NORMAL_FORCE_FLOOR: f64 = 1.0;
 
+/// Number of QP variables: w_L (0..6), w_R (6..12), σ⁺ (12..18), σ⁻ (18..24).
 const NV: usize = 24;
+/// Number of QP constraint rows: 6 net wrench, 2 × 16 cone, 2 minimum force, 12 σ ≥ 0.
 const NC: usize = 52;
+/// Variable index of σ⁺'s first component.
 const V_SP: usize = 12;
+/// Variable index of σ⁻'s first component.
 const V_SM: usize = 18;
+/// Row index of the first of the 16 cone rows of the left and of the right foot.
 const C_CONE: [usize; 2] = [6, 22];
+/// Row index of the left foot's minimum-normal-force row (the right foot's is the next).
 const C_MIN: usize = 38;
+/// Row index of the first of the 12 rows σ⁺ ≥ 0, σ⁻ ≥ 0.
 const C_SIG: usize = 40;
+/// Number of equality (zero-cone) rows, the net wrench, rows 0..6.
 const N_EQ: usize = 6;
 
 /// True where the QP's A has a stored entry.
@@ -584,13 +637,10 @@ impl ContactDistributor {
                     .iter_mut()
                     .zip([FootContact::Flat, FootContact::Heel, FootContact::Toe])
             {
-                let region = g
-                    .contact_region(contact)
-                    .ok_or(ContactError::InvalidParameter {
-                        name: "contact",
-                        value: 0.0,
-                        reason: "no contact region",
-                    })?;
+                // Only a swing foot has no region.
+                let region = g.contact_region(contact).ok_or_else(|| {
+                    ContactError::SolverSetup(format!("no contact region for {contact:?}"))
+                })?;
                 *cone = ContactWrenchCone::for_region(&region, params.friction, params.pyramid)?;
             }
         }
@@ -727,26 +777,21 @@ impl ContactDistributor {
     }
 
     fn validate(request: &ContactRequest) -> Result<(), ContactError> {
-        check_finite_vec("contact_force", &request.contact_force)?;
-        check_finite_vec("com_position", &request.com_position)?;
-        check_finite_vec("ecmp", &request.ecmp)?;
-        check_finite_vec("left_foot.position", &request.left_foot.position)?;
-        check_finite_vec("right_foot.position", &request.right_foot.position)?;
-        check_finite("left_foot.yaw", request.left_foot.yaw)?;
-        check_finite("right_foot.yaw", request.right_foot.yaw)?;
+        finite_vec("contact_force", &request.contact_force)?;
+        finite_vec("com_position", &request.com_position)?;
+        finite_vec("ecmp", &request.ecmp)?;
+        finite_vec("left_foot.position", &request.left_foot.position)?;
+        finite_vec("right_foot.position", &request.right_foot.position)?;
+        finite("left_foot.yaw", request.left_foot.yaw)?;
+        finite("right_foot.yaw", request.right_foot.yaw)?;
         if let Some(t) = request.phase.transfer {
             for (name, value) in [
                 ("phase.transfer.progress", t.progress),
                 ("phase.transfer.start_share", t.start_share),
                 ("phase.transfer.end_share", t.end_share),
             ] {
-                if !(value.is_finite() && (-1e-9..=1.0 + 1e-9).contains(&value)) {
-                    return Err(ContactError::InvalidParameter {
-                        name,
-                        value,
-                        reason: "must be in [0, 1]",
-                    });
-                }
+                // [0, 1] up to rounding of the planner's arithmetic.
+                in_range(name, value, -1e-9..=1.0 + 1e-9)?;
             }
         }
         Ok(())
@@ -790,7 +835,8 @@ impl ContactDistributor {
                 Wrench::zero()
             }
             (Some(foot), None) | (None, Some(foot)) => {
-                let (w, direct) = Self::single_support(&foot, &requested, &c);
+                let SingleSupport { wrench: w, direct } =
+                    Self::single_support(&foot, &requested, &c);
                 if direct {
                     self.stats.single_support_direct += 1;
                     out.method = DistributionMethod::SingleSupportDirect;
@@ -828,13 +874,13 @@ impl ContactDistributor {
     }
 
     /// Single support: the request moved to the contact centre; used as is when inside the
-    /// cone up to [`DIRECT_TOLERANCE`] (returns `true`), else saturated in closed form.
-    fn single_support(foot: &LoadedFoot, requested: &Wrench, c: &Vec3) -> (Wrench, bool) {
+    /// cone up to [`DIRECT_TOLERANCE`], else saturated in closed form.
+    fn single_support(foot: &LoadedFoot, requested: &Wrench, c: &Vec3) -> SingleSupport {
         let w = foot.com_to_contact(requested, c);
-        if foot.cone.contains(&w, DIRECT_TOLERANCE) {
-            (w, true)
-        } else {
-            (foot.cone.saturate(&w), false)
+        let direct = foot.cone.contains(&w, DIRECT_TOLERANCE);
+        SingleSupport {
+            wrench: if direct { w } else { foot.cone.saturate(&w) },
+            direct,
         }
     }
 
@@ -870,6 +916,26 @@ impl ContactDistributor {
         let f_min = self.params.min_normal_force;
         let targets = shares.map(|s| f_min + s * (force.z - 2.0 * f_min));
         self.qp.fill(&self.params, feet, &c, &force, &targets);
+        if self.params.fast_path {
+            // The same QP without clarabel when its optimum has zero slack (`active_set.rs`):
+            // accepted only with a KKT certificate for the full QP; otherwise clarabel below.
+            match active_set::solve(&Self::hard_equality_qp(&self.qp)) {
+                Ok(optimum) => {
+                    let method = match optimum.path {
+                        FastPath::ClosedForm => {
+                            self.stats.closed_form += 1;
+                            DistributionMethod::ClosedForm
+                        }
+                        FastPath::ActiveSet { iterations } => {
+                            self.stats.active_set += 1;
+                            DistributionMethod::ActiveSet { iterations }
+                        }
+                    };
+                    return (Self::cone_wrenches(feet, &optimum.w), method);
+                }
+                Err(_) => self.stats.fast_path_misses += 1,
+            }
+        }
         self.stats.solver_calls += 1;
         let updated = self
             .solver
@@ -893,19 +959,8 @@ impl ContactDistributor {
             if status == SolverStatus::AlmostSolved {
                 self.stats.almost_solved += 1;
             }
-            let mut ws = [Wrench::zero(); 2];
-            for (k, w) in ws.iter_mut().enumerate() {
-                let v = x.get(6 * k..6 * k + 6).unwrap_or(&[0.0; 6]);
-                let raw = Wrench {
-                    force: Vec3::new(v[0], v[1], v[2]),
-                    torque: Vec3::new(v[3], v[4], v[5]),
-                };
-                // Remove interior-point tolerance violations (≈1e-9) of the cone; the residual
-                // is computed from the result, so nothing is hidden.
-                *w = feet[k].cone.saturate(&raw);
-            }
             (
-                ws,
+                Self::cone_wrenches(feet, x),
                 DistributionMethod::Qp {
                     iterations: self.solver.solution.iterations,
                 },
@@ -915,6 +970,50 @@ impl ContactDistributor {
             self.stats.fallbacks += 1;
             (Self::fallback(feet, request), DistributionMethod::Fallback)
         }
+    }
+
+    /// The foot wrenches of a QP solution `x` (its first 12 entries: w_L, w_R), each saturated
+    /// into its cone: this removes tolerance violations (≈1e-9 from the interior point, rounding
+    /// from the fast path); the residual is computed from the result, so nothing is hidden.
+    fn cone_wrenches(feet: &[LoadedFoot; 2], x: &[f64]) -> [Wrench; 2] {
+        let mut ws = [Wrench::zero(); 2];
+        for (k, w) in ws.iter_mut().enumerate() {
+            let v = x.get(6 * k..6 * k + 6).unwrap_or(&[0.0; 6]);
+            let raw = Wrench {
+                force: Vec3::new(v[0], v[1], v[2]),
+                torque: Vec3::new(v[3], v[4], v[5]),
+            };
+            *w = feet[k].cone.saturate(&raw);
+        }
+        ws
+    }
+
+    /// The fast path's problem read from the filled clarabel data (the same numbers): P's
+    /// diagonal and q on the 12 wrench variables, the net-wrench rows without their σ columns,
+    /// the cone and minimum-force rows, and q of σ (the exact-penalty bound).
+    fn hard_equality_qp(qp: &QpData) -> HardEqualityQp {
+        // The fast path's rows are the QP's: equalities 0..N_EQ, then cone and minimum-force
+        // rows up to the σ ≥ 0 rows; its variables are the QP's first 12.
+        const {
+            assert!(FAST_NE == N_EQ && N_EQ + FAST_NI == C_SIG && FAST_NW == V_SP);
+        }
+        let mut out = HardEqualityQp::zeroed();
+        for ((row, col), v) in p_pattern().zip(&qp.p_values) {
+            if row == col && col < FAST_NW {
+                out.hessian[col] = *v;
+            }
+        }
+        out.gradient.copy_from_slice(&qp.q[..FAST_NW]);
+        for (i, (row, rhs)) in out.eq.iter_mut().zip(&mut out.eq_rhs).enumerate() {
+            row.copy_from_slice(&qp.a_dense[i][..FAST_NW]);
+            *rhs = qp.b[i];
+        }
+        for (i, (row, rhs)) in out.ineq.iter_mut().zip(&mut out.ineq_rhs).enumerate() {
+            row.copy_from_slice(&qp.a_dense[N_EQ + i][..FAST_NW]);
+            *rhs = qp.b[N_EQ + i];
+        }
+        out.l1_weight = qp.q[V_SP..].iter().fold(f64::INFINITY, |m, &v| m.min(v));
+        out
     }
 
     /// Closed-form fallback: ratio split of the force by the eCMP position between the

@@ -1,15 +1,16 @@
-//! Contacts: foot geometry, support polygon and ZMP (seed section 1), the contact wrench cone
-//! of a rectangular sole (spec 3.2, Caron, Pham and Nakamura 2015) and the distribution of the
-//! total contact force over the feet (single support closed form, double support QP with
-//! clarabel).
+//! Contacts: foot geometry, support polygon and ZMP (docs/theory.md §1), the contact wrench
+//! cone of a rectangular sole (docs/theory.md §3.2, after Caron, Pham and Nakamura 2015) and the
+//! distribution of the total contact force over the feet (single support in closed form, double
+//! support by a QP with clarabel; docs/theory.md §3.3).
 //!
 //! Frames used here:
-//! * **world**: z up (spec "Conventions").
+//! * **world**: z up, gravity (0, 0, −g) (docs/theory.md, "Conventions").
 //! * **sole frame** of a foot: origin at the sole centre ([`FootPose::position`]), x along
 //!   [`FootPose::forward`], y along [`FootPose::leftward`], z the contact normal pointing into
 //!   the robot (world up: soles are horizontal, a [`FootPose`] only carries a yaw).
 //! * A wrench as a 6-vector is ordered (f_x, f_y, f_z, τ_x, τ_y, τ_z), \[N\] and [N·m].
 
+mod active_set;
 mod cwc;
 mod distribution;
 mod polygon;
@@ -23,6 +24,7 @@ pub use distribution::{
 pub use polygon::{ContactPoints, SupportPolygon, MAX_POLYGON_VERTICES};
 pub use zmp::{center_of_pressure, net_zmp, zmp_from_com_motion, MIN_NORMAL_FORCE_FOR_COP};
 
+use crate::check::{positive, InvalidValue};
 use crate::types::{FootContact, FootPose, Vec3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -30,31 +32,16 @@ use thiserror::Error;
 /// Errors of the contact module. Each names the offending field and its value.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ContactError {
-    /// A parameter is out of its range.
-    #[error("invalid parameter `{name}` = {value}: {reason}")]
-    InvalidParameter {
-        /// Name of the parameter.
-        name: &'static str,
-        /// The rejected value.
-        value: f64,
-        /// What the value must satisfy.
-        reason: &'static str,
-    },
-    /// An input quantity is NaN or infinite.
-    #[error("input `{field}` is not finite (value {value})")]
-    NonFinite {
-        /// Name of the input field.
-        field: &'static str,
-        /// The rejected value (the first non-finite component).
-        value: f64,
-    },
+    /// A parameter or input is out of its range or not finite.
+    #[error(transparent)]
+    Invalid(#[from] InvalidValue),
     /// A CoP / ZMP is undefined because the normal force is (nearly) zero or pulls.
     #[error("normal force {normal_force} N is too small for a centre of pressure")]
     NoNormalForce {
         /// The normal force \[N\].
         normal_force: f64,
     },
-    /// The ZMP of CoM motion (1.2) is undefined: z̈_G + g ≤ 0 (falling faster than gravity).
+    /// The ZMP of CoM motion (P1) is undefined: z̈_G + g ≤ 0 (falling faster than gravity).
     #[error(
         "vertical CoM acceleration {vertical_acceleration} m/s² gives z̈ + g ≤ 0: ZMP undefined"
     )]
@@ -62,7 +49,8 @@ pub enum ContactError {
         /// The vertical CoM acceleration z̈_G [m/s²].
         vertical_acceleration: f64,
     },
-    /// The CoM is not above a plane or contact point it must be above (1.2), VHP projection.
+    /// The CoM is not above a plane or contact point it must be above: the ZMP plane of (P1),
+    /// or the VHP or a contact point of the VHP projection (docs/theory.md §1).
     #[error("CoM height {com_height} m is not above the point at height {point_height} m")]
     ComNotAbove {
         /// CoM height z_G \[m\].
@@ -81,46 +69,6 @@ pub enum ContactError {
     /// The QP solver could not be set up (construction only).
     #[error("QP solver setup failed: {0}")]
     SolverSetup(String),
-}
-
-/// Checks that a value is finite.
-pub(crate) fn check_finite(field: &'static str, value: f64) -> Result<(), ContactError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ContactError::NonFinite { field, value })
-    }
-}
-
-/// Checks that every component of a vector is finite.
-pub(crate) fn check_finite_vec(field: &'static str, v: &Vec3) -> Result<(), ContactError> {
-    v.iter().try_for_each(|&c| check_finite(field, c))
-}
-
-/// Checks a strictly positive, finite parameter.
-pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<(), ContactError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ContactError::InvalidParameter {
-            name,
-            value,
-            reason: "must be finite and > 0",
-        })
-    }
-}
-
-/// Checks a non-negative, finite parameter.
-pub(crate) fn check_non_negative(name: &'static str, value: f64) -> Result<(), ContactError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ContactError::InvalidParameter {
-            name,
-            value,
-            reason: "must be finite and ≥ 0",
-        })
-    }
 }
 
 /// The sole of a foot: a rectangle of `length` × `width` \[m\] centred on the sole centre
@@ -157,8 +105,9 @@ impl FootGeometry {
 
     /// Checks the fields (for values built with the public fields).
     pub fn validate(&self) -> Result<(), ContactError> {
-        check_positive("foot.length", self.length)?;
-        check_positive("foot.width", self.width)
+        positive("foot.length", self.length)?;
+        positive("foot.width", self.width)?;
+        Ok(())
     }
 
     /// The four sole corners in the world frame \[m\], counter-clockwise seen from above:
@@ -215,20 +164,23 @@ mod tests {
 
     #[test]
     fn foot_geometry_rejects_bad_sizes() {
+        use crate::check::Rule;
         assert!(FootGeometry::new(0.2, 0.1).is_ok());
         assert!(matches!(
             FootGeometry::new(0.0, 0.1),
-            Err(ContactError::InvalidParameter {
-                name: "foot.length",
+            Err(ContactError::Invalid(InvalidValue {
+                field: "foot.length",
+                rule: Rule::Positive,
                 ..
-            })
+            }))
         ));
         assert!(matches!(
             FootGeometry::new(0.2, f64::NAN),
-            Err(ContactError::InvalidParameter {
-                name: "foot.width",
+            Err(ContactError::Invalid(InvalidValue {
+                field: "foot.width",
+                rule: Rule::Finite,
                 ..
-            })
+            }))
         ));
     }
 

@@ -1,6 +1,7 @@
-//! Support polygon: convex hull of the active contact points, on the VHP (seed section 1).
+//! Support polygon: convex hull of the active contact points, on the VHP (docs/theory.md §1).
 
-use super::{check_finite, check_finite_vec, ContactError, FootGeometry};
+use super::{ContactError, FootGeometry};
+use crate::check::{finite, finite_vec};
 use crate::types::{FootPose, SupportPhase, Vec3};
 
 /// Capacity of a [`SupportPolygon`]: two flat feet give at most 8 hull vertices.
@@ -81,6 +82,13 @@ fn segment_distance(p: &[f64; 2], a: &[f64; 2], b: &[f64; 2]) -> f64 {
 }
 
 impl SupportPolygon {
+    /// The polygon of no contact point.
+    pub const EMPTY: SupportPolygon = SupportPolygon {
+        vertices: [[0.0; 2]; MAX_POLYGON_VERTICES],
+        len: 0,
+        height: 0.0,
+    };
+
     /// Convex hull of the horizontal (x, y) coordinates of `points` \[m\], placed in the plane
     /// z = `height` \[m\]. The z coordinates of the points are ignored (use
     /// [`SupportPolygon::on_vhp`] for non-coplanar contacts).
@@ -91,10 +99,10 @@ impl SupportPolygon {
                 capacity: MAX_POLYGON_VERTICES,
             });
         }
-        check_finite("polygon.height", height)?;
+        finite("polygon.height", height)?;
         let mut pts = [[0.0; 2]; MAX_POLYGON_VERTICES];
         for (slot, p) in pts.iter_mut().zip(points) {
-            check_finite_vec("polygon.point", p)?;
+            finite_vec("polygon.point", p)?;
             *slot = [p.x, p.y];
         }
         let n = points.len();
@@ -140,8 +148,8 @@ impl SupportPolygon {
         })
     }
 
-    /// Support polygon on the Virtual Horizontal Plane z = `vhp_height` \[m\] (seed 1.2): each
-    /// contact point P_k is projected along the line from the CoM x_G,
+    /// Support polygon on the Virtual Horizontal Plane z = `vhp_height` \[m\] (docs/theory.md
+    /// §1): each contact point P_k is projected along the line from the CoM x_G,
     /// P'_k = x_G + (z_VHP − z_G)/(z_Pk − z_G) · (P_k − x_G), then the convex hull is taken.
     /// On flat ground with the VHP at ground height P'_k = P_k. The CoM must be above the VHP
     /// and above every contact point.
@@ -156,8 +164,8 @@ impl SupportPolygon {
                 capacity: MAX_POLYGON_VERTICES,
             });
         }
-        check_finite_vec("com_position", com_position)?;
-        check_finite("vhp_height", vhp_height)?;
+        finite_vec("com_position", com_position)?;
+        finite("vhp_height", vhp_height)?;
         if com_position.z <= vhp_height {
             return Err(ContactError::ComNotAbove {
                 com_height: com_position.z,
@@ -166,14 +174,14 @@ impl SupportPolygon {
         }
         let mut projected = [Vec3::zeros(); MAX_POLYGON_VERTICES];
         for (slot, p) in projected.iter_mut().zip(points) {
-            check_finite_vec("contact_point", p)?;
+            finite_vec("contact_point", p)?;
             if com_position.z <= p.z {
                 return Err(ContactError::ComNotAbove {
                     com_height: com_position.z,
                     point_height: p.z,
                 });
             }
-            // (1.2), VHP projection.
+            // VHP projection (docs/theory.md §1).
             let scale = (vhp_height - com_position.z) / (p.z - com_position.z);
             *slot = com_position + (p - com_position) * scale;
         }
@@ -265,6 +273,37 @@ impl SupportPolygon {
         }
     }
 
+    /// The point of the polygon nearest to `point` horizontally, at the height of `point`:
+    /// `point` itself when inside, else its projection on the nearest edge (or vertex).
+    /// `None` for an empty polygon.
+    pub fn closest_point(&self, point: &Vec3) -> Option<Vec3> {
+        let v = self.verts();
+        if v.is_empty() {
+            return None;
+        }
+        if v.len() >= 3 && self.signed_distance(point) >= 0.0 {
+            return Some(*point);
+        }
+        let p = [point.x, point.y];
+        let mut best = (f64::INFINITY, v[0]);
+        for (i, a) in v.iter().enumerate() {
+            let b = v.get(i + 1).unwrap_or(&v[0]);
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+            let t = if len2 > 0.0 {
+                (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let q = [a[0] + t * ab[0], a[1] + t * ab[1]];
+            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            if d < best.0 {
+                best = (d, q);
+            }
+        }
+        Some(Vec3::new(best.1[0], best.1[1], point.z))
+    }
+
     /// True when `point` (its x, y) lies in the polygon or on its boundary (within 1e-9 m).
     pub fn contains(&self, point: &Vec3) -> bool {
         self.signed_distance(point) >= -CONTAINS_TOL
@@ -274,6 +313,32 @@ impl SupportPolygon {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closest_point_is_the_point_inside_and_the_edge_projection_outside() {
+        let square = SupportPolygon::from_points(
+            &[
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
+            0.0,
+        )
+        .unwrap();
+        let inside = Vec3::new(0.3, 0.6, 0.2);
+        assert_eq!(square.closest_point(&inside), Some(inside));
+        assert_eq!(
+            square.closest_point(&Vec3::new(1.5, 0.4, 0.2)),
+            Some(Vec3::new(1.0, 0.4, 0.2))
+        );
+        assert_eq!(
+            square.closest_point(&Vec3::new(-1.0, -2.0, 0.0)),
+            Some(Vec3::new(0.0, 0.0, 0.0))
+        );
+        let empty = SupportPolygon::from_points(&[], 0.0).unwrap();
+        assert_eq!(empty.closest_point(&inside), None);
+    }
     use crate::types::FootContact;
 
     fn v(x: f64, y: f64) -> Vec3 {

@@ -1,24 +1,27 @@
-//! ZMP of CoM motion (seed 1.2), centre of pressure of a wrench, net ZMP of two wrenches.
+//! ZMP of CoM motion (P1), centre of pressure of a wrench (P2), net ZMP of two wrenches
+//! (docs/theory.md §1).
 
-use super::{check_finite, check_finite_vec, ContactError};
+use super::ContactError;
+use crate::check::{finite, finite_vec};
 use crate::types::{Vec3, Wrench, GRAVITY};
 
 /// Normal forces \[N\] at or below this give no centre of pressure.
 pub const MIN_NORMAL_FORCE_FOR_COP: f64 = 1e-9;
 
-/// ZMP of a CoM motion on the horizontal plane z = `zmp_height` \[m\] (seed 1.2, read the other
-/// way): x_ZMP,xy = x_G,xy − (z_G − z_ZMP)/(z̈_G + g) · ẍ_G,xy. `com_position` \[m\] and
+/// ZMP of a CoM motion on the horizontal plane z = `zmp_height` \[m\], (P1) ((1.2) solved for
+/// the ZMP): x_ZMP,xy = x_G,xy − (z_G − z_ZMP)/(z̈_G + g) · ẍ_G,xy. `com_position` \[m\] and
 /// `com_acceleration` [m/s²] are in the world frame; the result is a world point \[m\] with
-/// z = `zmp_height`. Departure from the seed: z̈_G is kept (the seed sets it to 0 by control),
-/// which makes the formula exact for a point-mass model with no angular momentum change.
+/// z = `zmp_height`. The given z̈_G is used as it is, as in (1.2); the seed only assumes a
+/// controlled height, z̈_G → 0 (docs/theory.md §5.1 D15). This is exact for a point mass with no
+/// change of angular momentum.
 pub fn zmp_from_com_motion(
     com_position: &Vec3,
     com_acceleration: &Vec3,
     zmp_height: f64,
 ) -> Result<Vec3, ContactError> {
-    check_finite_vec("com_position", com_position)?;
-    check_finite_vec("com_acceleration", com_acceleration)?;
-    check_finite("zmp_height", zmp_height)?;
+    finite_vec("com_position", com_position)?;
+    finite_vec("com_acceleration", com_acceleration)?;
+    finite("zmp_height", zmp_height)?;
     let load = com_acceleration.z + GRAVITY;
     if load <= 0.0 {
         return Err(ContactError::NoGravityLoad {
@@ -32,7 +35,7 @@ pub fn zmp_from_com_motion(
             point_height: zmp_height,
         });
     }
-    // (1.2)
+    // (P1)
     let k = height / load;
     Ok(Vec3::new(
         com_position.x - k * com_acceleration.x,
@@ -41,7 +44,7 @@ pub fn zmp_from_com_motion(
     ))
 }
 
-/// Centre of pressure [m, world] of a contact `wrench` (force \[N\], torque [N·m] about the
+/// Centre of pressure (P2) [m, world] of a contact `wrench` (force \[N\], torque [N·m] about the
 /// world point `reference`, world axes) on the horizontal plane z = `plane_height` \[m\]: the
 /// point of that plane about which the horizontal torque vanishes. With o = (ref_x, ref_y,
 /// plane_height) and τ_o = τ + (ref − o) × f: CoP = o + (−τ_o,y / f_z, τ_o,x / f_z, 0).
@@ -51,10 +54,10 @@ pub fn center_of_pressure(
     reference: &Vec3,
     plane_height: f64,
 ) -> Result<Vec3, ContactError> {
-    check_finite_vec("wrench.force", &wrench.force)?;
-    check_finite_vec("wrench.torque", &wrench.torque)?;
-    check_finite_vec("reference", reference)?;
-    check_finite("plane_height", plane_height)?;
+    finite_vec("wrench.force", &wrench.force)?;
+    finite_vec("wrench.torque", &wrench.torque)?;
+    finite_vec("reference", reference)?;
+    finite("plane_height", plane_height)?;
     let fz = wrench.force.z;
     if fz <= MIN_NORMAL_FORCE_FOR_COP {
         return Err(ContactError::NoNormalForce { normal_force: fz });
@@ -74,9 +77,9 @@ pub fn net_zmp(
     b_point: &Vec3,
     plane_height: f64,
 ) -> Result<Vec3, ContactError> {
-    check_finite_vec("a_point", a_point)?;
-    check_finite_vec("b_point", b_point)?;
-    check_finite("plane_height", plane_height)?;
+    finite_vec("a_point", a_point)?;
+    finite_vec("b_point", b_point)?;
+    finite("plane_height", plane_height)?;
     let o = Vec3::new(0.0, 0.0, plane_height);
     let wa = a.moved_to(a_point, &o);
     let wb = b.moved_to(b_point, &o);

@@ -2,7 +2,8 @@
 //! VRP and support phase as functions of time, sampled without allocating.
 //!
 //! The equations are those of docs/theory.md §2.2; the places where the planner departs from
-//! the seed are listed in docs/theory.md §5.1 (D1–D8).
+//! the seed are listed in docs/theory.md §5.1 (D1–D8). Section numbers (§) below refer to
+//! docs/theory.md.
 //!
 //! # Use
 //!
@@ -289,11 +290,6 @@ impl Trajectory {
     /// The plan's support mode.
     pub fn support(&self) -> SupportMode {
         self.support
-    }
-
-    /// The plan's start mode.
-    pub fn start_mode(&self) -> StartMode {
-        self.start
     }
 
     /// The end point E \[m\] where the DCM comes to rest (VRP height included).

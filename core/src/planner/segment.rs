@@ -84,7 +84,8 @@ pub struct Segment {
     pub(crate) footstep_index: usize,
 }
 
-/// The desired state at one local time of a segment.
+/// The desired state at one local time of a segment: DCM ξ \[m\], DCM velocity ξ̇ [m/s], VRP
+/// \[m\] and CoM \[m\], world frame.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Point {
     pub dcm: Vec3,
@@ -143,7 +144,8 @@ impl Segment {
                 let ddp = c2 * 2.0 + c3 * (6.0 * tau);
                 let dddp = c3 * 6.0;
                 let b = 1.0 / omega;
-                // (P4): particular solution of (2.9) for a cubic ξ, x_p = p − p'/ω + p''/ω² − p'''/ω³.
+                // (P4): particular solution of (2.9) for a cubic ξ,
+                // x_p = p − p'/ω + p''/ω² − p'''/ω³.
                 let particular = p - dp * b + ddp * (b * b) - dddp * (b * b * b);
                 let particular0 = c0 - c1 * b + c2 * (2.0 * b * b) - dddp * (b * b * b);
                 let com = particular + (com0 - particular0) * (-omega * tau).exp();
@@ -221,7 +223,10 @@ mod tests {
 
     #[test]
     fn cubic_com_solves_the_com_dynamics() {
-        // ẋ = ω(ξ − x) (2.9): check with a central difference of the closed form.
+        // ẋ = ω(ξ − x) (2.9): check with a central difference of the closed form. Derived
+        // tolerance: |FD − ẋ| ≤ (h²/6) max|x'''| + δ/h, with x''' = ωξ'' − ω²ξ' + ω³(ξ − x)
+        // ≤ 3.3 · 22 + 11 · 6.1 + 36 · 0.3 ≈ 150 m/s³ for this cubic (|c₂| = 3.1, |c₃| = 6.4,
+        // T = 0.4 s) and a rounding δ of a few ε · 1 m: 2.5e-9 + 1e-10 < 1e-8.
         let mut s = segment(SegmentKind::Cubic, 0.4);
         s.cubic = hermite(
             Vec3::new(0.0, 0.1, 0.8),
@@ -253,6 +258,8 @@ mod tests {
         let x0 = Vec3::new(0.1, 0.0, 0.8);
         assert!((s.eval(0.0, w, x0).com - x0).norm() < 1e-15);
         assert!((s.eval(0.0, w, x0).dcm - s.dcm_start).norm() < 1e-15);
+        // Derived tolerance as in the cubic case: here x = r + (ξ − r)/2 + K e^{−ωτ}, so
+        // |x'''| ≤ ω³ (|ξ − r|/2 + |K|) ≈ 43 · 0.2 m/s³: (h²/6) · 9 + δ/h ≈ 2e-10 < 1e-8.
         let h = 1e-5;
         for k in 1..6 {
             let tau = 0.1 * f64::from(k);

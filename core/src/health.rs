@@ -1,0 +1,341 @@
+//! The control loop's statistics and health rules (what `/diagnostics` says), kept pure so
+//! they are tested here; the node only reads the clock and publishes.
+//!
+//! * [`LoopStats`] — ticks, overruns, missed deadlines and the distribution of the tick start
+//!   lateness (a fixed histogram: 1 µs bins up to 1 ms, 10 µs bins up to 10 ms), from which
+//!   percentiles are read without allocating.
+//! * [`assess`] — the level (`OK` / `WARN` / `ERROR`) and message of one diagnostics period
+//!   from the counters now and one period ago:
+//!   1. `ERROR` while the feedback runs in the fault mode (the estimate is stale:
+//!      [`crate::guard::FeedbackBlend`]), or when the output guard replaced a setpoint in the
+//!      period;
+//!   2. `WARN` while waiting for the first estimate;
+//!   3. `WARN` when, in the period, a deadline was missed, a send was lost, the contact
+//!      distribution fell back, or an estimate was rejected;
+//!   4. `OK` otherwise.
+
+use std::fmt;
+
+use crate::guard::FeedbackMode;
+
+/// Bins of 1 µs below this \[µs\].
+const FINE_LIMIT_US: usize = 1000;
+/// Bins of 10 µs below this \[µs\]; later ticks go to one overflow bin.
+const COARSE_LIMIT_US: usize = 10_000;
+const COARSE_BIN_US: usize = 10;
+const BINS: usize = FINE_LIMIT_US + (COARSE_LIMIT_US - FINE_LIMIT_US) / COARSE_BIN_US + 1;
+
+/// Timing statistics of a fixed-rate loop. Recording does not allocate.
+#[derive(Clone, Debug)]
+pub struct LoopStats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that began after the next tick's deadline.
+    pub overruns: u64,
+    /// Deadlines skipped because of overruns.
+    pub missed_deadlines: u64,
+    /// Largest tick start lateness \[s\].
+    pub max_lateness: f64,
+    /// Largest time one tick's work took \[s\].
+    pub max_work: f64,
+    histogram: [u32; BINS],
+}
+
+impl Default for LoopStats {
+    fn default() -> Self {
+        LoopStats {
+            ticks: 0,
+            overruns: 0,
+            missed_deadlines: 0,
+            max_lateness: 0.0,
+            max_work: 0.0,
+            histogram: [0; BINS],
+        }
+    }
+}
+
+fn bin(seconds: f64) -> usize {
+    let us = (seconds.max(0.0) * 1e6) as usize;
+    if us < FINE_LIMIT_US {
+        us
+    } else if us < COARSE_LIMIT_US {
+        FINE_LIMIT_US + (us - FINE_LIMIT_US) / COARSE_BIN_US
+    } else {
+        BINS - 1
+    }
+}
+
+/// Upper edge \[s\] of a bin.
+fn bin_upper(index: usize) -> f64 {
+    let us = if index < FINE_LIMIT_US {
+        index + 1
+    } else {
+        FINE_LIMIT_US + (index - FINE_LIMIT_US + 1) * COARSE_BIN_US
+    };
+    us as f64 * 1e-6
+}
+
+impl LoopStats {
+    /// Records one tick that started `lateness` \[s\] after its deadline, after `skipped`
+    /// deadlines had to be skipped, and whose work took `work` \[s\].
+    pub fn record(&mut self, lateness: f64, skipped: u64, work: f64) {
+        self.ticks += 1;
+        if skipped > 0 {
+            self.overruns += 1;
+            self.missed_deadlines += skipped;
+        }
+        self.max_lateness = self.max_lateness.max(lateness);
+        self.max_work = self.max_work.max(work);
+        let i = bin(lateness);
+        if let Some(count) = self.histogram.get_mut(i) {
+            *count = count.saturating_add(1);
+        }
+    }
+
+    /// The `q`-quantile (0 ≤ q ≤ 1) of the start lateness \[s\]: the upper edge of its bin
+    /// (1 µs resolution below 1 ms, 10 µs below 10 ms), at most `max_lateness`. 0 before any
+    /// tick.
+    pub fn lateness_quantile(&self, q: f64) -> f64 {
+        let total: u64 = self.histogram.iter().map(|&c| u64::from(c)).sum();
+        if total == 0 {
+            return 0.0;
+        }
+        let rank = ((q.clamp(0.0, 1.0) * total as f64).ceil() as u64).max(1);
+        let mut seen = 0u64;
+        for (i, &c) in self.histogram.iter().enumerate() {
+            seen += u64::from(c);
+            if seen >= rank {
+                // Every recorded value is ≥ its bin's lower edge and ≤ the maximum.
+                return bin_upper(i).min(self.max_lateness);
+            }
+        }
+        self.max_lateness
+    }
+}
+
+/// Severity, as `diagnostic_msgs/DiagnosticStatus` levels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Level {
+    /// Everything as it should be.
+    Ok,
+    /// Degraded: something was lost or late in the period, or the node waits for input.
+    Warn,
+    /// The setpoints are not the normal closed-loop ones.
+    Error,
+}
+
+/// Monotonic counters the health rules compare across one period.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HealthCounters {
+    /// Loop overruns.
+    pub overruns: u64,
+    /// Setpoint or status sends lost (window full or failed, or the hand-off full).
+    pub lost_sends: u64,
+    /// Contact-distribution fallbacks.
+    pub solver_fallbacks: u64,
+    /// Ticks on a stale estimate.
+    pub stale_ticks: u64,
+    /// Estimates rejected (any reason).
+    pub estimate_rejections: u64,
+    /// Setpoints the output guard replaced.
+    pub guard_interventions: u64,
+}
+
+/// The state the health rules look at.
+#[derive(Clone, Copy, Debug)]
+pub struct HealthInput {
+    /// No estimate has arrived yet.
+    pub waiting_for_estimate: bool,
+    /// How the last tick used the estimate.
+    pub feedback: FeedbackMode,
+    /// Age of the last accepted estimate at the last tick \[s\].
+    pub estimate_age: f64,
+    /// The age above which an estimate is stale \[s\].
+    pub max_estimate_age: f64,
+    /// Counters now.
+    pub now: HealthCounters,
+    /// Counters one period ago.
+    pub before: HealthCounters,
+}
+
+/// Why the level is what it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reason {
+    /// Nothing to report.
+    Running,
+    /// No estimate yet.
+    WaitingForEstimate,
+    /// Feedback faded out: the estimate is stale.
+    EstimateFault {
+        /// Age of the last accepted estimate \[s\].
+        age: f64,
+        /// The stale threshold \[s\].
+        max_age: f64,
+    },
+    /// Feedback is fading back in after a fault.
+    Recovering,
+    /// The output guard replaced setpoints in the period.
+    GuardInterventions {
+        /// How many.
+        count: u64,
+    },
+    /// Things lost or late in the period.
+    Degraded {
+        /// The counters' increase over the period.
+        new: HealthCounters,
+    },
+}
+
+impl fmt::Display for Reason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Reason::Running => f.write_str("running"),
+            Reason::WaitingForEstimate => f.write_str("waiting for the first CoM estimate"),
+            Reason::EstimateFault { age, max_age } => write!(
+                f,
+                "CoM estimate is stale, {:.0} ms old (max_estimate_age {:.0} ms): DCM feedback faded out, feed-forward on the plan",
+                age * 1e3,
+                max_age * 1e3
+            ),
+            Reason::Recovering => f.write_str("estimates back: DCM feedback fading in"),
+            Reason::GuardInterventions { count } => write!(
+                f,
+                "output guard replaced {count} setpoints in the last period"
+            ),
+            Reason::Degraded { new } => write!(
+                f,
+                "in the last period: {} overruns, {} lost sends, {} solver fallbacks, {} stale ticks, {} rejected estimates",
+                new.overruns, new.lost_sends, new.solver_fallbacks, new.stale_ticks, new.estimate_rejections
+            ),
+        }
+    }
+}
+
+/// The level and reason of one diagnostics period (rules in the module documentation).
+pub fn assess(input: &HealthInput) -> (Level, Reason) {
+    let n = &input.now;
+    let b = &input.before;
+    let new = HealthCounters {
+        overruns: n.overruns.saturating_sub(b.overruns),
+        lost_sends: n.lost_sends.saturating_sub(b.lost_sends),
+        solver_fallbacks: n.solver_fallbacks.saturating_sub(b.solver_fallbacks),
+        stale_ticks: n.stale_ticks.saturating_sub(b.stale_ticks),
+        estimate_rejections: n.estimate_rejections.saturating_sub(b.estimate_rejections),
+        guard_interventions: n.guard_interventions.saturating_sub(b.guard_interventions),
+    };
+    if input.waiting_for_estimate {
+        return (Level::Warn, Reason::WaitingForEstimate);
+    }
+    if input.feedback == FeedbackMode::Fault {
+        return (
+            Level::Error,
+            Reason::EstimateFault {
+                age: input.estimate_age,
+                max_age: input.max_estimate_age,
+            },
+        );
+    }
+    if new.guard_interventions > 0 {
+        return (
+            Level::Error,
+            Reason::GuardInterventions {
+                count: new.guard_interventions,
+            },
+        );
+    }
+    if new.overruns > 0
+        || new.lost_sends > 0
+        || new.solver_fallbacks > 0
+        || new.stale_ticks > 0
+        || new.estimate_rejections > 0
+    {
+        return (Level::Warn, Reason::Degraded { new });
+    }
+    if input.feedback == FeedbackMode::Recovering {
+        return (Level::Warn, Reason::Recovering);
+    }
+    (Level::Ok, Reason::Running)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_come_from_the_histogram() {
+        let mut s = LoopStats::default();
+        assert_eq!(s.lateness_quantile(0.5), 0.0);
+        // 98 ticks 10.5 µs late, one 500.5 µs, one 2.0005 ms (a skipped deadline).
+        for _ in 0..98 {
+            s.record(10.5e-6, 0, 1e-6);
+        }
+        s.record(500.5e-6, 0, 1e-6);
+        s.record(2.0005e-3, 1, 1e-6);
+        assert_eq!((s.ticks, s.overruns, s.missed_deadlines), (100, 1, 1));
+        assert!((s.lateness_quantile(0.5) - 11e-6).abs() < 1e-12);
+        assert!((s.lateness_quantile(0.99) - 501e-6).abs() < 1e-12);
+        // The last bin holds 2.0005 ms: its 10 µs bin [2000, 2010) µs, capped at the max.
+        assert!((s.lateness_quantile(1.0) - 2.0005e-3).abs() < 1e-12);
+        assert_eq!(s.max_lateness, 2.0005e-3);
+    }
+
+    #[test]
+    fn each_rule_gives_its_level() {
+        let quiet = HealthInput {
+            waiting_for_estimate: false,
+            feedback: FeedbackMode::Closed,
+            estimate_age: 0.001,
+            max_estimate_age: 0.05,
+            now: HealthCounters::default(),
+            before: HealthCounters::default(),
+        };
+        assert_eq!(assess(&quiet), (Level::Ok, Reason::Running));
+        let waiting = HealthInput {
+            waiting_for_estimate: true,
+            ..quiet
+        };
+        assert_eq!(assess(&waiting).0, Level::Warn);
+        let fault = HealthInput {
+            feedback: FeedbackMode::Fault,
+            estimate_age: 0.2,
+            ..quiet
+        };
+        assert_eq!(assess(&fault).0, Level::Error);
+        let guarded = HealthInput {
+            now: HealthCounters {
+                guard_interventions: 3,
+                ..HealthCounters::default()
+            },
+            ..quiet
+        };
+        assert_eq!(
+            assess(&guarded),
+            (Level::Error, Reason::GuardInterventions { count: 3 })
+        );
+        let lost = HealthInput {
+            now: HealthCounters {
+                lost_sends: 5,
+                estimate_rejections: 2,
+                ..HealthCounters::default()
+            },
+            before: HealthCounters {
+                lost_sends: 4,
+                ..HealthCounters::default()
+            },
+            ..quiet
+        };
+        let (level, reason) = assess(&lost);
+        assert_eq!(level, Level::Warn);
+        assert!(reason.to_string().contains("1 lost sends"), "{reason}");
+        assert!(
+            reason.to_string().contains("2 rejected estimates"),
+            "{reason}"
+        );
+        // Old problems alone are not reported again.
+        let old = HealthInput {
+            before: lost.now,
+            ..lost
+        };
+        assert_eq!(assess(&old).0, Level::Ok);
+    }
+}

@@ -1,0 +1,208 @@
+//! `/diagnostics`: one `DiagnosticStatus` per loop snapshot, its level and message from the
+//! core's health rules ([`crate::core::health::assess`]), its values the loop's counters.
+
+use crate::core::controller::ControllerState;
+use crate::core::guard::FeedbackMode;
+use crate::core::health::{assess, HealthCounters, HealthInput, Level};
+use crate::ros::msg::{DiagnosticArray, DiagnosticStatus, Header, KeyValue};
+
+use super::control::Snapshot;
+use super::NodeConfig;
+
+/// The counters of the previous diagnostics message, to tell new problems from old ones.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DiagnosticsState {
+    before: HealthCounters,
+}
+
+fn level_to_u8(level: Level) -> u8 {
+    match level {
+        Level::Ok => DiagnosticStatus::OK,
+        Level::Warn => DiagnosticStatus::WARN,
+        Level::Error => DiagnosticStatus::ERROR,
+    }
+}
+
+/// The diagnostics message of a snapshot; `lost_sends` counts the publishers' dropped and
+/// failed sends. Updates `state` for the next one.
+pub fn diagnostics(
+    config: &NodeConfig,
+    s: &Snapshot,
+    lost_sends: u64,
+    state: &mut DiagnosticsState,
+) -> DiagnosticArray {
+    let now = HealthCounters {
+        overruns: s.timing.overruns,
+        lost_sends: lost_sends + s.drops.setpoints + s.drops.events,
+        solver_fallbacks: s.solver.fallbacks,
+        stale_ticks: s.stale_ticks,
+        estimate_rejections: s.rejections.total(),
+        guard_interventions: s.guard.0,
+    };
+    let (level, reason) = assess(&HealthInput {
+        waiting_for_estimate: s.state == ControllerState::WaitingForEstimate,
+        feedback: s.feedback,
+        estimate_age: s.estimate_age,
+        max_estimate_age: config.controller.max_estimate_age,
+        now,
+        before: state.before,
+    });
+    state.before = now;
+    let kv = |key: &str, value: String| KeyValue {
+        key: key.to_owned(),
+        value,
+    };
+    let t = &s.timing;
+    let mut values = vec![
+        kv(
+            "state",
+            match s.state {
+                ControllerState::WaitingForEstimate => "waiting_for_estimate",
+                ControllerState::Standing => "standing",
+                ControllerState::Walking => "walking",
+            }
+            .to_owned(),
+        ),
+        kv(
+            "feedback",
+            match s.feedback {
+                FeedbackMode::Closed => "closed",
+                FeedbackMode::Fault => "fault",
+                FeedbackMode::Recovering => "recovering",
+            }
+            .to_owned(),
+        ),
+        kv("rate_hz", config.rate.to_string()),
+        kv("ticks", t.ticks.to_string()),
+        kv("overruns", t.overruns.to_string()),
+        kv("missed_deadlines", t.missed_deadlines.to_string()),
+        kv(
+            "lateness_p99_us",
+            format!("{:.0}", t.lateness_quantile(0.99) * 1e6),
+        ),
+        kv("max_lateness_ms", format!("{:.3}", t.max_lateness * 1e3)),
+        kv("max_tick_us", format!("{:.1}", t.max_work * 1e6)),
+        kv("lost_sends", now.lost_sends.to_string()),
+        kv("estimate_age_ms", format!("{:.3}", s.estimate_age * 1e3)),
+        kv(
+            "estimate_stale",
+            (s.estimate_age > config.controller.max_estimate_age).to_string(),
+        ),
+        kv("stale_ticks", s.stale_ticks.to_string()),
+        kv("estimates_used", s.estimates_used.to_string()),
+        kv("estimates_rejected", s.rejections.total().to_string()),
+    ];
+    for (reason, count) in s.rejections.by_reason() {
+        values.push(kv(
+            &format!("estimates_rejected.{reason}"),
+            count.to_string(),
+        ));
+    }
+    values.extend([
+        kv("guard_interventions", s.guard.0.to_string()),
+        kv("guard_holds", s.guard.1.to_string()),
+        kv(
+            "guard_last_violation",
+            s.last_violation.map(|v| v.to_string()).unwrap_or_default(),
+        ),
+        kv("faults", s.faults.0.to_string()),
+        kv("recoveries", s.faults.1.to_string()),
+        kv("plan_id", s.plan_id.to_string()),
+        kv("ds_closed_form", s.solver.closed_form.to_string()),
+        kv("ds_active_set", s.solver.active_set.to_string()),
+        kv("qp_calls", s.solver.solver_calls.to_string()),
+        kv("qp_failures", s.solver.solver_failures.to_string()),
+        kv("solver_fallbacks", s.solver.fallbacks.to_string()),
+        kv("distribution_errors", s.distribution_errors.to_string()),
+    ]);
+    DiagnosticArray {
+        header: Header {
+            stamp: s.stamp,
+            frame_id: String::new(),
+        },
+        status: vec![DiagnosticStatus {
+            level: level_to_u8(level),
+            name: format!("{}: control loop", config.node_name),
+            message: reason.to_string(),
+            hardware_id: String::new(),
+            values,
+        }],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::controller::{ComEstimate, Controller};
+    use crate::core::health::LoopStats;
+    use crate::core::types::Vec3;
+    use crate::ros::msg::Time;
+
+    #[test]
+    fn diagnostics_are_an_error_in_the_fault_mode_and_a_warning_after_it() {
+        let config = NodeConfig::default();
+        let mut controller = Controller::new(config.controller.clone()).unwrap();
+        let estimate = ComEstimate {
+            time: 1.0,
+            com_position: Vec3::new(0.0, 0.0, 0.8),
+            com_velocity: Vec3::zeros(),
+        };
+        let mut state = DiagnosticsState::default();
+        let mut status = |controller: &Controller| {
+            let snapshot = Snapshot::of(controller, LoopStats::default(), Time::default());
+            let array = diagnostics(&config, &snapshot, 0, &mut state);
+            array.status.into_iter().next().unwrap()
+        };
+        let value = |s: &DiagnosticStatus, key: &str| {
+            s.values
+                .iter()
+                .find(|kv| kv.key == key)
+                .map(|kv| kv.value.clone())
+        };
+        controller.tick(1.0, Some(&estimate));
+        controller.tick(1.01, None);
+        let s = status(&controller);
+        assert_eq!(
+            (s.level, s.message.as_str()),
+            (DiagnosticStatus::OK, "running")
+        );
+        assert_eq!(value(&s, "estimate_stale").as_deref(), Some("false"));
+        // 60 ms without an estimate: older than the 50 ms default, the fault mode.
+        controller.tick(1.06, None);
+        let s = status(&controller);
+        assert_eq!(s.level, DiagnosticStatus::ERROR, "{}", s.message);
+        assert!(s.message.contains("60 ms old"), "{}", s.message);
+        assert_eq!(value(&s, "feedback").as_deref(), Some("fault"));
+        assert_eq!(value(&s, "estimate_stale").as_deref(), Some("true"));
+        assert_eq!(value(&s, "stale_ticks").as_deref(), Some("1"));
+        assert_eq!(value(&s, "estimate_age_ms").as_deref(), Some("60.000"));
+        // Fresh again, on the desired state: the feedback is restored at once (nothing to fade)
+        // and the stale tick was reported in the previous period already.
+        controller.tick(
+            1.07,
+            Some(&ComEstimate {
+                time: 1.07,
+                ..estimate
+            }),
+        );
+        let s = status(&controller);
+        assert_eq!(s.level, DiagnosticStatus::OK, "{}", s.message);
+        assert_eq!(value(&s, "recoveries").as_deref(), Some("1"));
+        // An absurd estimate is rejected and counted by reason.
+        controller.tick(
+            1.08,
+            Some(&ComEstimate {
+                time: 1.08,
+                com_position: Vec3::new(1e308, 0.0, 0.8),
+                ..estimate
+            }),
+        );
+        let s = status(&controller);
+        assert_eq!(s.level, DiagnosticStatus::WARN, "{}", s.message);
+        assert_eq!(value(&s, "estimates_rejected").as_deref(), Some("1"));
+        assert_eq!(
+            value(&s, "estimates_rejected.far_from_desired").as_deref(),
+            Some("1")
+        );
+    }
+}

@@ -1,0 +1,635 @@
+//! The node's DDS side: its endpoints, the receiving thread ([`inbound`]) and the publishing
+//! thread ([`outbound`]), and the conversions between messages and controller types.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use ros2_client::{Node, Subscription};
+use rtrb::{Consumer, Producer};
+
+use crate::core::contact::FootWrenchResult;
+use crate::core::controller::{
+    ComEstimate, ControllerError, ControllerState, GuardAction, PlanBuilder, PreparedPlan,
+    Setpoint, StandingReference,
+};
+use crate::core::guard::FeedbackMode;
+use crate::core::types::{FootContact, FootPose, Side, Vec3, Wrench};
+
+use super::control::{LoopEvent, Snapshot};
+use super::diagnostics::{diagnostics, DiagnosticsState};
+use super::{NodeConfig, NodeTopics, TopicStats};
+use crate::ros::markers::{marker_period, markers, PlanPreview, PreviewSelector};
+use crate::ros::msg::{
+    self, contact_to_u8, side_to_u8, ComState, DiagnosticArray, FootstepPlan, Header, MarkerArray,
+    PlanStatus, PointStamped, Time, WrenchStamped,
+};
+use crate::ros::plan_msg::{plan_from_msg, PlanMsgError};
+use crate::ros::qos::{
+    create_publisher, create_subscription, latest_only_subscription_qos, reliable_subscription_qos,
+    status_publisher_qos, stream_publisher_qos, CountingPublisher, EndpointError,
+};
+
+/// The node's subscriptions and publishers.
+pub struct Endpoints {
+    plans: Subscription<FootstepPlan>,
+    estimates: Subscription<ComState>,
+    out: Outputs,
+}
+
+/// The node's publishers.
+#[derive(Debug)]
+struct Outputs {
+    com: CountingPublisher<PointStamped>,
+    dcm: CountingPublisher<PointStamped>,
+    vrp: CountingPublisher<PointStamped>,
+    contact_wrench: CountingPublisher<WrenchStamped>,
+    left: CountingPublisher<WrenchStamped>,
+    right: CountingPublisher<WrenchStamped>,
+    setpoint: CountingPublisher<msg::Setpoint>,
+    status: CountingPublisher<PlanStatus>,
+    diagnostics: CountingPublisher<DiagnosticArray>,
+    markers: CountingPublisher<MarkerArray>,
+}
+
+impl std::fmt::Debug for Endpoints {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Endpoints")
+            .field("out", &self.out)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Endpoints {
+    /// Creates every endpoint of the node on `node`.
+    pub fn create(node: &mut Node, t: &NodeTopics) -> Result<Endpoints, EndpointError> {
+        Ok(Endpoints {
+            plans: create_subscription(node, &t.footstep_plan, reliable_subscription_qos())?,
+            estimates: create_subscription(node, &t.com_state, latest_only_subscription_qos())?,
+            out: Outputs {
+                com: create_publisher(node, &t.com, stream_publisher_qos())?,
+                dcm: create_publisher(node, &t.dcm, stream_publisher_qos())?,
+                vrp: create_publisher(node, &t.vrp, stream_publisher_qos())?,
+                contact_wrench: create_publisher(node, &t.contact_wrench, stream_publisher_qos())?,
+                left: create_publisher(node, &t.contact_wrench_left, stream_publisher_qos())?,
+                right: create_publisher(node, &t.contact_wrench_right, stream_publisher_qos())?,
+                setpoint: create_publisher(node, &t.setpoint, stream_publisher_qos())?,
+                status: create_publisher(node, &t.plan_status, status_publisher_qos())?,
+                diagnostics: create_publisher(node, &t.diagnostics, stream_publisher_qos())?,
+                markers: create_publisher(node, &t.markers, stream_publisher_qos())?,
+            },
+        })
+    }
+}
+
+impl Outputs {
+    fn stats(&self) -> Vec<TopicStats> {
+        let t = |p: (&str, crate::ros::qos::PublishStats)| TopicStats {
+            topic: p.0.to_owned(),
+            stats: p.1,
+        };
+        vec![
+            t((self.com.topic(), self.com.stats())),
+            t((self.dcm.topic(), self.dcm.stats())),
+            t((self.vrp.topic(), self.vrp.stats())),
+            t((self.contact_wrench.topic(), self.contact_wrench.stats())),
+            t((self.left.topic(), self.left.stats())),
+            t((self.right.topic(), self.right.stats())),
+            t((self.setpoint.topic(), self.setpoint.stats())),
+            t((self.status.topic(), self.status.stats())),
+            t((self.diagnostics.topic(), self.diagnostics.stats())),
+            t((self.markers.topic(), self.markers.stats())),
+        ]
+    }
+
+    fn lost(&self) -> u64 {
+        self.stats()
+            .iter()
+            .map(|t| t.stats.dropped + t.stats.failed)
+            .sum()
+    }
+}
+
+/// A plan answer decided on the receiving thread (invalid plans), for the publishing thread.
+#[derive(Debug)]
+pub struct InboundAnswer {
+    /// The plan's id (0 when the message could not be decoded).
+    pub plan_id: u32,
+    /// Why it was rejected.
+    pub reason: String,
+    /// When.
+    pub stamp: Time,
+}
+
+/// Why a plan message is answered `REJECTED` by the receiving thread.
+#[derive(Debug, thiserror::Error)]
+enum PlanRejection {
+    /// The message does not convert into a valid plan.
+    #[error(transparent)]
+    Invalid(#[from] PlanMsgError),
+    /// The controller's rules refuse the plan.
+    #[error(transparent)]
+    Refused(#[from] ControllerError),
+    /// The loop is not taking plans fast enough.
+    #[error("plan rejected: {0} plans are already waiting for the control loop")]
+    Backlog(usize),
+    /// The message could not be decoded.
+    #[error("plan message could not be decoded: {0}")]
+    Undecodable(ros2_client::ReadError),
+}
+
+/// The ends of the rings the receiving thread uses.
+#[derive(Debug)]
+pub struct InboundRings {
+    /// Estimates to the loop.
+    pub estimates: Producer<ComEstimate>,
+    /// Prepared plans to the loop.
+    pub plans: Producer<Box<PreparedPlan>>,
+    /// Plans coming back from the loop (accepted: holding the replaced trajectory).
+    pub spent: Consumer<Box<PreparedPlan>>,
+    /// The standing reference (or why no plan can start) whenever it changes.
+    pub reference: Consumer<Result<StandingReference, ControllerError>>,
+    /// Rejections to the publishing thread.
+    pub answers: Producer<InboundAnswer>,
+    /// Previews (footholds, paths) of the prepared plans to the publishing thread, each
+    /// pushed before its plan goes to the loop.
+    pub previews: Producer<Box<PlanPreview>>,
+    /// Stance tolerances (position \[m\], yaw \[rad\]) set through the parameter services.
+    pub stance_tolerances: Consumer<(f64, f64)>,
+}
+
+/// What the receiving thread counted.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct InboundCounts {
+    /// Estimates passed to the loop.
+    pub estimates: u64,
+    /// Estimates dropped here (wrong frame, non-finite, undecodable).
+    pub estimates_undecodable: u64,
+    /// Estimates the full ring could not take.
+    pub estimates_dropped: u64,
+    /// Plans rejected here.
+    pub plans_rejected: u64,
+    /// Plans the full ring could not take.
+    pub plans_dropped: u64,
+}
+
+/// System time now, as seconds since the Unix epoch \[s\].
+pub fn system_seconds() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// How often the receiving thread looks at the shutdown flag and the rings from the loop
+/// while no message arrives.
+const INBOUND_IDLE: Duration = Duration::from_millis(20);
+
+/// The receiving thread: waits for estimates and plans (no polling), converts and checks them,
+/// prepares plans for the loop's current stance, hands everything to the loop. `start` is the
+/// controller clock's origin. Returns its counts when `shutdown` is set.
+pub fn inbound(
+    endpoints: &Endpoints,
+    config: &NodeConfig,
+    mut builder: PlanBuilder,
+    mut rings: InboundRings,
+    start: Instant,
+    shutdown: &AtomicBool,
+) -> InboundCounts {
+    enum Arrival {
+        Estimate(Result<(ComState, ros2_client::MessageInfo), ros2_client::ReadError>),
+        Plan(Result<(FootstepPlan, ros2_client::MessageInfo), ros2_client::ReadError>),
+        Idle,
+    }
+    let mut counts = InboundCounts::default();
+    let mut reference: Result<StandingReference, ControllerError> =
+        Err(ControllerError::NoEstimate);
+    while !shutdown.load(Ordering::Relaxed) {
+        let arrival = smol::block_on(async {
+            let estimate = async { Arrival::Estimate(endpoints.estimates.async_take().await) };
+            let plan = async { Arrival::Plan(endpoints.plans.async_take().await) };
+            let idle = async {
+                smol::Timer::after(INBOUND_IDLE).await;
+                Arrival::Idle
+            };
+            smol::future::or(estimate, smol::future::or(plan, idle)).await
+        });
+        while let Ok(spent) = rings.spent.pop() {
+            builder.recycle(*spent);
+        }
+        while let Ok((position, yaw)) = rings.stance_tolerances.pop() {
+            if let Err(e) = builder.set_stance_tolerances(position, yaw) {
+                log::warn!("stance tolerances not changed: {e}");
+            }
+        }
+        while let Ok(r) = rings.reference.pop() {
+            reference = r;
+        }
+        match arrival {
+            Arrival::Idle => {}
+            Arrival::Estimate(Ok((state, _))) => {
+                let clock_offset = system_seconds() - start.elapsed().as_secs_f64();
+                match estimate_from_msg(&state, &config.world_frame, clock_offset) {
+                    Some(e) => {
+                        if rings.estimates.push(e).is_ok() {
+                            counts.estimates += 1;
+                        } else {
+                            counts.estimates_dropped += 1;
+                        }
+                    }
+                    None => counts.estimates_undecodable += 1,
+                }
+            }
+            Arrival::Estimate(Err(e)) => {
+                counts.estimates_undecodable += 1;
+                if counts.estimates_undecodable.is_power_of_two() {
+                    log::warn!(
+                        "undecodable ComState ({} so far): {e}",
+                        counts.estimates_undecodable
+                    );
+                }
+            }
+            Arrival::Plan(taken) => {
+                let (plan_id, result) = match taken {
+                    Ok((message, _)) => (
+                        message.plan_id,
+                        prepare(&mut builder, &message, config, &reference),
+                    ),
+                    // No plan id can be read from an undecodable message: answer for id 0.
+                    Err(e) => (0, Err(PlanRejection::Undecodable(e))),
+                };
+                let result = result.inspect(|prepared| {
+                    // Ahead of the plan, so the publishing thread has it when the loop accepts.
+                    let preview = Box::new(PlanPreview::of_prepared(prepared));
+                    if rings.previews.push(preview).is_err() {
+                        log::warn!("plan {plan_id}: no markers preview (hand-off full)");
+                    }
+                });
+                let result = result.and_then(|prepared| {
+                    rings
+                        .plans
+                        .push(prepared)
+                        .map_err(|rtrb::PushError::Full(p)| {
+                            builder.recycle(*p);
+                            counts.plans_dropped += 1;
+                            PlanRejection::Backlog(rings.plans.buffer().capacity())
+                        })
+                });
+                if let Err(rejection) = result {
+                    counts.plans_rejected += 1;
+                    log::warn!("plan {plan_id} rejected: {rejection}");
+                    let answer = InboundAnswer {
+                        plan_id,
+                        reason: rejection.to_string(),
+                        stamp: Time::from_secs_f64(system_seconds()),
+                    };
+                    if rings.answers.push(answer).is_err() {
+                        log::warn!("plan {plan_id}: answer lost (status hand-off full)");
+                    }
+                }
+            }
+        }
+    }
+    counts
+}
+
+/// A plan message converted, validated and planned for the stance `reference`.
+fn prepare(
+    builder: &mut PlanBuilder,
+    message: &FootstepPlan,
+    config: &NodeConfig,
+    reference: &Result<StandingReference, ControllerError>,
+) -> Result<Box<PreparedPlan>, PlanRejection> {
+    let plan = plan_from_msg(message, &config.world_frame)?;
+    let reference = reference.as_ref().map_err(|e| e.clone())?;
+    Ok(Box::new(builder.prepare(
+        &plan,
+        message.plan_id,
+        reference,
+    )?))
+}
+
+/// The estimate of a `ComState` in `world_frame`, its stamp mapped onto the controller clock
+/// by subtracting `clock_offset` = system time − controller time \[s\]; `None` for another
+/// frame or non-finite values.
+fn estimate_from_msg(
+    state: &ComState,
+    world_frame: &str,
+    clock_offset: f64,
+) -> Option<ComEstimate> {
+    if state.header.frame_id != world_frame {
+        return None;
+    }
+    let com_position = state.position.to_finite_vec3("position").ok()?;
+    let com_velocity = state.velocity.to_finite_vec3("velocity").ok()?;
+    Some(ComEstimate {
+        time: state.header.stamp.as_secs_f64() - clock_offset,
+        com_position,
+        com_velocity,
+    })
+}
+
+/// The ends of the rings the publishing thread uses.
+#[derive(Debug)]
+pub struct OutboundRings {
+    /// Setpoints from the loop, with their stamps.
+    pub setpoints: Consumer<(Setpoint, Time)>,
+    /// Plan events from the loop.
+    pub events: Consumer<LoopEvent>,
+    /// Statistics from the loop, about once a second.
+    pub snapshots: Consumer<Box<Snapshot>>,
+    /// Snapshot boxes back to the loop, for reuse.
+    pub snapshot_returns: Producer<Box<Snapshot>>,
+    /// Rejections from the receiving thread.
+    pub answers: Consumer<InboundAnswer>,
+    /// Previews of the prepared plans from the receiving thread (for the markers).
+    pub previews: Consumer<Box<PlanPreview>>,
+}
+
+/// The publishing thread: woken (unparked) by the loop after each tick, publishes what the
+/// rings hold, oldest first, and the markers of every [`marker_period`]-th setpoint (about
+/// 10 Hz) with the preview of the plan the loop accepted; exits once `loop_done` is set and the
+/// rings are drained. Returns the publishers' counts and the plans it answered `ACCEPTED` and
+/// `REJECTED`.
+pub fn outbound(
+    endpoints: &Endpoints,
+    config: &NodeConfig,
+    mut rings: OutboundRings,
+    loop_done: &AtomicBool,
+) -> (Vec<TopicStats>, u64, u64) {
+    let out = &endpoints.out;
+    let frame = config.world_frame.as_str();
+    let mut accepted = 0;
+    let mut rejected = 0;
+    let mut diag = DiagnosticsState::default();
+    let mut previews = PreviewSelector::default();
+    let marker_every = marker_period(config.rate);
+    let mut setpoints: u64 = 0;
+    let mut state_log = super::state_log::StateLog::default();
+    loop {
+        let done = loop_done.load(Ordering::Acquire);
+        while let Ok(preview) = rings.previews.pop() {
+            previews.offer(preview);
+        }
+        while let Ok((setpoint, stamp)) = rings.setpoints.pop() {
+            state_log.observe(&setpoint);
+            publish_setpoint(out, &setpoint, frame, stamp);
+            if setpoints.is_multiple_of(marker_every) {
+                publish_markers(out, &setpoint, &mut previews, config, stamp);
+            }
+            setpoints += 1;
+        }
+        while let Ok(event) = rings.events.pop() {
+            let (plan_id, status, reason, stamp) = match event {
+                LoopEvent::Accepted { plan_id, stamp } => {
+                    accepted += 1;
+                    previews.accepted(plan_id);
+                    log::info!("plan {plan_id} accepted");
+                    (plan_id, PlanStatus::ACCEPTED, String::new(), stamp)
+                }
+                LoopEvent::Refused {
+                    plan_id,
+                    error,
+                    stamp,
+                } => {
+                    rejected += 1;
+                    previews.refused(plan_id);
+                    log::warn!("plan {plan_id} rejected: {error}");
+                    (plan_id, PlanStatus::REJECTED, error.to_string(), stamp)
+                }
+                LoopEvent::Started { plan_id, stamp } => {
+                    (plan_id, PlanStatus::STARTED, String::new(), stamp)
+                }
+                LoopEvent::Finished { plan_id, stamp } => {
+                    log::info!("plan {plan_id} finished");
+                    (plan_id, PlanStatus::FINISHED, String::new(), stamp)
+                }
+            };
+            publish_status(&out.status, frame, stamp, plan_id, status, reason);
+        }
+        while let Ok(a) = rings.answers.pop() {
+            rejected += 1;
+            publish_status(
+                &out.status,
+                frame,
+                a.stamp,
+                a.plan_id,
+                PlanStatus::REJECTED,
+                a.reason,
+            );
+        }
+        while let Ok(snapshot) = rings.snapshots.pop() {
+            let lost = out.lost();
+            out.diagnostics
+                .publish(diagnostics(config, &snapshot, lost, &mut diag));
+            // The loop allocated the box; it gets it back to reuse.
+            let _ = rings.snapshot_returns.push(snapshot);
+        }
+        if done {
+            break;
+        }
+        std::thread::park_timeout(Duration::from_millis(50));
+    }
+    (out.stats(), accepted, rejected)
+}
+
+/// The markers of `setpoint`: of the plan it walks if its preview is known, else of the
+/// current stance.
+fn publish_markers(
+    out: &Outputs,
+    setpoint: &Setpoint,
+    previews: &mut PreviewSelector,
+    config: &NodeConfig,
+    stamp: Time,
+) {
+    let foot = &config.controller.foot;
+    let frame = config.world_frame.as_str();
+    let array = match previews.for_setpoint(setpoint) {
+        Some(preview) => markers(setpoint, preview, frame, stamp, foot),
+        None => {
+            let standing = PlanPreview::standing(
+                setpoint.plan_id,
+                &setpoint.desired,
+                config.controller.vrp_height,
+            );
+            markers(setpoint, &standing, frame, stamp, foot)
+        }
+    };
+    out.markers.publish(array);
+}
+
+fn publish_status(
+    publisher: &CountingPublisher<PlanStatus>,
+    world_frame: &str,
+    stamp: Time,
+    plan_id: u32,
+    status: u8,
+    reason: String,
+) {
+    publisher.publish(PlanStatus {
+        header: Header {
+            stamp,
+            frame_id: world_frame.to_owned(),
+        },
+        plan_id,
+        status,
+        reason,
+    });
+}
+
+fn header(stamp: Time, frame: &str) -> Header {
+    Header {
+        stamp,
+        frame_id: frame.to_owned(),
+    }
+}
+
+fn point(stamp: Time, frame: &str, p: &Vec3) -> PointStamped {
+    PointStamped {
+        header: header(stamp, frame),
+        point: (*p).into(),
+    }
+}
+
+fn wrench(stamp: Time, frame: &str, w: &Wrench) -> WrenchStamped {
+    WrenchStamped {
+        header: header(stamp, frame),
+        wrench: w.into(),
+    }
+}
+
+fn state_to_u8(state: ControllerState) -> u8 {
+    match state {
+        ControllerState::WaitingForEstimate => msg::Setpoint::STATE_WAITING_FOR_ESTIMATE,
+        ControllerState::Standing => msg::Setpoint::STATE_STANDING,
+        ControllerState::Walking => msg::Setpoint::STATE_WALKING,
+    }
+}
+
+fn feedback_to_u8(mode: FeedbackMode) -> u8 {
+    match mode {
+        FeedbackMode::Closed => msg::Setpoint::FEEDBACK_CLOSED,
+        FeedbackMode::Fault => msg::Setpoint::FEEDBACK_FAULT,
+        FeedbackMode::Recovering => msg::Setpoint::FEEDBACK_RECOVERING,
+    }
+}
+
+fn guard_to_u8(action: GuardAction) -> u8 {
+    match action {
+        GuardAction::Passed => msg::Setpoint::GUARD_PASSED,
+        GuardAction::Clamped => msg::Setpoint::GUARD_CLAMPED,
+        GuardAction::FeedForward => msg::Setpoint::GUARD_FEED_FORWARD,
+        GuardAction::Held => msg::Setpoint::GUARD_HELD,
+    }
+}
+
+fn foot_wrench(
+    contact: FootContact,
+    result: &FootWrenchResult,
+    pose: &FootPose,
+) -> msg::FootWrench {
+    msg::FootWrench {
+        contact: contact_to_u8(contact),
+        wrench: (&result.world).into(),
+        reference_point: pose.position.into(),
+        cop: result.cop.into(),
+    }
+}
+
+/// The `/dcm/setpoint` bundle of a controller setpoint, stamped `stamp` in `world_frame`.
+fn setpoint_msg(s: &Setpoint, world_frame: &str, stamp: Time) -> msg::Setpoint {
+    let d = &s.desired;
+    let transfer = d.phase.transfer;
+    msg::Setpoint {
+        header: header(stamp, world_frame),
+        state: state_to_u8(s.state),
+        plan_id: s.plan_id,
+        footstep_index: u32::try_from(d.footstep_index).unwrap_or(u32::MAX),
+        plan_time: if s.state == ControllerState::Walking {
+            d.time
+        } else {
+            0.0
+        },
+        com_position: d.com_position.into(),
+        com_velocity: d.com_velocity.into(),
+        dcm: d.dcm.into(),
+        dcm_velocity: d.dcm_velocity.into(),
+        planned_vrp: d.vrp.into(),
+        commanded_vrp: s.command.vrp.into(),
+        ecmp: s.command.ecmp.into(),
+        measured_dcm: s.command.dcm.into(),
+        dcm_error: s.command.dcm_error.into(),
+        contact_force: s.contact_wrench.force.into(),
+        left: foot_wrench(d.phase.left, &s.distribution.left, &d.left_foot),
+        right: foot_wrench(d.phase.right, &s.distribution.right, &d.right_foot),
+        in_transfer: transfer.is_some(),
+        transfer_from: transfer.map_or(side_to_u8(Side::Left), |t| side_to_u8(t.from)),
+        transfer_progress: transfer.map_or(0.0, |t| t.progress),
+        saturated: s.distribution.saturated,
+        estimate_age: s.estimate_age,
+        estimate_stale: s.estimate_stale,
+        feedback: feedback_to_u8(s.feedback),
+        guard: guard_to_u8(s.guard),
+    }
+}
+
+fn publish_setpoint(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
+    out.com
+        .publish(point(stamp, frame, &s.desired.com_position));
+    out.dcm.publish(point(stamp, frame, &s.desired.dcm));
+    out.vrp.publish(point(stamp, frame, &s.command.vrp));
+    out.contact_wrench
+        .publish(wrench(stamp, frame, &s.contact_wrench));
+    out.left
+        .publish(wrench(stamp, frame, &s.distribution.left.world));
+    out.right
+        .publish(wrench(stamp, frame, &s.distribution.right.world));
+    out.setpoint.publish(setpoint_msg(s, frame, stamp));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimates_map_onto_the_controller_clock() {
+        let state = ComState {
+            header: Header {
+                stamp: Time {
+                    sec: 1_700_000_010,
+                    nanosec: 500_000_000,
+                },
+                frame_id: "world".into(),
+            },
+            position: msg::Point {
+                x: 0.1,
+                y: 0.0,
+                z: 0.8,
+            },
+            velocity: msg::Vector3::default(),
+        };
+        // System time 1_700_000_000 s was controller time 0.
+        let e = estimate_from_msg(&state, "world", 1_700_000_000.0).unwrap();
+        assert!((e.time - 10.5).abs() < 1e-6, "{}", e.time);
+        assert_eq!(e.com_position, Vec3::new(0.1, 0.0, 0.8));
+        assert!(estimate_from_msg(&state, "odom", 0.0).is_none());
+        let mut nan = state;
+        nan.velocity.y = f64::NAN;
+        assert!(estimate_from_msg(&nan, "world", 0.0).is_none());
+    }
+
+    #[test]
+    fn the_setpoint_message_carries_the_fault_mode_and_the_guard() {
+        let controller =
+            crate::core::controller::Controller::new(NodeConfig::default().controller).unwrap();
+        let mut s = *controller.setpoint();
+        s.feedback = FeedbackMode::Fault;
+        s.guard = GuardAction::Held;
+        s.estimate_stale = true;
+        s.estimate_age = 0.06;
+        let m = setpoint_msg(&s, "world", Time::default());
+        assert_eq!(
+            (m.feedback, m.guard),
+            (msg::Setpoint::FEEDBACK_FAULT, msg::Setpoint::GUARD_HELD)
+        );
+        assert!(m.estimate_stale && (m.estimate_age - 0.06).abs() < 1e-12);
+    }
+}

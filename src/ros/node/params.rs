@@ -1,0 +1,856 @@
+//! The node's parameters and topic names: [`NodeConfig`] from `--ros-args`.
+
+use crate::core::controller::{Controller, ControllerConfig};
+use crate::core::robot::{RobotConfig, RobotError, RobotModel};
+use crate::core::types::{FootPose, Vec3};
+
+use super::NodeError;
+use crate::ros::args::{ParamValue, Parameters, RosArgs};
+use crate::ros::param_decl::{self, Checked, DefaultValue, Length, ParamDecl, ParamKind, Range};
+use crate::ros::rate::RATE_RANGE_HZ;
+use crate::ros::topics;
+
+/// Where robot_state_publisher publishes the URDF.
+pub const ROBOT_DESCRIPTION_TOPIC: &str = "/robot_description";
+
+/// Default node base name.
+pub const DEFAULT_NODE_NAME: &str = "dcm_walking";
+
+/// The node's topic names after remapping (absolute).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NodeTopics {
+    /// Plans in.
+    pub footstep_plan: String,
+    /// CoM estimates in.
+    pub com_state: String,
+    /// Desired CoM out.
+    pub com: String,
+    /// Desired DCM out.
+    pub dcm: String,
+    /// Commanded VRP out.
+    pub vrp: String,
+    /// Total contact wrench out.
+    pub contact_wrench: String,
+    /// Left foot wrench out.
+    pub contact_wrench_left: String,
+    /// Right foot wrench out.
+    pub contact_wrench_right: String,
+    /// Setpoint bundle out.
+    pub setpoint: String,
+    /// Plan status out.
+    pub plan_status: String,
+    /// Diagnostics out.
+    pub diagnostics: String,
+    /// RViz markers out (`visualization_msgs/MarkerArray`).
+    pub markers: String,
+    /// The robot's URDF in (`std_msgs/String`, transient local), read at start when
+    /// `robot_description_timeout` > 0.
+    pub robot_description: String,
+}
+
+impl Default for NodeTopics {
+    /// The names of [`topics`].
+    fn default() -> Self {
+        NodeTopics {
+            footstep_plan: topics::FOOTSTEP_PLAN.into(),
+            com_state: topics::COM_STATE.into(),
+            com: topics::COM.into(),
+            dcm: topics::DCM.into(),
+            vrp: topics::VRP.into(),
+            contact_wrench: topics::CONTACT_WRENCH.into(),
+            contact_wrench_left: topics::CONTACT_WRENCH_LEFT.into(),
+            contact_wrench_right: topics::CONTACT_WRENCH_RIGHT.into(),
+            setpoint: topics::SETPOINT.into(),
+            plan_status: topics::PLAN_STATUS.into(),
+            diagnostics: topics::DIAGNOSTICS.into(),
+            markers: topics::MARKERS.into(),
+            robot_description: ROBOT_DESCRIPTION_TOPIC.into(),
+        }
+    }
+}
+
+impl NodeTopics {
+    /// The default names with the `-r` rules of `args` for the node `node_base_name` applied.
+    pub fn remapped(args: &RosArgs, node_base_name: &str) -> NodeTopics {
+        let d = NodeTopics::default();
+        let r = |name: &str| args.resolve_topic(node_base_name, name);
+        NodeTopics {
+            footstep_plan: r(&d.footstep_plan),
+            com_state: r(&d.com_state),
+            com: r(&d.com),
+            dcm: r(&d.dcm),
+            vrp: r(&d.vrp),
+            contact_wrench: r(&d.contact_wrench),
+            contact_wrench_left: r(&d.contact_wrench_left),
+            contact_wrench_right: r(&d.contact_wrench_right),
+            setpoint: r(&d.setpoint),
+            plan_status: r(&d.plan_status),
+            diagnostics: r(&d.diagnostics),
+            markers: r(&d.markers),
+            robot_description: r(&d.robot_description),
+        }
+    }
+}
+
+/// Configuration of the node, validated by [`NodeConfig::from_parameters`] and again by
+/// [`run`](super::run).
+#[derive(Clone, Debug)]
+pub struct NodeConfig {
+    /// Node base name (`__node:=`).
+    pub node_name: String,
+    /// Node namespace (`__ns:=`), absolute.
+    pub namespace: String,
+    /// Control loop rate \[Hz\], in [`RATE_RANGE_HZ`].
+    pub rate: f64,
+    /// `frame_id` of every published message and required of every plan and estimate.
+    pub world_frame: String,
+    /// The controller's parameters.
+    pub controller: ControllerConfig,
+    /// Topic names.
+    pub topics: NodeTopics,
+    /// Real-time priority of the loop thread: 0 keeps the normal scheduler, 1–99 asks for
+    /// `SCHED_FIFO` with that priority (a warning is logged when the system refuses).
+    pub loop_priority: u8,
+    /// Lock the process's memory (`mlockall`) at start, so no page of the loop is ever
+    /// swapped out or faulted in late (a warning is logged when the system refuses).
+    pub lock_memory: bool,
+    /// Where the robot's description came from, or that `run` waits for it on
+    /// `/robot_description`.
+    pub robot: RobotSource,
+    /// The parameters as checked against [`NODE_PARAMETERS`] (given and default values).
+    pub parameters: Checked,
+}
+
+impl Default for NodeConfig {
+    /// 1000 Hz in frame `world`, [`ControllerConfig::default`], default topic names.
+    fn default() -> Self {
+        NodeConfig {
+            node_name: DEFAULT_NODE_NAME.into(),
+            namespace: "/".into(),
+            rate: 1000.0,
+            world_frame: "world".into(),
+            controller: ControllerConfig::default(),
+            topics: NodeTopics::default(),
+            loop_priority: 0,
+            lock_memory: false,
+            robot: RobotSource::None,
+            parameters: param_decl::check_all(NODE_PARAMETERS, &Parameters::default())
+                .expect("the declared defaults pass their own checks"),
+        }
+    }
+}
+
+const PI: f64 = std::f64::consts::PI;
+
+/// Every parameter of the node: the one table that `from_parameters`, the parameter services
+/// (`ros2 param describe/set`), `--help`, the README and `config/dcm_walking.yaml` come from.
+/// Parameters that are not read-only may be set while the node runs; they take effect at the
+/// next tick ([`crate::ros::node`]).
+pub const NODE_PARAMETERS: &[ParamDecl] = &[
+    ParamDecl {
+        name: "rate",
+        kind: ParamKind::Double,
+        unit: "Hz",
+        default: DefaultValue::Double(1000.0),
+        range: Range::Double {
+            min: RATE_RANGE_HZ.0,
+            max: RATE_RANGE_HZ.1,
+        },
+        length: Length::Any,
+        description: "control loop rate",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "world_frame",
+        kind: ParamKind::String,
+        unit: "",
+        default: DefaultValue::String("world"),
+        range: Range::NonEmpty,
+        length: Length::Any,
+        description: "frame_id of every published message, required of every plan and estimate",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "robot_description",
+        kind: ParamKind::String,
+        unit: "",
+        default: DefaultValue::String(""),
+        range: Range::Any,
+        length: Length::Any,
+        description: "URDF of the robot (as robot_state_publisher takes it); when set, mass, \
+                      vrp_height, foot_length, foot_width and the initial feet come from it \
+                      unless given explicitly (needs robot_config_file); empty: not used",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "robot_description_file",
+        kind: ParamKind::String,
+        unit: "",
+        default: DefaultValue::String(""),
+        range: Range::Any,
+        length: Length::Any,
+        description: "path of a URDF file, read when robot_description is empty",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "robot_description_timeout",
+        kind: ParamKind::Double,
+        unit: "s",
+        default: DefaultValue::Double(0.0),
+        range: Range::Double {
+            min: 0.0,
+            max: 600.0,
+        },
+        length: Length::Any,
+        description: "with neither robot_description nor robot_description_file: wait this \
+                      long at start for /robot_description (std_msgs/String, transient local, \
+                      as robot_state_publisher publishes it); 0: do not wait",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "robot_config_file",
+        kind: ParamKind::String,
+        unit: "",
+        default: DefaultValue::String(""),
+        range: Range::Any,
+        length: Length::Any,
+        description: "robot configuration (YAML) for the URDF: foot link names, nominal joint \
+                      positions, optional sole rectangle (e.g. config/robot/biped.yaml)",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "mass",
+        kind: ParamKind::Double,
+        unit: "kg",
+        default: DefaultValue::Double(36.0),
+        range: Range::Double {
+            min: 0.001,
+            max: 100000.0,
+        },
+        length: Length::Any,
+        description: "mass estimate m̂ of the tracking law (2.19)",
+        read_only: false,
+    },
+    ParamDecl {
+        name: "vrp_height",
+        kind: ParamKind::Double,
+        unit: "m",
+        default: DefaultValue::Double(0.8),
+        range: Range::Double {
+            min: 0.01,
+            max: 10.0,
+        },
+        length: Length::Any,
+        description: "VRP height Δz_vrp above the eCMP; plans must use the same value",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "k_xi",
+        kind: ParamKind::Double,
+        unit: "1/s",
+        default: DefaultValue::Double(4.0),
+        range: Range::Double {
+            min: 0.001,
+            max: 1000.0,
+        },
+        length: Length::Any,
+        description: "DCM feedback gain k_ξ of (2.16)",
+        read_only: false,
+    },
+    ParamDecl {
+        name: "initial_left_foot",
+        kind: ParamKind::DoubleArray,
+        unit: "m, rad",
+        default: DefaultValue::DoubleArray(&[0.0, 0.1, 0.0, 0.0]),
+        range: Range::Double {
+            min: -1000.0,
+            max: 1000.0,
+        },
+        length: Length::Exactly(4),
+        description: "left sole centre [x, y, z] and yaw before any plan (world frame)",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "initial_right_foot",
+        kind: ParamKind::DoubleArray,
+        unit: "m, rad",
+        default: DefaultValue::DoubleArray(&[0.0, -0.1, 0.0, 0.0]),
+        range: Range::Double {
+            min: -1000.0,
+            max: 1000.0,
+        },
+        length: Length::Exactly(4),
+        description: "right sole centre [x, y, z] and yaw before any plan (world frame)",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "foot_length",
+        kind: ParamKind::Double,
+        unit: "m",
+        default: DefaultValue::Double(0.22),
+        range: Range::Double {
+            min: 0.01,
+            max: 2.0,
+        },
+        length: Length::Any,
+        description: "sole rectangle length (heel to toe)",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "foot_width",
+        kind: ParamKind::Double,
+        unit: "m",
+        default: DefaultValue::Double(0.12),
+        range: Range::Double {
+            min: 0.01,
+            max: 2.0,
+        },
+        length: Length::Any,
+        description: "sole rectangle width",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "friction",
+        kind: ParamKind::Double,
+        unit: "",
+        default: DefaultValue::Double(0.7),
+        range: Range::Double {
+            min: 0.01,
+            max: 10.0,
+        },
+        length: Length::Any,
+        description: "friction coefficient μ (inscribed pyramid μ/√2)",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "min_normal_force",
+        kind: ParamKind::Double,
+        unit: "N",
+        default: DefaultValue::Double(10.0),
+        range: Range::Double {
+            min: 0.0,
+            max: 100000.0,
+        },
+        length: Length::Any,
+        description: "least normal force of each loaded foot in double support",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "stance_position_tolerance",
+        kind: ParamKind::Double,
+        unit: "m",
+        default: DefaultValue::Double(0.02),
+        range: Range::Double { min: 0.0, max: 1.0 },
+        length: Length::Any,
+        description: "how far a plan's footsteps[0..2] may be from where the feet stand",
+        read_only: false,
+    },
+    ParamDecl {
+        name: "stance_yaw_tolerance",
+        kind: ParamKind::Double,
+        unit: "rad",
+        default: DefaultValue::Double(0.05),
+        range: Range::Double { min: 0.0, max: PI },
+        length: Length::Any,
+        description: "the same for yaw",
+        read_only: false,
+    },
+    ParamDecl {
+        name: "max_estimate_age",
+        kind: ParamKind::Double,
+        unit: "s",
+        default: DefaultValue::Double(0.05),
+        range: Range::Double {
+            min: 0.0,
+            max: 10.0,
+        },
+        length: Length::Any,
+        description: "a CoM estimate older than this makes the tick stale (fault mode)",
+        read_only: false,
+    },
+    ParamDecl {
+        name: "loop_priority",
+        kind: ParamKind::Integer,
+        unit: "",
+        default: DefaultValue::Integer(0),
+        range: Range::Integer { min: 0, max: 99 },
+        length: Length::Any,
+        description: "0: normal scheduler; 1-99: SCHED_FIFO priority of the loop thread",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "lock_memory",
+        kind: ParamKind::Bool,
+        unit: "",
+        default: DefaultValue::Bool(false),
+        range: Range::Any,
+        length: Length::Any,
+        description: "lock the process's memory at start (mlockall: no page faults in the loop)",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "use_sim_time",
+        kind: ParamKind::Bool,
+        unit: "",
+        default: DefaultValue::Bool(false),
+        range: Range::Only(false),
+        length: Length::Any,
+        description: "accepted for launch files; the node runs on the system clock",
+        read_only: true,
+    },
+];
+
+/// Every parameter name the node declares, in table order.
+pub fn parameter_names() -> Vec<&'static str> {
+    param_decl::names(NODE_PARAMETERS)
+}
+
+/// The parameters whose defaults come from a robot description when one is given.
+pub const ROBOT_PARAMETERS: [&str; 6] = [
+    "mass",
+    "vrp_height",
+    "foot_length",
+    "foot_width",
+    "initial_left_foot",
+    "initial_right_foot",
+];
+
+/// A robot description that could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotDescriptionError {
+    /// A file could not be read.
+    #[error("{param} {path}: {message}")]
+    File {
+        /// `robot_description_file` or `robot_config_file`.
+        param: &'static str,
+        /// The path.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// The robot configuration is not valid YAML of a `RobotConfig`.
+    #[error("robot_config_file {path}: {message}")]
+    Config {
+        /// The path.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// A URDF without a robot configuration.
+    #[error(
+        "a robot description needs robot_config_file (foot link names, nominal joint positions; \
+         e.g. config/robot/biped.yaml)"
+    )]
+    NoConfig,
+    /// The URDF was refused.
+    #[error("robot description from {origin} refused: {error}")]
+    Urdf {
+        /// Where it came from (`robot_description`, a file, `/robot_description`).
+        origin: String,
+        /// Why.
+        error: RobotError,
+    },
+    /// Nothing arrived on `/robot_description` in time.
+    #[error("no robot description arrived on {topic} within {timeout} s")]
+    Timeout {
+        /// The topic.
+        topic: String,
+        /// The timeout \[s\].
+        timeout: f64,
+    },
+}
+
+fn pose(v: &[f64]) -> FootPose {
+    FootPose {
+        position: Vec3::new(v[0], v[1], v[2]),
+        yaw: v[3],
+    }
+}
+
+fn pose_values(p: &FootPose) -> Vec<f64> {
+    vec![p.position.x, p.position.y, p.position.z, p.yaw]
+}
+
+/// Where the robot's description comes from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum RobotSource {
+    /// None: the parameters (or their defaults) describe the robot.
+    None,
+    /// The URDF text (from `robot_description` or `robot_description_file`) was used.
+    Loaded {
+        /// `robot_description` or the file's path.
+        origin: String,
+    },
+    /// Wait this long \[ms\] at start for the URDF on `/robot_description`.
+    Topic {
+        /// Timeout \[ms\].
+        timeout_ms: u64,
+    },
+}
+
+impl NodeConfig {
+    /// The configuration from ROS parameters, checked against [`NODE_PARAMETERS`] (unknown
+    /// names, wrong types and out-of-range values are errors; missing ones take their
+    /// defaults; see the README or `--help` for the table). With a robot description
+    /// (`robot_description` or `robot_description_file`, plus `robot_config_file`) the
+    /// mass, Δz_vrp, sole size and initial feet come from the URDF
+    /// ([`ControllerConfig::for_robot`]) unless given explicitly. The controller's own checks
+    /// run here too, so a configuration that passes starts.
+    pub fn from_parameters(params: &Parameters) -> Result<NodeConfig, NodeError> {
+        if params.get("use_sim_time") == Some(&ParamValue::Bool(true)) {
+            return Err(NodeError::SimTime);
+        }
+        let checked = param_decl::check_all(NODE_PARAMETERS, params)?;
+        let urdf = checked.string("robot_description");
+        let file = checked.string("robot_description_file");
+        let timeout = checked.f64("robot_description_timeout");
+        let (model, robot) = if !urdf.is_empty() {
+            let model = load_model(&checked, urdf, "robot_description")?;
+            let origin = "robot_description".to_owned();
+            (Some(model), RobotSource::Loaded { origin })
+        } else if !file.is_empty() {
+            let text = std::fs::read_to_string(file).map_err(|e| RobotDescriptionError::File {
+                param: "robot_description_file",
+                path: file.to_owned(),
+                message: e.to_string(),
+            })?;
+            let model = load_model(&checked, &text, file)?;
+            let origin = file.to_owned();
+            (Some(model), RobotSource::Loaded { origin })
+        } else if timeout > 0.0 {
+            // Checked now so that a missing configuration is a usage error, before DDS.
+            robot_config(&checked)?;
+            let timeout_ms = (timeout * 1000.0).round() as u64;
+            (None, RobotSource::Topic { timeout_ms })
+        } else {
+            (None, RobotSource::None)
+        };
+        let mut config = NodeConfig {
+            rate: checked.f64("rate"),
+            world_frame: checked.string("world_frame").to_owned(),
+            loop_priority: u8::try_from(checked.i64("loop_priority")).unwrap_or(0),
+            lock_memory: checked.bool("lock_memory"),
+            robot,
+            ..NodeConfig::default()
+        };
+        config.controller = controller_config(&checked, model.as_ref())?;
+        config.parameters = checked;
+        Ok(config)
+    }
+
+    /// This configuration with the robot described by `urdf` (from `origin`, e.g. the
+    /// `/robot_description` topic), the explicit parameters still winning. A malformed URDF
+    /// is refused with its reason.
+    pub fn with_robot_description(
+        &self,
+        urdf: &str,
+        origin: &str,
+    ) -> Result<NodeConfig, NodeError> {
+        let model = load_model(&self.parameters, urdf, origin)?;
+        let mut config = self.clone();
+        config.controller = controller_config(&self.parameters, Some(&model))?;
+        config.robot = RobotSource::Loaded {
+            origin: origin.to_owned(),
+        };
+        Ok(config)
+    }
+
+    /// The value of every declared parameter as the node runs with it: the given ones, the
+    /// defaults, and what the robot description set.
+    pub fn parameter_values(&self) -> Vec<(&'static str, ParamValue)> {
+        let c = &self.controller;
+        NODE_PARAMETERS
+            .iter()
+            .map(|d| {
+                let value = match d.name {
+                    "mass" => ParamValue::Double(c.mass),
+                    "vrp_height" => ParamValue::Double(c.vrp_height),
+                    "foot_length" => ParamValue::Double(c.foot.length),
+                    "foot_width" => ParamValue::Double(c.foot.width),
+                    "initial_left_foot" => {
+                        ParamValue::DoubleArray(pose_values(&c.initial_left_foot))
+                    }
+                    "initial_right_foot" => {
+                        ParamValue::DoubleArray(pose_values(&c.initial_right_foot))
+                    }
+                    name => self.parameters.value(name).clone(),
+                };
+                (d.name, value)
+            })
+            .collect()
+    }
+
+    /// The configuration of a node started with `args`: its name and namespace, its
+    /// parameters (files and `-p`, for its fully qualified name) and its topic remappings.
+    pub fn from_ros_args(args: &RosArgs) -> Result<NodeConfig, NodeError> {
+        let name = args.node_name_or(DEFAULT_NODE_NAME).to_owned();
+        let params = args.load_parameters(&args.fully_qualified_name(DEFAULT_NODE_NAME))?;
+        let mut config = NodeConfig::from_parameters(&params)?;
+        config.topics = NodeTopics::remapped(args, &name);
+        config.namespace = args.namespace().to_owned();
+        config.node_name = name;
+        Ok(config)
+    }
+}
+
+/// The robot configuration named by `robot_config_file`.
+fn robot_config(checked: &Checked) -> Result<RobotConfig, RobotDescriptionError> {
+    let path = checked.string("robot_config_file");
+    if path.is_empty() {
+        return Err(RobotDescriptionError::NoConfig);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| RobotDescriptionError::File {
+        param: "robot_config_file",
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    crate::core::yaml::from_str::<RobotConfig>(&text).map_err(|e| RobotDescriptionError::Config {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })
+}
+
+fn load_model(checked: &Checked, urdf: &str, origin: &str) -> Result<RobotModel, NodeError> {
+    let config = robot_config(checked)?;
+    RobotModel::from_urdf_str(urdf, &config).map_err(|error| {
+        RobotDescriptionError::Urdf {
+            origin: origin.to_owned(),
+            error,
+        }
+        .into()
+    })
+}
+
+/// The controller configuration of `checked`, with the robot-dependent values from `model`
+/// unless they were given explicitly; validated by [`Controller::new`].
+fn controller_config(
+    checked: &Checked,
+    model: Option<&RobotModel>,
+) -> Result<ControllerConfig, NodeError> {
+    let mut c = model.map_or_else(ControllerConfig::default, ControllerConfig::for_robot);
+    let from_params = |name: &str| model.is_none() || checked.given(name);
+    if from_params("mass") {
+        c.mass = checked.f64("mass");
+    }
+    if from_params("vrp_height") {
+        c.vrp_height = checked.f64("vrp_height");
+    }
+    if from_params("foot_length") {
+        c.foot.length = checked.f64("foot_length");
+    }
+    if from_params("foot_width") {
+        c.foot.width = checked.f64("foot_width");
+    }
+    if from_params("initial_left_foot") {
+        c.initial_left_foot = pose(checked.f64s("initial_left_foot"));
+    }
+    if from_params("initial_right_foot") {
+        c.initial_right_foot = pose(checked.f64s("initial_right_foot"));
+    }
+    c.k_xi = checked.f64("k_xi");
+    c.distribution.friction = checked.f64("friction");
+    c.distribution.min_normal_force = checked.f64("min_normal_force");
+    c.stance_position_tolerance = checked.f64("stance_position_tolerance");
+    c.stance_yaw_tolerance = checked.f64("stance_yaw_tolerance");
+    c.max_estimate_age = checked.f64("max_estimate_age");
+    Controller::new(c.clone())?;
+    Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros::args::ArgsError;
+
+    #[test]
+    fn parameters_set_the_config_and_unknown_ones_are_refused() {
+        let mut p = Parameters::default();
+        p.set("rate", ParamValue::Integer(500));
+        p.set("world_frame", ParamValue::String("odom".into()));
+        p.set("k_xi", ParamValue::Double(3.0));
+        p.set(
+            "initial_left_foot",
+            ParamValue::DoubleArray(vec![0.0, 0.12, 0.0, 0.0]),
+        );
+        p.set("min_normal_force", ParamValue::Double(5.0));
+        let c = NodeConfig::from_parameters(&p).unwrap();
+        assert_eq!(c.rate, 500.0);
+        assert_eq!(c.world_frame, "odom");
+        assert_eq!(c.controller.k_xi, 3.0);
+        assert_eq!(c.controller.initial_left_foot.position.y, 0.12);
+        assert_eq!(c.controller.distribution.min_normal_force, 5.0);
+        assert_eq!(c.controller.mass, ControllerConfig::default().mass);
+
+        let mut bad = Parameters::default();
+        bad.set("kxi", ParamValue::Double(3.0));
+        assert!(matches!(
+            NodeConfig::from_parameters(&bad),
+            Err(NodeError::Args(ArgsError::UnknownParam { .. }))
+        ));
+        for (name, value) in [
+            ("rate", ParamValue::Double(0.0)),
+            ("world_frame", ParamValue::String(" ".into())),
+            (
+                "initial_right_foot",
+                ParamValue::DoubleArray(vec![0.0, 1.0]),
+            ),
+            ("mass", ParamValue::String("heavy".into())),
+        ] {
+            let mut p = Parameters::default();
+            p.set(name, value);
+            assert!(
+                matches!(NodeConfig::from_parameters(&p), Err(NodeError::Args(_))),
+                "{name}"
+            );
+        }
+        // The declared range says why.
+        let mut p = Parameters::default();
+        p.set("k_xi", ParamValue::Double(-1.0));
+        let e = NodeConfig::from_parameters(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("k_xi") && e.contains("[0.001, 1000.0] [1/s]"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_declared_defaults_are_the_controller_defaults() {
+        let c = NodeConfig::from_parameters(&Parameters::default()).unwrap();
+        let d = ControllerConfig::default();
+        assert_eq!(format!("{:?}", c.controller), format!("{d:?}"));
+        assert_eq!((c.rate, c.world_frame.as_str()), (1000.0, "world"));
+        assert_eq!(c.robot, RobotSource::None);
+        // Every declared name has a value, in table order.
+        let values = c.parameter_values();
+        assert_eq!(
+            values.iter().map(|(n, _)| *n).collect::<Vec<_>>(),
+            parameter_names()
+        );
+        for (name, value) in values {
+            let decl = param_decl::find(NODE_PARAMETERS, name).unwrap();
+            assert_eq!(decl.check(&value).unwrap(), value, "{name}");
+            assert_eq!(decl.default.value(), value, "{name}");
+        }
+    }
+
+    fn robot_files() -> (String, String) {
+        let root = env!("CARGO_MANIFEST_DIR");
+        (
+            format!("{root}/config/robot/biped.urdf"),
+            format!("{root}/config/robot/biped.yaml"),
+        )
+    }
+
+    #[test]
+    fn a_robot_description_sets_mass_soles_and_stance_unless_given() {
+        let (urdf_path, config_path) = robot_files();
+        let urdf = std::fs::read_to_string(&urdf_path).unwrap();
+        let mut p = Parameters::default();
+        p.set("robot_description", ParamValue::String(urdf.clone()));
+        p.set("robot_config_file", ParamValue::String(config_path.clone()));
+        p.set("k_xi", ParamValue::Double(3.0));
+        let c = NodeConfig::from_parameters(&p).unwrap();
+        let config: RobotConfig =
+            crate::core::yaml::from_str(&std::fs::read_to_string(&config_path).unwrap()).unwrap();
+        let model = RobotModel::from_urdf_str(&urdf, &config).unwrap();
+        let expected = ControllerConfig::for_robot(&model);
+        assert_eq!(c.controller.mass, expected.mass);
+        assert_eq!(c.controller.vrp_height, expected.vrp_height);
+        assert_eq!(c.controller.foot, expected.foot);
+        assert_eq!(c.controller.initial_left_foot, expected.initial_left_foot);
+        assert_eq!(c.controller.k_xi, 3.0);
+        assert_eq!(
+            c.robot,
+            RobotSource::Loaded {
+                origin: "robot_description".into()
+            }
+        );
+        // An explicit parameter wins over the URDF; the file parameter works the same.
+        let mut p = Parameters::default();
+        p.set(
+            "robot_description_file",
+            ParamValue::String(urdf_path.clone()),
+        );
+        p.set("robot_config_file", ParamValue::String(config_path.clone()));
+        p.set("mass", ParamValue::Double(40.0));
+        let c = NodeConfig::from_parameters(&p).unwrap();
+        assert_eq!(c.controller.mass, 40.0);
+        assert_eq!(c.controller.foot, expected.foot);
+        let values = c.parameter_values();
+        assert!(values.contains(&("mass", ParamValue::Double(40.0))));
+        assert!(values.contains(&("vrp_height", ParamValue::Double(expected.vrp_height))));
+    }
+
+    #[test]
+    fn a_malformed_robot_description_is_refused_with_its_reason() {
+        let (_, config_path) = robot_files();
+        let mut p = Parameters::default();
+        p.set(
+            "robot_description",
+            ParamValue::String("<robot name='x'><link".into()),
+        );
+        p.set("robot_config_file", ParamValue::String(config_path));
+        let e = NodeConfig::from_parameters(&p).unwrap_err();
+        assert!(
+            matches!(e, NodeError::Robot(RobotDescriptionError::Urdf { .. })),
+            "{e}"
+        );
+        assert!(e.to_string().contains("robot_description refused"), "{e}");
+        // No robot configuration: said so.
+        let mut p = Parameters::default();
+        p.set("robot_description_timeout", ParamValue::Double(1.0));
+        assert!(matches!(
+            NodeConfig::from_parameters(&p),
+            Err(NodeError::Robot(RobotDescriptionError::NoConfig))
+        ));
+        let mut p = Parameters::default();
+        p.set(
+            "robot_description_file",
+            ParamValue::String("/nonexistent.urdf".into()),
+        );
+        assert!(matches!(
+            NodeConfig::from_parameters(&p),
+            Err(NodeError::Robot(RobotDescriptionError::File { .. }))
+        ));
+    }
+
+    #[test]
+    fn max_estimate_age_and_use_sim_time_parameters() {
+        let mut p = Parameters::default();
+        p.set("max_estimate_age", ParamValue::Double(0.02));
+        p.set("use_sim_time", ParamValue::Bool(false));
+        let c = NodeConfig::from_parameters(&p).unwrap();
+        assert_eq!(c.controller.max_estimate_age, 0.02);
+        let mut p = Parameters::default();
+        p.set("use_sim_time", ParamValue::Bool(true));
+        assert!(matches!(
+            NodeConfig::from_parameters(&p),
+            Err(NodeError::SimTime)
+        ));
+        let mut p = Parameters::default();
+        p.set("max_estimate_age", ParamValue::Double(-0.1));
+        assert!(matches!(
+            NodeConfig::from_parameters(&p),
+            Err(NodeError::Args(ArgsError::ParamRange { .. }))
+        ));
+    }
+
+    #[test]
+    fn ros_args_give_name_namespace_parameters_and_remaps() {
+        let args = RosArgs::parse([
+            "--ros-args",
+            "-r",
+            "__node:=walker",
+            "-r",
+            "/dcm/vrp:=/robot/vrp",
+            "-p",
+            "rate:=250.0",
+        ])
+        .unwrap();
+        let c = NodeConfig::from_ros_args(&args).unwrap();
+        assert_eq!(c.node_name, "walker");
+        assert_eq!(c.rate, 250.0);
+        assert_eq!(c.topics.vrp, "/robot/vrp");
+        assert_eq!(c.topics.com, "/dcm/com");
+    }
+}
