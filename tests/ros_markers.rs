@@ -29,10 +29,12 @@ use dcm_walking::ros::msg::{
 use dcm_walking::ros::node::NodeConfig;
 use dcm_walking::ros::publish::PlanClient;
 use dcm_walking::ros::topics;
-use ros_support::{crate_path, interop_script, python, serial_dds_test, PythonChild, Running};
+use ros_support::{
+    assert_same, crate_path, interop_script, python, serial_dds_test, to_value, PythonChild,
+    Running,
+};
 use rustdds::no_key::SerializerAdapter;
 use rustdds::CDRSerializerAdapter;
-use serde::Serialize;
 use serde_json::Value;
 
 /// Domain id of this file's DDS test (distinct from every other DDS test in the suite).
@@ -111,33 +113,6 @@ fn full_marker() -> Marker {
             data: vec![1, 2, 3],
         },
         mesh_use_embedded_materials: true,
-    }
-}
-
-fn to_value<M: Serialize>(m: &M) -> Value {
-    serde_json::to_value(m).unwrap()
-}
-
-/// Compares the Rust struct (as a serde value: field names in struct order) with what
-/// rosbags decoded (field names in .msg order): same names, same order, same values.
-fn assert_same(rust: &Value, ros: &Value, path: &str) {
-    match (rust, ros) {
-        (Value::Object(a), Value::Object(b)) => {
-            let ka: Vec<&String> = a.keys().collect();
-            let kb: Vec<&String> = b.keys().collect();
-            assert_eq!(ka, kb, "{path}: field names/order differ (Rust vs .msg)");
-            for (k, v) in a {
-                assert_same(v, &b[k], &format!("{path}.{k}"));
-            }
-        }
-        (Value::Array(a), Value::Array(b)) => {
-            assert_eq!(a.len(), b.len(), "{path}: length");
-            for (i, (x, y)) in a.iter().zip(b).enumerate() {
-                assert_same(x, y, &format!("{path}[{i}]"));
-            }
-        }
-        (Value::Number(a), Value::Number(b)) => assert_eq!(a.as_f64(), b.as_f64(), "{path}"),
-        (a, b) => assert_eq!(a, b, "{path}"),
     }
 }
 

@@ -11,10 +11,9 @@ use std::process::Command;
 use dcm_walking::ros::args::Parameters;
 use dcm_walking::ros::msg::*;
 use dcm_walking::ros::rate::RATE_RANGE_HZ;
-use ros_support::{crate_path, interop_script, python};
+use ros_support::{assert_same, crate_path, interop_script, python, to_value};
 use rustdds::no_key::SerializerAdapter;
 use rustdds::CDRSerializerAdapter;
-use serde::Serialize;
 use serde_json::Value;
 
 fn run_python(args: &[&str]) -> String {
@@ -261,35 +260,6 @@ fn cases() -> Vec<(String, Vec<u8>, Value)> {
             guard: Setpoint::GUARD_CLAMPED,
         }),
     ]
-}
-
-fn to_value<M: Serialize>(m: &M) -> Value {
-    serde_json::to_value(m).unwrap()
-}
-
-/// Compares the Rust struct (as a serde value: field names in struct order) with the message
-/// rosbags decoded (field names in .msg order): same names in the same order, same values.
-fn assert_same(rust: &Value, ros: &Value, path: &str) {
-    match (rust, ros) {
-        (Value::Object(a), Value::Object(b)) => {
-            let ka: Vec<&String> = a.keys().collect();
-            let kb: Vec<&String> = b.keys().collect();
-            assert_eq!(ka, kb, "{path}: field names/order differ (Rust vs .msg)");
-            for (k, v) in a {
-                assert_same(v, &b[k], &format!("{path}.{k}"));
-            }
-        }
-        (Value::Array(a), Value::Array(b)) => {
-            assert_eq!(a.len(), b.len(), "{path}: length");
-            for (i, (x, y)) in a.iter().zip(b).enumerate() {
-                assert_same(x, y, &format!("{path}[{i}]"));
-            }
-        }
-        (Value::Number(a), Value::Number(b)) => {
-            assert_eq!(a.as_f64(), b.as_f64(), "{path}");
-        }
-        (a, b) => assert_eq!(a, b, "{path}"),
-    }
 }
 
 #[test]

@@ -391,3 +391,33 @@ impl SetpointRecorder {
         }
     }
 }
+
+/// A message as a serde value (field names in struct order).
+pub fn to_value<M: serde::Serialize>(m: &M) -> serde_json::Value {
+    serde_json::to_value(m).unwrap()
+}
+
+/// Compares the Rust struct (as a serde value: field names in struct order) with the message
+/// rosbags decoded (field names in .msg order): same names in the same order, same values.
+pub fn assert_same(rust: &serde_json::Value, ros: &serde_json::Value, path: &str) {
+    match (rust, ros) {
+        (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
+            let ka: Vec<&String> = a.keys().collect();
+            let kb: Vec<&String> = b.keys().collect();
+            assert_eq!(ka, kb, "{path}: field names/order differ (Rust vs .msg)");
+            for (k, v) in a {
+                assert_same(v, &b[k], &format!("{path}.{k}"));
+            }
+        }
+        (serde_json::Value::Array(a), serde_json::Value::Array(b)) => {
+            assert_eq!(a.len(), b.len(), "{path}: length");
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                assert_same(x, y, &format!("{path}[{i}]"));
+            }
+        }
+        (serde_json::Value::Number(a), serde_json::Value::Number(b)) => {
+            assert_eq!(a.as_f64(), b.as_f64(), "{path}");
+        }
+        (a, b) => assert_eq!(a, b, "{path}"),
+    }
+}
