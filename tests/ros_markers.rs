@@ -24,17 +24,15 @@ use dcm_walking::ros::markers::picture::{plot_markers, PICTURE_SIZE};
 use dcm_walking::ros::markers::{self, ns, PlanPreview, FORCE_SCALE, LAYOUT, MARKER_COUNT};
 use dcm_walking::ros::msg::{
     self, ColorRGBA, CompressedImage, Header, Marker, MarkerArray, MeshFile, Point, Pose,
-    Quaternion, RosMessage, Time, UVCoordinate, Vector3,
+    Quaternion, Time, UVCoordinate, Vector3,
 };
 use dcm_walking::ros::node::NodeConfig;
 use dcm_walking::ros::publish::PlanClient;
 use dcm_walking::ros::topics;
 use ros_support::{
-    assert_same, crate_path, interop_script, python, serial_dds_test, to_value, PythonChild,
-    Running,
+    assert_same, cdr_case, crate_path, interop_script, python, serial_dds_test, to_value,
+    write_cdr_cases, PythonChild, Running,
 };
-use rustdds::no_key::SerializerAdapter;
-use rustdds::CDRSerializerAdapter;
 use serde_json::Value;
 
 /// Domain id of this file's DDS test (distinct from every other DDS test in the suite).
@@ -118,16 +116,6 @@ fn full_marker() -> Marker {
 
 #[test]
 fn marker_structs_encode_the_cdr_of_the_jazzy_definitions() {
-    fn case<M: RosMessage>(m: M) -> (String, Vec<u8>, Value) {
-        let bytes = <CDRSerializerAdapter<M> as SerializerAdapter<M>>::to_bytes(&m)
-            .unwrap()
-            .to_vec();
-        (
-            format!("{}/msg/{}", M::PACKAGE, M::NAME),
-            bytes,
-            to_value(&m),
-        )
-    }
     let (_, setpoint) = demo_walk(1.0);
     let config = NodeConfig::default();
     let standing = PlanPreview::standing(0, &setpoint.desired, config.controller.vrp_height);
@@ -139,40 +127,30 @@ fn marker_structs_encode_the_cdr_of_the_jazzy_definitions() {
         &config.controller.foot,
     );
     let cases = vec![
-        case(msg::Duration {
+        cdr_case(msg::Duration {
             sec: -2,
             nanosec: 999_999_999,
         }),
-        case(color(0.125)),
-        case(UVCoordinate { u: 0.5, v: 0.25 }),
-        case(MeshFile {
+        cdr_case(color(0.125)),
+        cdr_case(UVCoordinate { u: 0.5, v: 0.25 }),
+        cdr_case(MeshFile {
             filename: "a.dae".to_owned(),
             data: vec![9, 8],
         }),
-        case(CompressedImage {
+        cdr_case(CompressedImage {
             header: header(3),
             format: "jpeg".to_owned(),
             data: vec![],
         }),
-        case(full_marker()),
-        case(Marker::default()),
-        case(MarkerArray {
+        cdr_case(full_marker()),
+        cdr_case(Marker::default()),
+        cdr_case(MarkerArray {
             markers: vec![full_marker(), Marker::default()],
         }),
-        case(MarkerArray::default()),
-        case(built),
+        cdr_case(MarkerArray::default()),
+        cdr_case(built),
     ];
-    let dir = std::env::temp_dir().join(format!("dcm_walking_markers_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("cases.txt");
-    let text: String = cases
-        .iter()
-        .map(|(name, bytes, _)| {
-            let hex: String = bytes.iter().map(|b| format!("{b:02x}")).collect();
-            format!("{name} {hex}\n")
-        })
-        .collect();
-    std::fs::write(&file, text).unwrap();
+    let (dir, file) = write_cdr_cases("markers", &cases);
     let out = Command::new(python())
         .arg(interop_script("check_markers_cdr.py"))
         .arg(&file)

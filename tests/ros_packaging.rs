@@ -11,9 +11,9 @@ use std::process::Command;
 use dcm_walking::ros::args::Parameters;
 use dcm_walking::ros::msg::*;
 use dcm_walking::ros::rate::RATE_RANGE_HZ;
-use ros_support::{assert_same, crate_path, interop_script, python, to_value};
-use rustdds::no_key::SerializerAdapter;
-use rustdds::CDRSerializerAdapter;
+use ros_support::{
+    assert_same, cdr_case, crate_path, interop_script, python, to_value, write_cdr_cases, CdrCase,
+};
 use serde_json::Value;
 
 fn run_python(args: &[&str]) -> String {
@@ -155,31 +155,24 @@ fn footstep(side: u8, a: f64) -> Footstep {
 
 /// One sample of every type, with distinct values in every field so a swapped field or a
 /// wrong width cannot decode to the same thing.
-fn cases() -> Vec<(String, Vec<u8>, Value)> {
-    fn case<M: RosMessage>(m: M) -> (String, Vec<u8>, Value) {
-        let bytes = <CDRSerializerAdapter<M> as SerializerAdapter<M>>::to_bytes(&m)
-            .unwrap()
-            .to_vec();
-        let name = format!("{}/msg/{}", M::PACKAGE, M::NAME);
-        (name, bytes, to_value(&m))
-    }
+fn cases() -> Vec<CdrCase> {
     vec![
-        case(PointStamped {
+        cdr_case(PointStamped {
             header: header(1),
             point: point(0.125),
         }),
-        case(WrenchStamped {
+        cdr_case(WrenchStamped {
             header: header(2),
             wrench: Wrench {
                 force: vector(3.0),
                 torque: vector(-4.0),
             },
         }),
-        case(Pose {
+        cdr_case(Pose {
             position: point(1.0),
             orientation: Quaternion::from_yaw(0.3),
         }),
-        case(DiagnosticArray {
+        cdr_case(DiagnosticArray {
             header: header(3),
             status: vec![DiagnosticStatus {
                 level: DiagnosticStatus::WARN,
@@ -198,7 +191,7 @@ fn cases() -> Vec<(String, Vec<u8>, Value)> {
                 ],
             }],
         }),
-        case(FootstepPlan {
+        cdr_case(FootstepPlan {
             header: header(4),
             plan_id: 77,
             support: FootstepPlan::SUPPORT_HEEL_TO_TOE,
@@ -217,22 +210,22 @@ fn cases() -> Vec<(String, Vec<u8>, Value)> {
                 footstep(Footstep::SIDE_LEFT, 0.2),
             ],
         }),
-        case(FootstepPlan {
+        cdr_case(FootstepPlan {
             footsteps: Vec::new(),
             ..FootstepPlan::default()
         }),
-        case(ComState {
+        cdr_case(ComState {
             header: header(5),
             position: point(0.3),
             velocity: vector(0.1),
         }),
-        case(PlanStatus {
+        cdr_case(PlanStatus {
             header: header(6),
             plan_id: 9,
             status: PlanStatus::REJECTED,
             reason: "footsteps[2].duration = -1: must be positive".to_owned(),
         }),
-        case(Setpoint {
+        cdr_case(Setpoint {
             header: header(7),
             state: Setpoint::STATE_WALKING,
             plan_id: 3,
@@ -265,17 +258,7 @@ fn cases() -> Vec<(String, Vec<u8>, Value)> {
 #[test]
 fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
     let cases = cases();
-    let dir = std::env::temp_dir().join(format!("dcm_walking_msgs_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let cases_file = dir.join("cases.txt");
-    let text: String = cases
-        .iter()
-        .map(|(name, bytes, _)| {
-            let hex: String = bytes.iter().map(|b| format!("{b:02x}")).collect();
-            format!("{name} {hex}\n")
-        })
-        .collect();
-    std::fs::write(&cases_file, text).unwrap();
+    let (dir, cases_file) = write_cdr_cases("msgs", &cases);
     let out = run_python(&[
         interop_script("check_msgs.py").to_str().unwrap(),
         crate_path("msg").to_str().unwrap(),

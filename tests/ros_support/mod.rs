@@ -421,3 +421,38 @@ pub fn assert_same(rust: &serde_json::Value, ros: &serde_json::Value, path: &str
         (a, b) => assert_eq!(a, b, "{path}"),
     }
 }
+
+/// One message for the CDR comparison with rosbags: its ROS type name, its CDR bytes (as
+/// RustDDS encodes them) and its serde value.
+pub type CdrCase = (String, Vec<u8>, serde_json::Value);
+
+/// The [`CdrCase`] of `m`.
+pub fn cdr_case<M: dcm_walking::ros::msg::RosMessage>(m: M) -> CdrCase {
+    use rustdds::no_key::SerializerAdapter;
+    let bytes = <rustdds::CDRSerializerAdapter<M> as SerializerAdapter<M>>::to_bytes(&m)
+        .unwrap()
+        .to_vec();
+    (
+        format!("{}/msg/{}", M::PACKAGE, M::NAME),
+        bytes,
+        to_value(&m),
+    )
+}
+
+/// Writes `cases` as `NAME HEX` lines into `cases.txt` in a fresh temporary directory named
+/// after `tag` and this process; returns the directory and the file (remove the directory
+/// when done).
+pub fn write_cdr_cases(tag: &str, cases: &[CdrCase]) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("dcm_walking_{tag}_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("cases.txt");
+    let text: String = cases
+        .iter()
+        .map(|(name, bytes, _)| {
+            let hex: String = bytes.iter().map(|b| format!("{b:02x}")).collect();
+            format!("{name} {hex}\n")
+        })
+        .collect();
+    std::fs::write(&file, text).unwrap();
+    (dir, file)
+}
