@@ -1526,6 +1526,51 @@ struct Measured {
     scheduling: Option<(String, u32)>,
 }
 
+/// One measurement window of `window` seconds while the node is in `state` (its
+/// `/diagnostics` state name): waits for the first message in that state, sets `phase` for the
+/// latency sampler, reads the node's CPU time and the machine's at both ends. Returns the
+/// window's report, its wall time and the node's CPU time in it \[s\].
+fn measure_window(
+    diagnostics: &Subscription<DiagnosticArray>,
+    children: &mut [&mut ChildGuard],
+    pid: u32,
+    (phase, value): (&AtomicU8, u8),
+    state: &str,
+    window: f64,
+) -> Result<(WindowReport, Duration, f64)> {
+    let timeout = Duration::from_secs(5);
+    drain(diagnostics);
+    let mut first = next_diag(diagnostics, children, timeout)?;
+    while first.state() != state {
+        first = next_diag(diagnostics, children, timeout)?;
+    }
+    let cpu0 = cpu_seconds(pid)?;
+    let machine0 = MachineCpu::read();
+    phase.store(value, Ordering::Relaxed);
+    let last = loop {
+        let d = next_diag(diagnostics, children, timeout)?;
+        if d.stamp - first.stamp >= window - 0.5 {
+            break d;
+        }
+    };
+    let cpu1 = cpu_seconds(pid)?;
+    let machine1 = MachineCpu::read();
+    phase.store(PHASE_NONE, Ordering::Relaxed);
+    if last.state() != state {
+        bail!(
+            "the node left {state} inside the {state} window ({})",
+            last.state()
+        );
+    }
+    let wall = last.received - first.received;
+    let cpu = 100.0 * (cpu1 - cpu0) / wall.as_secs_f64();
+    Ok((
+        window_report(&first, &last, cpu, machine0.since(&machine1))?,
+        wall,
+        cpu1 - cpu0,
+    ))
+}
+
 /// Reads `/diagnostics` until a message comes (at most `timeout`), checking that the children
 /// still run.
 fn next_diag(
@@ -1607,7 +1652,6 @@ fn measure(
         }
     }
     let window = spec.window.as_secs_f64();
-    let diag_timeout = Duration::from_secs(5);
     // 3. Settle, then the standing window.
     std::thread::sleep(Duration::from_millis(if options.quick {
         500
@@ -1617,31 +1661,14 @@ fn measure(
     let pid = node.pid();
     let mut children = [node, mock];
     // Windows start at a fresh message, not one queued during the start-up.
-    drain(diagnostics);
-    let mut d0 = next_diag(diagnostics, &mut children, diag_timeout)?;
-    while d0.state() != "standing" {
-        d0 = next_diag(diagnostics, &mut children, diag_timeout)?;
-    }
-    let c0 = cpu_seconds(pid)?;
-    let m0 = MachineCpu::read();
-    phase.store(PHASE_STANDING, Ordering::Relaxed);
-    let d1 = loop {
-        let d = next_diag(diagnostics, &mut children, diag_timeout)?;
-        if d.stamp - d0.stamp >= window - 0.5 {
-            break d;
-        }
-    };
-    let c1 = cpu_seconds(pid)?;
-    let m1 = MachineCpu::read();
-    phase.store(PHASE_NONE, Ordering::Relaxed);
-    if d1.state() != "standing" {
-        bail!(
-            "the node left standing in the standing window ({})",
-            d1.state()
-        );
-    }
-    let standing_cpu = 100.0 * (c1 - c0) / (d1.received - d0.received).as_secs_f64();
-    let standing = window_report(&d0, &d1, standing_cpu, m0.since(&m1))?;
+    let (standing, standing_wall, standing_cpu) = measure_window(
+        diagnostics,
+        &mut children,
+        pid,
+        (phase, PHASE_STANDING),
+        "standing",
+        window,
+    )?;
 
     // 4. The plan, then the walking window.
     let steps = ((window + 12.0) / 0.7).ceil() as usize + 3;
@@ -1652,33 +1679,19 @@ fn measure(
     if answer.status != PlanStatus::ACCEPTED {
         bail!("the node rejected the bench plan: {}", answer.reason);
     }
-    drain(diagnostics);
-    let mut d2 = next_diag(diagnostics, &mut children, diag_timeout)?;
-    while d2.state() != "walking" {
-        d2 = next_diag(diagnostics, &mut children, diag_timeout)?;
-    }
-    let c2 = cpu_seconds(pid)?;
-    let m2 = MachineCpu::read();
-    phase.store(PHASE_WALKING, Ordering::Relaxed);
-    let d3 = loop {
-        let d = next_diag(diagnostics, &mut children, diag_timeout)?;
-        if d.stamp - d2.stamp >= window - 0.5 {
-            break d;
-        }
-    };
-    let c3 = cpu_seconds(pid)?;
-    let m3 = MachineCpu::read();
-    phase.store(PHASE_NONE, Ordering::Relaxed);
-    if d3.state() != "walking" {
-        bail!("the walk ended inside the walking window ({})", d3.state());
-    }
-    let walking_cpu = 100.0 * (c3 - c2) / (d3.received - d2.received).as_secs_f64();
-    let walking = window_report(&d2, &d3, walking_cpu, m2.since(&m3))?;
+    let (walking, walking_wall, walking_cpu) = measure_window(
+        diagnostics,
+        &mut children,
+        pid,
+        (phase, PHASE_WALKING),
+        "walking",
+        window,
+    )?;
     let rss = rss_mb(pid)?;
     let scheduling = loop_thread_scheduling(pid);
     let seconds = standing.seconds + walking.seconds;
     let ticks = standing.ticks + walking.ticks;
-    let wall = (d1.received - d0.received + (d3.received - d2.received)).as_secs_f64();
+    let wall = (standing_wall + walking_wall).as_secs_f64();
     Ok(Measured {
         loop_: LoopReport {
             rate_hz: round3(ticks as f64 / seconds),
@@ -1689,7 +1702,7 @@ fn measure(
             standing,
             walking,
         },
-        cpu_percent: round3(100.0 * (c1 - c0 + c3 - c2) / wall),
+        cpu_percent: round3(100.0 * (standing_cpu + walking_cpu) / wall),
         rss_mb: round3(rss),
         scheduling,
     })
