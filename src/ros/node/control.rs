@@ -314,28 +314,6 @@ impl Snapshot {
             drops: HandoffDrops::default(),
         }
     }
-
-    /// Overwrites this snapshot in place (no allocation: the histogram is copied).
-    fn fill(&mut self, controller: &Controller, timing: &LoopStats, stamp: Time) {
-        let s = controller.setpoint();
-        self.timing.clone_from(timing);
-        self.stamp = stamp;
-        self.state = controller.state();
-        self.plan_id = s.plan_id;
-        self.feedback = s.feedback;
-        self.estimate_age = s.estimate_age;
-        self.stale_ticks = controller.stale_ticks();
-        self.rejections = *controller.estimate_rejections();
-        self.guard = (controller.guard_interventions(), controller.guard_holds());
-        self.last_violation = controller.last_violation().copied();
-        self.faults = (
-            controller.feedback().faults(),
-            controller.feedback().recoveries(),
-        );
-        self.solver = *controller.distributor().stats();
-        self.distribution_errors = controller.distribution_errors();
-        self.dropped_events = controller.dropped_events();
-    }
 }
 
 /// The control loop: runs until `shutdown` is set, then returns the controller and a final
@@ -433,7 +411,8 @@ fn control_loop(
                 rings.snapshot_boxes.push(back);
             }
             if let Some(mut snapshot) = rings.snapshot_boxes.pop() {
-                snapshot.fill(&controller, &timing, stamp);
+                // Overwritten in place: the histogram is copied, nothing is allocated.
+                *snapshot = Snapshot::of(&controller, timing.clone(), stamp);
                 snapshot.published_ticks = published_ticks;
                 snapshot.estimates_used = estimates_used;
                 snapshot.drops = drops;
