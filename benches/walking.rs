@@ -210,6 +210,7 @@ fn long_plan(support: SupportMode, n: usize) -> Plan {
         support,
         start: StartMode::Rest,
         ending: EndingMode::BetweenFeet,
+        stance: Default::default(),
         vrp_height: VRP_HEIGHT,
         double_support_duration: 0.2,
         double_support_ratio: 0.5,

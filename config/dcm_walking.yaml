@@ -5,6 +5,7 @@
 dcm_walking:
   ros__parameters:
     rate: 1000.0                             # control loop rate [Hz]
+    auxiliary_rate: 100.0                    # rate of /dcm/com, /dcm/dcm, /dcm/vrp, /dcm/contact_wrench/left and /right: on every round(rate / auxiliary_rate)-th tick (at most every tick); 0: not published. /dcm/setpoint and /dcm/contact_wrench go out every tick [Hz]
     world_frame: world                       # frame_id of every published message, required of every plan and estimate
     robot_description: ''                    # URDF of the robot (as robot_state_publisher takes it); when set, mass, vrp_height, foot_length, foot_width and the initial feet come from it unless given explicitly (needs robot_config_file); empty: not used
     robot_description_file: ''               # path of a URDF file, read when robot_description is empty

@@ -1,6 +1,7 @@
 # What the node did with a footstep plan. Every plan is answered ACCEPTED or REJECTED; an accepted
-# plan later reports STARTED and FINISHED. REPLACED is reserved for replanning during a walk:
-# this version rejects a plan that arrives while another is walked, so it never sends it.
+# plan later reports STARTED, then FINISHED, or REPLACED when a later plan replaced its steps not
+# yet begun during its walk (the new plan then reports STARTED). A replacement accepted but not
+# yet switched in when its walk ended is answered REJECTED.
 
 uint8 ACCEPTED=0
 uint8 REJECTED=1

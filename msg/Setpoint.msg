@@ -41,7 +41,10 @@ geometry_msgs/Point planned_vrp
 geometry_msgs/Point commanded_vrp
 geometry_msgs/Point ecmp
 
-# Measured DCM xi = x + b dx/dt (2.1) from the latest estimate [m] and the error xi - xi_d [m].
+# Measured DCM xi = x + b dx/dt (2.1) of the CoM state fed to the tracking law [m] and the error
+# xi - xi_d [m]: the latest estimate in closed loop (FEEDBACK_CLOSED); in FEEDBACK_FAULT and
+# FEEDBACK_RECOVERING the blend of the estimate and the desired state (so dcm_error falls towards
+# 0 while the estimate is missing; estimate_age tells how old the estimate is).
 geometry_msgs/Point measured_dcm
 geometry_msgs/Vector3 dcm_error
 

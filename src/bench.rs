@@ -66,7 +66,7 @@ use crate::core::controller::{
     ComEstimate, Controller, ControllerConfig, ControllerState, PlanBuilder, PlanEvent,
 };
 use crate::core::guard::FeedbackMode;
-use crate::core::plan::{EndingMode, Footstep, Plan, StartMode, SupportMode};
+use crate::core::plan::{EndingMode, Footstep, Plan, StanceForm, StartMode, SupportMode};
 use crate::core::plant::{ComPlant, PlantParams};
 use crate::core::{Side, Vec3};
 use crate::ros::context::{dds_context, new_node, DdsConfig, DiscoveryRange};
@@ -383,6 +383,10 @@ pub struct WindowReport {
     pub lateness_max_us: f64,
     /// Whether that largest lateness happened in this window (else before it).
     pub lateness_max_in_window: bool,
+    /// Per-second jitter: over the node's `/diagnostics` windows inside this window (about one
+    /// second each, `window_lateness_*` keys), the median and the largest of their lateness
+    /// p99, and the largest lateness in any of them (exact: this window's own maximum) \[µs\].
+    pub per_second: PerSecondJitter,
     /// Longest tick work as reported at the window's end \[µs\].
     pub max_tick_us: f64,
     /// Sends lost in the window (all topics).
@@ -399,6 +403,42 @@ pub struct WindowReport {
     /// Time the hypervisor ran something else on this machine's CPUs in the window (steal,
     /// summed over the CPUs) \[ms\].
     pub machine_steal_ms: f64,
+}
+
+/// The tick start jitter of the node's one-second `/diagnostics` windows inside a bench window.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct PerSecondJitter {
+    /// How many one-second windows.
+    pub windows: u64,
+    /// Median of their lateness p99 \[µs\].
+    pub p99_median_us: f64,
+    /// Largest of their lateness p99 \[µs\].
+    pub p99_max_us: f64,
+    /// Largest lateness in any of them \[µs\].
+    pub max_us: f64,
+}
+
+impl PerSecondJitter {
+    /// From the `/diagnostics` messages that end inside the window (not the one that starts
+    /// it).
+    fn of(messages: &[Diag]) -> Result<PerSecondJitter> {
+        let mut p99 = Vec::with_capacity(messages.len());
+        let mut max_us: f64 = 0.0;
+        for d in messages {
+            p99.push(d.f64("window_lateness_p99_us")?);
+            max_us = max_us.max(d.f64("window_lateness_max_us")?);
+        }
+        if p99.is_empty() {
+            return Ok(PerSecondJitter::default());
+        }
+        let q = Quantiles::of(&mut p99);
+        Ok(PerSecondJitter {
+            windows: q.samples,
+            p99_median_us: round3(q.p50),
+            p99_max_us: round3(q.max),
+            max_us: round3(max_us),
+        })
+    }
 }
 
 /// The node's loop over the standing and walking windows.
@@ -698,6 +738,7 @@ pub fn straight_plan(n: usize) -> Plan {
         support: SupportMode::Double,
         start: StartMode::Rest,
         ending: EndingMode::BetweenFeet,
+        stance: StanceForm::Included,
         vrp_height: VRP_HEIGHT,
         double_support_duration: 0.2,
         double_support_ratio: 0.5,
@@ -937,11 +978,11 @@ fn replan(budget: Duration, allocations: Option<fn() -> u64>) -> Result<ReplanRe
             com_velocity: Vec3::zeros(),
         }),
     );
-    let reference = ctl.standing_reference()?;
+    let reference = ctl.plan_reference()?;
     let mut builder = PlanBuilder::new(&config)?;
     let plan = straight_plan(REPLAN_FOOTSTEPS);
     for _ in 0..20 {
-        let prepared = builder.prepare(&plan, 1, &reference)?;
+        let prepared = builder.prepare_from(&plan, 1, &reference, None, 0.0)?;
         builder.recycle(prepared);
     }
     let mut times = Vec::with_capacity(200_000);
@@ -950,7 +991,7 @@ fn replan(budget: Duration, allocations: Option<fn() -> u64>) -> Result<ReplanRe
     while start.elapsed() < budget && times.len() < 200_000 {
         let a0 = count();
         let t0 = Instant::now();
-        let prepared = builder.prepare(black_box(&plan), 1, &reference);
+        let prepared = builder.prepare_from(black_box(&plan), 1, &reference, None, 0.0);
         let elapsed = t0.elapsed();
         let a1 = count();
         allocated += a1 - a0;
@@ -1256,8 +1297,15 @@ fn clock_ticks_per_second() -> f64 {
     }
 }
 
-/// The window between two diagnostics messages.
-fn window_report(a: &Diag, b: &Diag, cpu: f64, machine: (f64, f64)) -> Result<WindowReport> {
+/// The window between two diagnostics messages; `inside` are the messages after `a` up to
+/// and including `b`.
+fn window_report(
+    a: &Diag,
+    b: &Diag,
+    inside: &[Diag],
+    cpu: f64,
+    machine: (f64, f64),
+) -> Result<WindowReport> {
     let seconds = b.stamp - a.stamp;
     if seconds <= 0.0 {
         bail!("diagnostics stamps do not advance");
@@ -1275,6 +1323,7 @@ fn window_report(a: &Diag, b: &Diag, cpu: f64, machine: (f64, f64)) -> Result<Wi
         jitter_p99_us: b.f64("lateness_p99_us")?,
         lateness_max_us: max_b,
         lateness_max_in_window: max_b > max_a,
+        per_second: PerSecondJitter::of(inside)?,
         max_tick_us: b.f64("max_tick_us")?,
         lost_sends: delta("lost_sends")?,
         estimates_rejected: delta("estimates_rejected")?,
@@ -1547,8 +1596,10 @@ fn measure_window(
     let cpu0 = cpu_seconds(pid)?;
     let machine0 = MachineCpu::read();
     phase.store(value, Ordering::Relaxed);
+    let mut inside = Vec::new();
     let last = loop {
         let d = next_diag(diagnostics, children, timeout)?;
+        inside.push(d.clone());
         if d.stamp - first.stamp >= window - 0.5 {
             break d;
         }
@@ -1565,7 +1616,7 @@ fn measure_window(
     let wall = last.received - first.received;
     let cpu = 100.0 * (cpu1 - cpu0) / wall.as_secs_f64();
     Ok((
-        window_report(&first, &last, cpu, machine0.since(&machine1))?,
+        window_report(&first, &last, &inside, cpu, machine0.since(&machine1))?,
         wall,
         cpu1 - cpu0,
     ))
@@ -1822,7 +1873,7 @@ fn write_window(
 ) -> fmt::Result {
     writeln!(
         f,
-        "  {run:<18} {name:<9} {:>5.1} s {:>8.1} Hz {:>7} {:>6} {:>9.0} µs {:>9.0} µs{} {:>8.0} µs {:>6} {:>6.1} % {:>6.0} % {:>6.0} ms",
+        "  {run:<18} {name:<9} {:>5.1} s {:>8.1} Hz {:>7} {:>6} {:>9.0} µs {:>9.0} µs{} {:>6.0} / {:>5.0} / {:>5.0} µs {:>8.0} µs {:>6} {:>6.1} % {:>6.0} % {:>6.0} ms",
         w.seconds,
         w.rate_hz,
         w.ticks,
@@ -1830,6 +1881,9 @@ fn write_window(
         w.jitter_p99_us,
         w.lateness_max_us,
         if w.lateness_max_in_window { " " } else { "*" },
+        w.per_second.p99_median_us,
+        w.per_second.p99_max_us,
+        w.per_second.max_us,
         w.max_tick_us,
         w.lost_sends,
         w.cpu_percent,
@@ -1931,7 +1985,7 @@ impl fmt::Display for BenchReport {
         )?;
         writeln!(
             f,
-            "  {:<18} {:<9} {:>7} {:>11} {:>7} {:>6} {:>12} {:>13} {:>11} {:>6} {:>8} {:>8} {:>9}",
+            "  {:<18} {:<9} {:>7} {:>11} {:>7} {:>6} {:>12} {:>13} {:>23} {:>11} {:>6} {:>8} {:>8} {:>9}",
             "run",
             "window",
             "length",
@@ -1940,6 +1994,7 @@ impl fmt::Display for BenchReport {
             "misses",
             "jitter p99",
             "lateness max",
+            "1 s: p99 median/max/max",
             "max tick",
             "lost",
             "CPU",
@@ -1957,7 +2012,7 @@ impl fmt::Display for BenchReport {
         }
         writeln!(
             f,
-            "  (* the largest lateness predates the window: the node reports it since its start; CPU: the node process, % of one core; machine: all CPUs busy, everything included; steal: hypervisor)"
+            "  (jitter p99 and lateness max: the node's figures since its start, * when the largest lateness predates the window; 1 s: over the node's one-second /diagnostics windows inside this one, the median and largest of their p99 and their largest lateness; CPU: the node process, % of one core; machine: all CPUs busy, everything included; steal: hypervisor)"
         )?;
         for (name, run) in &runs {
             writeln!(

@@ -129,11 +129,18 @@ fn quick_bench_prints_one_json_object_with_every_figure() {
             "deadline_misses",
             "jitter_p99_us",
             "lateness_max_us",
+            "per_second.p99_median_us",
+            "per_second.p99_max_us",
+            "per_second.max_us",
             "cpu_percent",
         ] {
             number(&json, &format!("loop.{window}.{key}"));
         }
         assert!(number(&json, &format!("loop.{window}.ticks")) > 0.0);
+        // The node's one-second windows inside the bench's (3 s in quick mode), in order.
+        let w = |key: &str| number(&json, &format!("loop.{window}.per_second.{key}"));
+        assert!(w("windows") >= 2.0, "{window}: {} windows", w("windows"));
+        assert!(w("p99_median_us") <= w("p99_max_us") && w("p99_max_us") <= w("max_us"));
     }
     // Something was measured in every part.
     assert!(number(&json, "tick_us.ticks") > 10_000.0);

@@ -608,9 +608,11 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
     b.submit_plan(&within, 20, now).expect("within tolerance");
     assert_twins(&mut a, &mut b, now, 3, com);
 
-    // Busy while walking: the running plan carries on unchanged.
-    let err = a.submit_plan(&good, 21, now + 0.5).expect_err("busy");
-    assert_eq!(err, ControllerError::Busy { active: 20 });
+    // A plan listing the stance while walking: refused, the running plan carries on unchanged.
+    let err = a
+        .submit_plan(&good, 21, now + 0.5)
+        .expect_err("stance while walking");
+    assert_eq!(err, ControllerError::StanceWhileWalking { active: 20 });
     assert_twins(&mut a, &mut b, now + 3.0 * DT, 20, com);
     assert_eq!(a.state(), ControllerState::Walking);
     assert_eq!(a.setpoint().plan_id, 20);

@@ -18,7 +18,7 @@ use controller_support::{plan, standing_com, Loop, DT};
 use dcm_walking::core::contact::{DistributionMethod, SupportPolygon};
 use dcm_walking::core::controller::{
     ComEstimate, Controller, ControllerConfig, ControllerError, ControllerState, GuardAction,
-    PlanBuilder, PlanEvent, Setpoint,
+    PlanBuilder, PlanEvent, PlanReference, Setpoint,
 };
 use dcm_walking::core::guard::{
     EstimateContext, EstimateRejection, EstimateRejections, FeedbackMode, OutputCheck,
@@ -1342,8 +1342,10 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
     for _ in 0..100 {
         tick(&mut a, &mut b, &mut k, true);
     }
-    let reference = a.standing_reference().expect("standing");
-    let mut prepared = builder.prepare(&walk, 5, &reference).expect("prepared");
+    let reference = a.plan_reference().expect("standing");
+    let mut prepared = builder
+        .prepare(&walk, 5, &reference, 0.0)
+        .expect("prepared");
     let mut silent = 0;
     let mut now = 0.0;
     while a.feedback().mode() == FeedbackMode::Closed {
@@ -1428,7 +1430,7 @@ fn everything(c: &Controller) -> String {
 fn a_prepared_and_accepted_plan_gives_bitwise_the_setpoints_of_submit_plan() {
     // A submits walk.yaml, then (on the first walk's tail, 20 ms after it ends) the next walk
     // from where it stands; B prepares each plan with its own PlanBuilder from its
-    // standing_reference() and accepts it at the same time. Given the same estimates (the
+    // plan_reference() and accepts it at the same time. Given the same estimates (the
     // plant driven by A), every tick must agree bitwise (Debug prints each f64 so that it
     // reads back to the same bits), events included.
     let mut lp = Loop::ideal();
@@ -1450,8 +1452,8 @@ fn a_prepared_and_accepted_plan_gives_bitwise_the_setpoints_of_submit_plan() {
     let second = next_walk(&first);
     for (id, p) in [(1, &first), (2, &second)] {
         let now = lp.now();
-        let reference = b.standing_reference().expect("standing");
-        let mut prepared = builder.prepare(p, id, &reference).expect("prepared");
+        let reference = b.plan_reference().expect("standing");
+        let mut prepared = builder.prepare(p, id, &reference, 0.0).expect("prepared");
         lp.controller.submit_plan(p, id, now).expect("submitted");
         b.accept(&mut prepared, now).expect("accepted");
         builder.recycle(prepared);
@@ -1467,7 +1469,7 @@ fn a_prepared_and_accepted_plan_gives_bitwise_the_setpoints_of_submit_plan() {
 #[test]
 fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
     // Prepared while standing on the initial stance; then walk.yaml is walked. While walking,
-    // accepting the old plan is Busy; after the walk the feet and the rest DCM are elsewhere:
+    // accepting the old plan is refused (StanceChanged: it was planned for standing); after the walk the feet and the rest DCM are elsewhere:
     // StanceChanged. Neither changes anything (twin B is offered nothing) nor the prepared
     // plan.
     let mut lp = Loop::ideal();
@@ -1485,16 +1487,18 @@ fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
         step(&mut lp, &mut b);
     }
     let walk = plan("walk");
-    let reference = lp.controller.standing_reference().expect("standing");
-    let mut old = builder.prepare(&walk, 9, &reference).expect("prepared");
+    let reference = lp.controller.plan_reference().expect("standing");
+    let mut old = builder
+        .prepare(&walk, 9, &reference, 0.0)
+        .expect("prepared");
     let old_end = old.trajectory().sample(f64::INFINITY);
     let now = lp.now();
     lp.controller.submit_plan(&walk, 1, now).expect("walk");
     b.submit_plan(&walk, 1, now).expect("walk");
-    assert_eq!(
-        lp.controller.standing_reference().map(|r| r.rest),
-        Err(ControllerError::Busy { active: 1 })
-    );
+    assert!(matches!(
+        lp.controller.plan_reference(),
+        Ok(PlanReference::Walking { plan_id: 1, .. })
+    ));
     for i in 0.. {
         step(&mut lp, &mut b);
         if lp.controller.state() != ControllerState::Walking {
@@ -1504,7 +1508,7 @@ fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
             let now = lp.now();
             assert_eq!(
                 lp.controller.accept(&mut old, now),
-                Err(ControllerError::Busy { active: 1 })
+                Err(ControllerError::StanceChanged)
             );
         }
     }
@@ -1558,10 +1562,12 @@ fn a_plan_accepted_on_the_previous_walks_tail_keeps_the_desired_com_continuous()
     for _ in 0..5 {
         prev = step(&mut lp, &mut twin).0;
     }
-    let reference = lp.controller.standing_reference().expect("standing");
-    let end = reference.rest.com_position;
+    let reference = lp.controller.plan_reference().expect("standing");
+    let end = reference.rest().expect("standing").com_position;
     let second = next_walk(&first);
-    let mut prepared = builder.prepare(&second, 2, &reference).expect("prepared");
+    let mut prepared = builder
+        .prepare(&second, 2, &reference, 0.0)
+        .expect("prepared");
     let traj = prepared.trajectory().clone();
     let now = lp.now();
     lp.controller
@@ -1629,15 +1635,19 @@ fn accepting_a_plan_and_replacing_a_setpoint_allocate_nothing() {
     let mut builder = PlanBuilder::new(&config).expect("builder");
     lp.run(0.1);
     let walk = plan("walk");
-    let reference = lp.controller.standing_reference().expect("standing");
-    let mut prepared = builder.prepare(&walk, 1, &reference).expect("prepared");
-    let mut stale = builder.prepare(&walk, 2, &reference).expect("prepared");
+    let reference = lp.controller.plan_reference().expect("standing");
+    let mut prepared = builder
+        .prepare(&walk, 1, &reference, 0.0)
+        .expect("prepared");
+    let mut stale = builder
+        .prepare(&walk, 2, &reference, 0.0)
+        .expect("prepared");
     let now = lp.now();
     let (n, accepted) = counted(|| lp.controller.accept(&mut prepared, now));
     accepted.expect("accepted");
     assert_eq!(n, 0, "accept allocated {n} times");
     let (n, busy) = counted(|| lp.controller.accept(&mut stale, now));
-    assert_eq!(busy, Err(ControllerError::Busy { active: 1 }));
+    assert_eq!(busy, Err(ControllerError::StanceChanged));
     assert_eq!(n, 0, "a refused accept allocated {n} times");
 
     // A single-support tick 0.1 s into a single support: an estimate offset by 8 cm from the

@@ -39,6 +39,7 @@ fn base_plan(support: SupportMode, start: StartMode, ending: EndingMode) -> Plan
         support,
         start,
         ending,
+        stance: Default::default(),
         vrp_height: 0.8,
         double_support_duration: 0.2,
         double_support_ratio: 0.5,

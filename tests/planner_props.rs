@@ -95,6 +95,7 @@ fn plan_strategy() -> impl Strategy<Value = Plan> {
                     } else {
                         EndingMode::BetweenFeet
                     },
+                    stance: Default::default(),
                     vrp_height: h,
                     double_support_duration: ds,
                     double_support_ratio: alpha,

@@ -41,6 +41,10 @@ const DOMAIN_STATIC_PEER: u16 = 175;
 const DOMAIN_DEMO: u16 = 176;
 
 const NODE: &str = env!("CARGO_BIN_EXE_dcm_walking_node");
+/// The node's arguments: `/dcm/vrp` on every tick (`auxiliary_rate` = the default 1 kHz loop
+/// rate instead of its 100 Hz default), so that the stream these tests count runs at the loop
+/// rate.
+const NODE_ARGS: &[&str] = &["--ros-args", "-p", "auxiliary_rate:=1000.0"];
 const MOCK: &str = env!("CARGO_BIN_EXE_mock_estimator");
 const TOOL: &str = env!("CARGO_BIN_EXE_dcm_walking");
 
@@ -645,7 +649,7 @@ fn two_hosts_walk_a_plan_to_finished() {
         return;
     };
     let d = DOMAIN_TWO_HOSTS;
-    let mut node = Proc::start(&hosts, 1, "node", NODE, &[], &[], d);
+    let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &[], d);
     let mut mock = Proc::start(&hosts, 2, "mock", MOCK, &[], &[], d);
     walk_plan(&hosts, 2, d, 71);
     let report = node.stop();
@@ -664,7 +668,7 @@ fn three_hosts_a_cyclone_subscriber_on_the_third_receives_vrp_at_the_loop_rate()
     };
     let d = DOMAIN_THREE_HOSTS;
     let subnet3 = format!("subnet:{}", Hosts::address(3));
-    let mut node = Proc::start(&hosts, 1, "node", NODE, &[], &[], d);
+    let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &[], d);
     let mut mock = Proc::start(&hosts, 2, "mock", MOCK, &[], &[], d);
     let window = 6.0;
     let mut cyclone = Proc::cyclone(
@@ -715,7 +719,7 @@ fn localhost_range_keeps_the_node_on_its_host() {
     };
     let d = DOMAIN_LOCALHOST;
     let localhost = [("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")];
-    let mut node = Proc::start(&hosts, 1, "node", NODE, &[], &localhost, d);
+    let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &localhost, d);
     let mut mock = Proc::start(&hosts, 1, "mock", MOCK, &[], &localhost, d);
     let window = 5.0;
     let subnet3 = format!("subnet:{}", Hosts::address(3));
@@ -841,7 +845,7 @@ fn a_host_without_multicast_is_found_by_a_peer_that_lists_it_as_static_peer() {
     let d = DOMAIN_STATIC_PEER;
     let address3 = Hosts::address(3);
     let peers = [("ROS_STATIC_PEERS", address3.as_str())];
-    let mut node = Proc::start(&hosts, 1, "node", NODE, &[], &peers, d);
+    let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &peers, d);
     let mut mock = Proc::start(&hosts, 1, "mock", MOCK, &[], &peers, d);
     let window = 5.0;
     let subnet2 = format!("subnet:{}", Hosts::address(2));

@@ -218,7 +218,7 @@ fn walk_to(until: f64, stop: impl Fn(&Setpoint) -> bool) -> (PlanPreview, Setpoi
     let mut s = tick(&mut controller, 0.0, &first);
     let mut builder = PlanBuilder::new(&config).unwrap();
     let mut prepared = builder
-        .prepare(&demo_plan(), 1, &controller.standing_reference().unwrap())
+        .prepare(&demo_plan(), 1, &controller.plan_reference().unwrap(), 0.0)
         .unwrap();
     let preview = PlanPreview::of_prepared(&prepared);
     controller.accept(&mut prepared, 0.001).unwrap();

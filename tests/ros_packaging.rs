@@ -197,6 +197,7 @@ fn cases() -> Vec<CdrCase> {
             support: FootstepPlan::SUPPORT_HEEL_TO_TOE,
             start: FootstepPlan::START_SEED,
             ending: FootstepPlan::ENDING_LAST_FOOT,
+            stance: FootstepPlan::STANCE_CURRENT,
             vrp_height: 0.8,
             double_support_duration: 0.2,
             double_support_ratio: 0.4,
@@ -329,7 +330,7 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
             )
         })
         .collect();
-    let rust_consts: [(&str, &str, u8); 27] = [
+    let rust_consts: [(&str, &str, u8); 29] = [
         ("Footstep", "SIDE_LEFT", Footstep::SIDE_LEFT),
         ("Footstep", "SIDE_RIGHT", Footstep::SIDE_RIGHT),
         (
@@ -349,6 +350,16 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
         ),
         ("FootstepPlan", "START_REST", FootstepPlan::START_REST),
         ("FootstepPlan", "START_SEED", FootstepPlan::START_SEED),
+        (
+            "FootstepPlan",
+            "STANCE_INCLUDED",
+            FootstepPlan::STANCE_INCLUDED,
+        ),
+        (
+            "FootstepPlan",
+            "STANCE_CURRENT",
+            FootstepPlan::STANCE_CURRENT,
+        ),
         (
             "FootstepPlan",
             "ENDING_BETWEEN_FEET",

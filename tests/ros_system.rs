@@ -198,6 +198,38 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
     assert!(fresh.estimate_age <= max_age, "{}", fresh.estimate_age);
     running.assert_alive();
 
+    // Every /diagnostics message has the jitter of its window: the ticks since the previous
+    // message. Three in a row: the totals grow by exactly what each window counts.
+    let windows: Vec<DiagnosticStatus> = (0..3)
+        .map(|_| next_diagnostics(&diagnostics, Duration::from_secs(5)))
+        .collect();
+    let number = |s: &DiagnosticStatus, key: &str| -> f64 {
+        let v = s.values.iter().find(|kv| kv.key == key);
+        let v = v.unwrap_or_else(|| panic!("no {key} in {:?}", s.values));
+        v.value
+            .parse()
+            .unwrap_or_else(|e| panic!("{key} = {:?}: {e}", v.value))
+    };
+    for pair in windows.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let ticks = number(b, "window_ticks");
+        assert_eq!(ticks, number(b, "ticks") - number(a, "ticks"));
+        assert_eq!(
+            number(b, "window_missed_deadlines"),
+            number(b, "missed_deadlines") - number(a, "missed_deadlines")
+        );
+        // About one second of the 1 kHz loop.
+        let deadlines = ticks + number(b, "window_missed_deadlines");
+        assert!((900.0..=1100.0).contains(&deadlines), "{deadlines}");
+        let (p50, p99, max) = (
+            number(b, "window_lateness_p50_us"),
+            number(b, "window_lateness_p99_us"),
+            number(b, "window_lateness_max_us"),
+        );
+        assert!(p50 <= p99 && p99 <= max, "{p50} {p99} {max}");
+        assert!(max <= number(b, "max_lateness_ms") * 1e3 + 1.0, "{max}");
+    }
+
     // The estimator stops: the node keeps publishing on the last estimate, flagged stale.
     let mock = running.stop_mock();
     assert!(mock.steps > 0, "{mock:?}");
@@ -263,6 +295,26 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
         report.final_state,
         dcm_walking::core::controller::ControllerState::Standing
     );
+}
+
+/// The next `/diagnostics` status (waiting at most `timeout`).
+fn next_diagnostics(
+    diagnostics: &ros2_client::Subscription<DiagnosticArray>,
+    timeout: Duration,
+) -> DiagnosticStatus {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Ok(Some((array, _))) = diagnostics.take() {
+            if let Some(status) = array.status.into_iter().next() {
+                return status;
+            }
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no /diagnostics message within {timeout:?}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
 }
 
 #[test]

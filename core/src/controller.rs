@@ -7,9 +7,10 @@
 //!   a walk, the end point E of that walk, with the desired CoM continuing on the walk's
 //!   closed-form tail (2.9) as it converges onto E, so that it does not jump when the walk
 //!   ends; docs/theory.md §5.1 D7).
-//! * `Walking` — a plan is being executed: the desired state is sampled from its
-//!   [`Trajectory`], built from the desired state at the instant the plan was accepted, so the
-//!   desired DCM is continuous in position and velocity when a walk begins.
+//! * `Walking` — a plan is being executed: the desired state is sampled from its [`Walk`] (a
+//!   [`Trajectory`] placed on the controller clock, with the [`Blend`] that continues the
+//!   desired state it started or replaced from), so the desired DCM is continuous in position
+//!   and velocity when a walk begins and whenever a later plan replaces its steps.
 //!
 //! At every tick ([`Controller::tick`]): a new estimate passes the input guard or is counted
 //! and ignored ([`crate::guard`]); the fault mode gives the CoM state fed to the tracking law
@@ -20,18 +21,20 @@
 //! replaces it if it fails ([`GuardAction`]). The tick does not allocate.
 //!
 //! Plans are prepared off the control thread ([`PlanBuilder::prepare`]: validation and the
-//! trajectory, for the [`StandingReference`] the controller reports) and started in O(1) by
+//! walk, for the [`PlanReference`] the controller reports) and handed over in O(1) by
 //! [`Controller::accept`]; [`Controller::submit_plan`] does both on one thread.
-//! Plans: accepted or rejected as a whole. A plan is rejected (nothing changes) when it is
-//! invalid ([`PlanError`]), when it uses `start: seed` (its initial DCM ξ_ini,1 is not the
-//! robot's state, so the desired DCM would jump), when its VRP height is not the controller's
-//! (the plan's DCM dynamics (2.7) would use another ω than the tracking law (2.17a), which
-//! then commands an eCMP away from the planned one), when its two stance footholds are not
-//! where the feet stand, while another plan is being walked (no replanning during a walk:
-//! the seed leaves it open and a silent replacement would be unsafe), or in the fault mode.
-//! The plan's
-//! `initial_com` is validated but not used: the walk starts from the desired state. These rules
-//! are docs/theory.md §5.1 D18.
+//! Plans are accepted or rejected as a whole; a rejected plan changes nothing. Rejected: an
+//! invalid plan ([`PlanError`]); `start: seed` (its initial DCM ξ_ini,1 is not the robot's
+//! state, so the desired DCM would jump); a VRP height other than the controller's (the plan's
+//! DCM dynamics (2.7) would use another ω than the tracking law (2.17a), which then commands an
+//! eCMP away from the planned one); while standing, a plan listing its stance
+//! ([`StanceForm::Included`]) whose stance footholds are not where the feet stand, or any plan
+//! in the fault mode. A `stance: current` plan lists only the steps to take: standing, the
+//! stance is prepended; walking, it *replaces* every step not yet begun, keeping the step in
+//! progress, with the desired DCM and CoM continuous in position and velocity
+//! (docs/theory.md §2.5, [`Walk`], [`Blend`]); it is refused when it cannot be joined at this
+//! instant, and an empty one is a stop. The plan's `initial_com` is validated but not used:
+//! the walk starts from the desired state. These rules are docs/theory.md §5.1 D18–D19.
 //!
 //! Heel-to-toe contacts: a `heel_to_toe` plan whose `heel_offset` or `toe_offset` exceeds
 //! half the sole length L/2 is rejected ([`ControllerError::FootOffsetOffSole`]): its VRP
@@ -46,6 +49,10 @@
 //! Time: a non-finite `now` is refused by [`Controller::submit_plan`] and ignored by
 //! [`Controller::tick`] (which then returns the previous setpoint unchanged).
 
+mod replan;
+
+pub use replan::{Blend, Walk, REPLAN_SUPPORT_MARGIN};
+
 use super::check::{finite, finite_vec, non_negative, InvalidValue};
 use super::contact::{
     ContactDistributor, ContactError, ContactRequest, Distribution, DistributionParams,
@@ -55,7 +62,9 @@ use super::guard::{
     EstimateContext, EstimateLimits, EstimateRejection, EstimateRejections, FadeRates,
     FeedbackBlend, FeedbackMode, OutputCheck, OutputLimits, OutputViolation,
 };
-use super::plan::{EndingMode, Footstep, Plan, PlanError, PlanLimits, StartMode, SupportMode};
+use super::plan::{
+    EndingMode, Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode,
+};
 use super::planner::{StartState, Trajectory};
 use super::robot::RobotModel;
 use super::tracking::{TrackingCommand, TrackingError, TrackingLaw, TrackingParams};
@@ -197,6 +206,16 @@ pub enum PlanEvent {
         /// Id the plan was submitted with.
         plan_id: u32,
     },
+    /// The plan was replaced during its walk by a later one (which then reports `Started`).
+    Replaced {
+        /// Id the replaced plan was submitted with.
+        plan_id: u32,
+    },
+    /// An accepted replacement could not be switched in: the walk it was to join ended first.
+    Dropped {
+        /// Id the dropped plan was submitted with.
+        plan_id: u32,
+    },
 }
 
 /// Why a configuration or a plan was refused.
@@ -234,11 +253,48 @@ pub enum ControllerError {
         "plan rejected: footsteps[0] and footsteps[1] must be the two feet (one left, one right)"
     )]
     StanceSides,
-    /// Another plan is being walked.
-    #[error("plan rejected: plan {active} is being walked; send the next plan after it finishes")]
-    Busy {
+    /// A plan listing the stance arrived during a walk: while walking, a plan lists only the
+    /// steps to take (`stance: current`).
+    #[error("plan rejected: plan {active} is being walked; a plan sent during a walk lists only the steps to take (stance: current / STANCE_CURRENT), which replace every step not yet begun")]
+    StanceWhileWalking {
         /// Id of the plan being walked.
         active: u32,
+    },
+    /// A replacement's timing or VRP parameter differs from the walk's.
+    #[error("plan rejected: {field} = {plan} differs from the walked plan's {walked}; a replacement keeps the walk's support mode and timing")]
+    ReplanParameter {
+        /// The parameter.
+        field: &'static str,
+        /// The walked plan's value.
+        walked: f64,
+        /// The replacement's value.
+        plan: f64,
+    },
+    /// The walk is in its final transfer or rest, or ends before the plan could join it.
+    #[error("plan rejected: the walk is coming to rest (its last foothold is down); send the plan after it finishes")]
+    WalkEnding,
+    /// The support phase the plan would have at the switch is not the one being walked.
+    #[error("plan rejected: it cannot be joined at this instant (its support phase now would differ from the one being walked)")]
+    JoinPhase,
+    /// No join keeps the VRP in the support polygon.
+    #[error("plan rejected: it cannot be joined at this instant: joining it would put the VRP {excess:.4} m closer to the support edge than allowed (the step in progress is too near its end, or the new first step too far)")]
+    JoinInfeasible {
+        /// Largest shortfall of the blended VRP from the required margin \[m\].
+        excess: f64,
+    },
+    /// A stop (no steps) while standing.
+    #[error("plan rejected: it lists no steps and the robot is standing: nothing to stop")]
+    NothingToStop,
+    /// A replacement is waiting for its switch time.
+    #[error("plan rejected: a replacement is being switched in; send again")]
+    ReplacementPending,
+    /// A replacement reached the control loop after its switch time.
+    #[error(
+        "plan rejected: it reached the control loop {late:.4} s after its switch time; send again"
+    )]
+    ReplanLate {
+        /// How late \[s\].
+        late: f64,
     },
     /// No estimate yet: the robot state is unknown.
     #[error("plan rejected: no CoM estimate has arrived yet")]
@@ -265,9 +321,11 @@ pub enum ControllerError {
     /// The estimate is stale (fault mode): no walk starts without a trusted CoM state.
     #[error("plan rejected: the CoM estimate is stale (DCM feedback faded out); send the plan when estimates are back")]
     EstimateFault,
-    /// The plan was prepared for a stance the robot no longer stands in (a walk began or
-    /// ended between preparation and hand-over).
-    #[error("plan rejected: it was planned from a stance the robot has left; send it again")]
+    /// The plan was prepared for a stance the robot no longer stands in, or a walk that has
+    /// ended or been replaced (between preparation and hand-over).
+    #[error(
+        "plan rejected: it was planned from a stance or walk the robot has left; send it again"
+    )]
     StanceChanged,
     /// The submission time is NaN or infinite.
     #[error("plan rejected: submission time now = {value} s is not finite")]
@@ -343,17 +401,21 @@ pub struct Controller {
     config: ControllerConfig,
     tracking: TrackingLaw,
     distributor: ContactDistributor,
-    trajectory: Trajectory,
+    /// The walk being walked, or the last one (its tail while standing).
+    walk: Walk,
+    /// A replacement waiting for its switch time (`pending`), or a spare.
+    next: Walk,
+    /// Controller time \[s\] at which `next` replaces `walk`.
+    pending: Option<f64>,
     state: ControllerState,
-    /// Plan time origin on the controller clock \[s\].
-    plan_start: f64,
-    plan_id: u32,
+    /// Controller time \[s\] the current walk began (replacements keep it).
+    walk_started: f64,
     started_reported: bool,
     /// Desired state while standing (after a walk: its final rest, feet at their last
     /// footholds).
     standing: TrajectorySample,
     /// After a walk: the desired CoM while standing follows the walk's tail
-    /// (`trajectory.sample(now − plan_start)`), which converges onto `standing`.
+    /// (`walk.sample(now)`), which converges onto `standing`.
     standing_on_tail: bool,
     estimate: Option<ComEstimate>,
     setpoint: Setpoint,
@@ -363,12 +425,6 @@ pub struct Controller {
     dropped_events: u64,
     distribution_errors: u64,
     stale_ticks: u64,
-    /// How the walked plan's `Heel` and `Toe` contacts are modelled.
-    edges: EdgeContacts,
-    /// Desired CoM correction at plan time 0 \[m\]: the walked trajectory was planned from
-    /// rest at the standing DCM, while the desired CoM was still converging on a previous
-    /// walk's tail; the difference decays as e^(−ω t) (the homogeneous solution of (2.9)).
-    com_correction: Vec3,
     /// Plans the controller prepares itself ([`Controller::submit_plan`]).
     builder: PlanBuilder,
     blend: FeedbackBlend,
@@ -385,19 +441,37 @@ pub struct Controller {
 /// Which of a plan's edge contacts are modelled `Flat`: a heel (toe) VRP point inside the sole
 /// is a CoP target on a flat foot, not a line contact on the sole's edge.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-struct EdgeContacts {
+pub(crate) struct EdgeContacts {
     /// `Heel` contacts are modelled `Flat` (the heel point is inside the sole).
     flat_heel: bool,
     /// `Toe` contacts are modelled `Flat` (the toe point is inside the sole).
     flat_toe: bool,
 }
 
+impl EdgeContacts {
+    /// The contact model applied to a planned phase: heel / toe points inside the sole are
+    /// CoP targets on a flat foot.
+    fn model(self, phase: &mut SupportPhase) {
+        for contact in [&mut phase.left, &mut phase.right] {
+            let flat = match *contact {
+                FootContact::Heel => self.flat_heel,
+                FootContact::Toe => self.flat_toe,
+                _ => false,
+            };
+            if flat {
+                *contact = FootContact::Flat;
+            }
+        }
+    }
+}
+
 impl std::fmt::Debug for Controller {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Controller")
             .field("state", &self.state)
-            .field("plan_id", &self.plan_id)
-            .field("plan_start", &self.plan_start)
+            .field("plan_id", &self.walk.plan_id)
+            .field("walk_origin", &self.walk.origin)
+            .field("pending", &self.pending)
             .finish_non_exhaustive()
     }
 }
@@ -437,7 +511,8 @@ impl Controller {
             config.vrp_height,
         );
         let builder = PlanBuilder::new(&config)?;
-        let trajectory = builder.new_trajectory()?;
+        let walk = builder.new_walk()?;
+        let next = builder.new_walk()?;
         let zero_command = tracking.command(
             &standing.com_position,
             &Vec3::zeros(),
@@ -461,10 +536,11 @@ impl Controller {
             config,
             tracking,
             distributor,
-            trajectory,
+            walk,
+            next,
+            pending: None,
             state: ControllerState::WaitingForEstimate,
-            plan_start: 0.0,
-            plan_id: 0,
+            walk_started: 0.0,
             started_reported: false,
             standing,
             standing_on_tail: false,
@@ -476,8 +552,6 @@ impl Controller {
             dropped_events: 0,
             distribution_errors: 0,
             stale_ticks: 0,
-            edges: EdgeContacts::default(),
-            com_correction: Vec3::zeros(),
             builder,
             blend: FeedbackBlend::default(),
             rejections: EstimateRejections::default(),
@@ -582,8 +656,9 @@ impl Controller {
     }
 
     /// Offers a plan at controller time `now` \[s\]: [`PlanBuilder::prepare`] then
-    /// [`Controller::accept`] on this thread. On success the plan starts at once from the
-    /// current desired state; on error nothing changes.
+    /// [`Controller::accept`] on this thread. On success the plan starts at once: from the
+    /// current desired state while standing; while walking it replaces every step not yet
+    /// begun from `now` on (docs/theory.md §2.5). On error nothing changes.
     pub fn submit_plan(
         &mut self,
         plan: &Plan,
@@ -593,90 +668,129 @@ impl Controller {
         if !now.is_finite() {
             return Err(ControllerError::NonFiniteTime { value: now });
         }
-        let reference = self.standing_reference()?;
-        let mut prepared = self.builder.prepare(plan, plan_id, &reference)?;
+        let reference = self.plan_reference()?;
+        let walk = match reference {
+            PlanReference::Walking { .. } => Some(&self.walk),
+            PlanReference::Standing { .. } => None,
+        };
+        let mut prepared = self
+            .builder
+            .prepare_from(plan, plan_id, &reference, walk, now)?;
         let accepted = self.accept(&mut prepared, now);
+        if accepted.is_ok() && self.pending.is_some() {
+            // Switch now rather than at the next tick, so that `walk()` is the new one.
+            self.switch(now);
+        }
         self.builder.recycle(prepared);
         accepted
     }
 
-    /// What a plan is planned from now: the stance and rest DCM while standing; or why no
-    /// plan can start now (no estimate yet, walking, fault mode). It changes only when the
-    /// state or the feedback mode does.
-    pub fn standing_reference(&self) -> Result<StandingReference, ControllerError> {
+    /// What a plan is planned from now: the stance and rest DCM while standing, or the walk
+    /// being walked (a replacement joins it); or why no plan can be taken now (no estimate
+    /// yet, a replacement being switched in, or standing in the fault mode). It changes only
+    /// when the walk, the state or the feedback mode does.
+    pub fn plan_reference(&self) -> Result<PlanReference, ControllerError> {
         match self.state {
             ControllerState::WaitingForEstimate => Err(ControllerError::NoEstimate),
-            ControllerState::Walking => Err(ControllerError::Busy {
-                active: self.plan_id,
+            ControllerState::Walking if self.pending.is_some() => {
+                Err(ControllerError::ReplacementPending)
+            }
+            ControllerState::Walking => Ok(PlanReference::Walking {
+                ticket: self.walk.ticket,
+                plan_id: self.walk.plan_id,
+                origin: self.walk.origin,
+                blend: self.walk.blend,
             }),
             ControllerState::Standing if self.blend.mode() != FeedbackMode::Closed => {
                 Err(ControllerError::EstimateFault)
             }
-            ControllerState::Standing => Ok(StandingReference {
+            ControllerState::Standing => Ok(PlanReference::Standing {
                 rest: self.standing,
             }),
         }
     }
 
-    /// Starts a prepared plan at controller time `now` \[s\] in O(1), without allocating or
-    /// freeing: its trajectory is swapped with the controller's, so on success `prepared`
-    /// holds the previous trajectory (recycle it off the control thread,
-    /// [`PlanBuilder::recycle`]). Refused (nothing changes) while waiting for an estimate,
-    /// walking or in the fault mode, or when the plan was prepared for another stance than the
-    /// one the robot stands in.
+    /// The walk being walked (or the last one walked).
+    pub fn walk(&self) -> &Walk {
+        &self.walk
+    }
+
+    /// Hands a prepared plan to the controller at controller time `now` \[s\] in O(1),
+    /// without allocating or freeing: its walk is swapped with one of the controller's, so on
+    /// success `prepared` holds a spare (recycle it off the control thread,
+    /// [`PlanBuilder::recycle`]).
+    ///
+    /// A plan prepared while standing starts at once; a replacement is switched in by the
+    /// first tick at or after its switch time. Refused (nothing changes) while waiting for an
+    /// estimate; when the plan was prepared for another stance or walk than the current one
+    /// ([`ControllerError::StanceChanged`]); standing in the fault mode; while another
+    /// replacement waits; or after a replacement's switch time.
     pub fn accept(&mut self, prepared: &mut PreparedPlan, now: f64) -> Result<(), ControllerError> {
         if !now.is_finite() {
             return Err(ControllerError::NonFiniteTime { value: now });
         }
-        let reference = self.standing_reference()?;
-        if !reference.same_stance(&prepared.reference) {
-            return Err(ControllerError::StanceChanged);
-        }
-        // The trajectory starts at rest at the standing DCM; the desired CoM may still be on
-        // the previous walk's tail, converging onto it: carry the difference (see
-        // `com_correction`).
-        let now_desired = self.standing_desired(now);
-        self.com_correction = now_desired.com_position - prepared.reference.rest.com_position;
-        std::mem::swap(&mut self.trajectory, &mut prepared.trajectory);
-        self.edges = prepared.edges;
-        self.standing_on_tail = false;
-        self.plan_start = now;
-        self.plan_id = prepared.plan_id;
-        self.started_reported = false;
-        self.state = ControllerState::Walking;
-        Ok(())
-    }
-
-    /// The walked trajectory at plan time `t` \[s\], with the CoM correction applied.
-    fn walked_sample(&self, t: f64) -> TrajectorySample {
-        let mut s = self.trajectory.sample(t);
-        if self.com_correction != Vec3::zeros() {
-            let decay = (-self.tracking.omega() * t.max(0.0)).exp();
-            s.com_position += self.com_correction * decay;
-            s.com_velocity -= self.com_correction * (self.tracking.omega() * decay);
-        }
-        s
-    }
-
-    /// The contact model of the walked plan applied to a planned phase: heel / toe points
-    /// inside the sole are CoP targets on a flat foot.
-    fn model_contacts(&self, phase: &mut SupportPhase) {
-        for contact in [&mut phase.left, &mut phase.right] {
-            let flat = match *contact {
-                FootContact::Heel => self.edges.flat_heel,
-                FootContact::Toe => self.edges.flat_toe,
-                _ => false,
-            };
-            if flat {
-                *contact = FootContact::Flat;
+        let reference = self.plan_reference()?;
+        match (&prepared.base, reference) {
+            (Prepared::Standing { rest }, PlanReference::Standing { rest: current })
+                if same_stance(rest, &current) =>
+            {
+                // The trajectory starts at rest at the standing DCM; the desired CoM may still
+                // be on the previous walk's tail, converging onto it: carry the difference,
+                // which decays by (2.9).
+                let now_desired = self.standing_desired(now);
+                let walk = &mut prepared.walk;
+                walk.origin = now;
+                walk.blend = Blend::com_only(0.0, now_desired.com_position - rest.com_position);
+                std::mem::swap(&mut self.walk, walk);
+                self.standing_on_tail = false;
+                self.walk_started = now;
+                self.started_reported = false;
+                self.state = ControllerState::Walking;
+                Ok(())
             }
+            (
+                Prepared::Walking { ticket, switch },
+                PlanReference::Walking {
+                    ticket: current, ..
+                },
+            ) if *ticket == current => {
+                if now > *switch {
+                    return Err(ControllerError::ReplanLate {
+                        late: now - *switch,
+                    });
+                }
+                std::mem::swap(&mut self.next, &mut prepared.walk);
+                self.pending = Some(*switch);
+                Ok(())
+            }
+            _ => Err(ControllerError::StanceChanged),
+        }
+    }
+
+    /// Switches the waiting replacement in at `now` \[s\] if its time has come.
+    fn switch(&mut self, now: f64) {
+        let Some(at) = self.pending else {
+            return;
+        };
+        if self.state != ControllerState::Walking {
+            self.pending = None;
+            self.push_event(PlanEvent::Dropped {
+                plan_id: self.next.plan_id,
+            });
+        } else if now >= at {
+            self.pending = None;
+            std::mem::swap(&mut self.walk, &mut self.next);
+            self.push_event(PlanEvent::Replaced {
+                plan_id: self.next.plan_id,
+            });
+            self.started_reported = false;
         }
     }
 
     /// The desired state while standing at controller time `now` \[s\].
     fn standing_desired(&self, now: f64) -> TrajectorySample {
         if self.standing_on_tail {
-            let mut s = self.walked_sample(now - self.plan_start);
+            let mut s = self.walk.sample(now);
             s.time = 0.0;
             s
         } else {
@@ -710,7 +824,8 @@ impl Controller {
     /// One control tick at controller time `now` \[s\] with the latest estimate, if a new one
     /// arrived (otherwise the previous one is used). Allocation-free.
     ///
-    /// 1. The desired state (walking: the trajectory at `now − plan_start`; standing: the
+    /// 1. The desired state (walking: the walk at `now`, a waiting replacement switched in
+    ///    first if its time has come; standing: the
     ///    rest, or the previous walk's tail).
     /// 2. A new estimate is checked ([`EstimateLimits::check`]) against the desired CoM and
     ///    the support polygon of the desired phase; a rejected one is counted and not used.
@@ -724,11 +839,12 @@ impl Controller {
         if !now.is_finite() {
             return &self.setpoint;
         }
+        self.switch(now);
         let mut desired = match self.state {
             ControllerState::Walking => self.walking_desired(now),
             _ => self.standing_desired(now),
         };
-        self.model_contacts(&mut desired.phase);
+        self.walk.edges.model(&mut desired.phase);
         let ground = desired.vrp.z - self.config.vrp_height;
         let support = SupportPolygon::of_contacts(
             &desired.phase,
@@ -792,7 +908,7 @@ impl Controller {
         let mut setpoint = Setpoint {
             time: now,
             state: self.state,
-            plan_id: self.plan_id,
+            plan_id: self.walk.plan_id,
             desired,
             command,
             contact_wrench: Wrench::zero(),
@@ -817,24 +933,26 @@ impl Controller {
         &self.setpoint
     }
 
-    /// The desired state while walking at `now` \[s\]; reports the start and, past the end,
-    /// turns to standing at the plan's final rest (the desired CoM on its tail).
+    /// The desired state while walking at `now` \[s\] (`time`: since the walk began);
+    /// reports the start and, past the end, turns to standing at the plan's final rest (the
+    /// desired CoM on its tail).
     fn walking_desired(&mut self, now: f64) -> TrajectorySample {
-        let t = now - self.plan_start;
         if !self.started_reported {
             self.started_reported = true;
             self.push_event(PlanEvent::Started {
-                plan_id: self.plan_id,
+                plan_id: self.walk.plan_id,
             });
         }
-        let sample = self.walked_sample(t);
-        if t > self.trajectory.duration() {
-            self.standing = self.trajectory.sample(f64::INFINITY);
+        let mut sample = self.walk.sample(now);
+        sample.time = now - self.walk_started;
+        if now > self.walk.end_time() {
+            self.standing = self.walk.trajectory.sample(f64::INFINITY);
             self.standing.time = 0.0;
+            self.standing.footstep_index += self.walk.base;
             self.standing_on_tail = true;
             self.state = ControllerState::Standing;
             self.push_event(PlanEvent::Finished {
-                plan_id: self.plan_id,
+                plan_id: self.walk.plan_id,
             });
         }
         sample
@@ -976,49 +1094,94 @@ impl Tuning {
     }
 }
 
-/// What a plan is planned from while the controller stands: the rest sample (stance feet,
-/// DCM = CoM at rest Δz_vrp above the stance midpoint or at the last walk's end point).
+/// What a plan is planned from ([`Controller::plan_reference`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StandingReference {
-    /// The rest state (desired CoM and DCM at rest, feet).
-    pub rest: TrajectorySample,
+pub enum PlanReference {
+    /// Standing: the rest sample (stance feet, DCM = CoM at rest Δz_vrp above the stance
+    /// midpoint or at the last walk's end point).
+    Standing {
+        /// The rest state (desired CoM and DCM at rest, feet).
+        rest: TrajectorySample,
+    },
+    /// Walking: the walk a replacement joins, known to the [`PlanBuilder`] that prepared it
+    /// by its ticket; its clock origin and blend as the controller set them.
+    Walking {
+        /// The walk's ticket (set by the builder that prepared it).
+        ticket: u64,
+        /// Its plan id.
+        plan_id: u32,
+        /// Controller time \[s\] of its trajectory time 0.
+        origin: f64,
+        /// Its blend.
+        blend: Blend,
+    },
 }
 
-impl StandingReference {
-    /// Same feet and rest DCM (exactly: both come from the same controller state).
-    fn same_stance(&self, other: &StandingReference) -> bool {
-        self.rest.dcm == other.rest.dcm
-            && self.rest.left_foot == other.rest.left_foot
-            && self.rest.right_foot == other.rest.right_foot
+impl PlanReference {
+    /// The rest sample while standing.
+    pub fn rest(&self) -> Option<&TrajectorySample> {
+        match self {
+            PlanReference::Standing { rest } => Some(rest),
+            PlanReference::Walking { .. } => None,
+        }
     }
 }
 
-/// A plan validated and planned from a [`StandingReference`], ready for
-/// [`Controller::accept`]. Box it to hand it between threads by moving a pointer.
+/// Same feet and rest DCM (exactly: both come from the same controller state).
+fn same_stance(a: &TrajectorySample, b: &TrajectorySample) -> bool {
+    a.dcm == b.dcm && a.left_foot == b.left_foot && a.right_foot == b.right_foot
+}
+
+/// What a prepared plan was prepared for. (Its size does not matter: it lives in a
+/// [`PreparedPlan`], which is boxed to cross threads.)
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Prepared {
+    /// To start from this rest.
+    Standing { rest: TrajectorySample },
+    /// To replace the walk `ticket` at controller time `switch` \[s\].
+    Walking { ticket: u64, switch: f64 },
+}
+
+/// A plan validated and planned for a [`PlanReference`], ready for [`Controller::accept`].
+/// Box it to hand it between threads by moving a pointer.
 #[derive(Debug)]
 pub struct PreparedPlan {
-    plan_id: u32,
-    reference: StandingReference,
-    trajectory: Trajectory,
-    edges: EdgeContacts,
+    base: Prepared,
+    walk: Walk,
 }
 
 impl PreparedPlan {
     /// The id the plan was sent with.
     pub fn plan_id(&self) -> u32 {
-        self.plan_id
+        self.walk.plan_id
     }
 
-    /// Its trajectory (after [`Controller::accept`]: the one it replaced).
+    /// Its walk (after [`Controller::accept`]: a spare).
+    pub fn walk(&self) -> &Walk {
+        &self.walk
+    }
+
+    /// Its trajectory (after [`Controller::accept`]: a spare's).
     pub fn trajectory(&self) -> &Trajectory {
-        &self.trajectory
+        &self.walk.trajectory
+    }
+
+    /// For a replacement, the controller time \[s\] it is switched in at.
+    pub fn switch_time(&self) -> Option<f64> {
+        match self.base {
+            Prepared::Walking { switch, .. } => Some(switch),
+            Prepared::Standing { .. } => None,
+        }
     }
 }
 
-/// Validates footstep plans and plans their trajectories off the control thread
-/// (docs/theory.md §5.1 D18 lists the rules). Trajectories handed back with
-/// [`PlanBuilder::recycle`] are rebuilt in place, so once warm, preparing a plan of up to
-/// [`RESERVED_FOOTSTEPS`] footsteps reuses their buffers.
+/// Validates footstep plans and plans their walks off the control thread (docs/theory.md
+/// §5.1 D18 and §2.5 list the rules). Walks handed back with [`PlanBuilder::recycle`] are
+/// rebuilt in place, so once warm, preparing a plan of up to [`RESERVED_FOOTSTEPS`]
+/// footsteps reuses their buffers. The builder keeps a copy of each walk it prepared, so
+/// that a later plan can replace it when the controller reports it walked
+/// ([`PlanReference::Walking`]).
 #[derive(Debug)]
 pub struct PlanBuilder {
     vrp_height: f64,
@@ -1026,11 +1189,17 @@ pub struct PlanBuilder {
     plan_limits: PlanLimits,
     stance_position_tolerance: f64,
     stance_yaw_tolerance: f64,
-    spare: Vec<Trajectory>,
+    spare: Vec<Walk>,
+    /// Copies of the walks prepared by [`PlanBuilder::prepare`], oldest first.
+    shadows: Vec<Walk>,
+    next_ticket: u64,
 }
 
-/// Spare trajectories a [`PlanBuilder`] keeps.
-const SPARE_TRAJECTORIES: usize = 4;
+/// Spare walks a [`PlanBuilder`] keeps.
+const SPARE_WALKS: usize = 4;
+
+/// Copies of prepared walks a [`PlanBuilder`] keeps.
+const SHADOWS: usize = 8;
 
 impl PlanBuilder {
     /// A builder for the controller configuration `config` (validated by
@@ -1042,16 +1211,18 @@ impl PlanBuilder {
             plan_limits: config.plan_limits,
             stance_position_tolerance: config.stance_position_tolerance,
             stance_yaw_tolerance: config.stance_yaw_tolerance,
-            spare: Vec::with_capacity(SPARE_TRAJECTORIES),
+            spare: Vec::with_capacity(SPARE_WALKS),
+            shadows: Vec::with_capacity(SHADOWS + 1),
+            next_ticket: 1,
         };
-        let warm = builder.new_trajectory()?;
+        let warm = builder.new_walk()?;
         builder.spare.push(warm);
         Ok(builder)
     }
 
-    /// A trajectory object (standing on the initial stance) whose buffers hold the largest
-    /// accepted plan (up to [`RESERVED_FOOTSTEPS`]).
-    fn new_trajectory(&self) -> Result<Trajectory, ControllerError> {
+    /// A walk (standing on the initial stance, ticket 0, plan id 0) whose buffers hold the
+    /// largest accepted plan (up to [`RESERVED_FOOTSTEPS`]).
+    fn new_walk(&self) -> Result<Walk, ControllerError> {
         let standing = standing_sample(
             &FootPose {
                 position: Vec3::new(0.0, 0.1, 0.0),
@@ -1063,19 +1234,77 @@ impl PlanBuilder {
             },
             self.vrp_height,
         );
-        let mut trajectory = Trajectory::new(&stance_plan(&standing, self.vrp_height))?;
-        trajectory.reserve(self.plan_limits.max_footsteps.min(RESERVED_FOOTSTEPS));
-        Ok(trajectory)
+        let mut plan = stance_plan(&standing, self.vrp_height);
+        let room = self.plan_limits.max_footsteps.min(RESERVED_FOOTSTEPS);
+        plan.footsteps.reserve(room);
+        let mut trajectory = Trajectory::new(&plan)?;
+        trajectory.reserve(room);
+        Ok(Walk {
+            ticket: 0,
+            plan_id: 0,
+            start: StartState::at_rest(standing.com_position),
+            plan,
+            trajectory,
+            origin: 0.0,
+            base: 0,
+            blend: Blend::com_only(0.0, Vec3::zeros()),
+            edges: EdgeContacts::default(),
+        })
     }
 
-    /// Validates `plan` (sent with `plan_id`) for the stance of `reference` and plans its
-    /// trajectory from rest there. Errors say which rule it breaks; nothing changes.
+    /// Validates `plan` (sent with `plan_id`) for `reference` and plans its walk: from rest
+    /// at the stance while standing; while walking, joined onto the walk (which this builder
+    /// prepared) at controller time `switch` \[s\] (docs/theory.md §2.5). Errors say which
+    /// rule the plan breaks; nothing changes.
     pub fn prepare(
         &mut self,
         plan: &Plan,
         plan_id: u32,
-        reference: &StandingReference,
+        reference: &PlanReference,
+        switch: f64,
     ) -> Result<PreparedPlan, ControllerError> {
+        let walk = match *reference {
+            PlanReference::Standing { .. } => None,
+            PlanReference::Walking {
+                ticket,
+                origin,
+                blend,
+                ..
+            } => {
+                let Some(k) = self.shadows.iter().position(|w| w.ticket == ticket) else {
+                    return Err(ControllerError::StanceChanged);
+                };
+                // Older walks can no longer be referenced.
+                self.shadows.drain(..k);
+                if let Some(w) = self.shadows.first_mut() {
+                    w.origin = origin;
+                    w.blend = blend;
+                }
+                self.shadows.first().cloned()
+            }
+        };
+        let prepared = self.prepare_from(plan, plan_id, reference, walk.as_ref(), switch)?;
+        if self.shadows.len() >= SHADOWS {
+            self.shadows.remove(1.min(self.shadows.len() - 1));
+        }
+        self.shadows.push(prepared.walk.clone());
+        Ok(prepared)
+    }
+
+    /// [`PlanBuilder::prepare`] with the walked walk `walk` given (required while walking).
+    pub fn prepare_from(
+        &mut self,
+        plan: &Plan,
+        plan_id: u32,
+        reference: &PlanReference,
+        walk: Option<&Walk>,
+        switch: f64,
+    ) -> Result<PreparedPlan, ControllerError> {
+        if let (Some(walk), StanceForm::Included) = (walk, plan.stance) {
+            return Err(ControllerError::StanceWhileWalking {
+                active: walk.plan_id,
+            });
+        }
         plan.validate(&self.plan_limits)?;
         if plan.start == StartMode::Seed {
             return Err(ControllerError::SeedStart);
@@ -1087,30 +1316,142 @@ impl PlanBuilder {
                 controller: self.vrp_height,
             });
         }
-        self.check_stance(plan, &reference.rest)?;
-        let edges = self.edge_contacts(plan)?;
-        let mut trajectory = match self.spare.pop() {
-            Some(t) => t,
-            None => self.new_trajectory()?,
+        let mut spare = match self.spare.pop() {
+            Some(w) => w,
+            None => self.new_walk()?,
         };
-        let start = StartState::from_sample(&reference.rest);
-        if let Err(e) = trajectory.rebuild(plan, Some(&start)) {
-            self.spare.push(trajectory);
-            return Err(e.into());
+        let result = match (reference, walk) {
+            (PlanReference::Standing { rest }, _) => self.plan_standing(plan, rest, &mut spare),
+            (PlanReference::Walking { ticket, .. }, Some(walk)) => self
+                .plan_replacement(plan, walk, switch, &mut spare)
+                .map(|()| Prepared::Walking {
+                    ticket: *ticket,
+                    switch,
+                }),
+            (PlanReference::Walking { .. }, None) => Err(ControllerError::StanceChanged),
+        };
+        match result {
+            Ok(base) => {
+                spare.ticket = self.next_ticket;
+                self.next_ticket += 1;
+                spare.plan_id = plan_id;
+                Ok(PreparedPlan { base, walk: spare })
+            }
+            Err(e) => {
+                self.spare.push(spare);
+                Err(e)
+            }
         }
-        Ok(PreparedPlan {
-            plan_id,
-            reference: *reference,
-            trajectory,
-            edges,
-        })
     }
 
-    /// Takes back a prepared plan's trajectory (an accepted plan returns the one it
-    /// replaced) to rebuild into later.
+    /// A plan started from rest at `rest`: its stance checked (or prepended), its trajectory
+    /// planned into `into`.
+    fn plan_standing(
+        &self,
+        plan: &Plan,
+        rest: &TrajectorySample,
+        into: &mut Walk,
+    ) -> Result<Prepared, ControllerError> {
+        match plan.stance {
+            StanceForm::Included => {
+                self.check_stance(plan, rest)?;
+                into.plan.clone_from(plan);
+                into.plan.initial_com = rest.com_position;
+            }
+            StanceForm::Current if plan.footsteps.is_empty() => {
+                return Err(ControllerError::NothingToStop)
+            }
+            StanceForm::Current => {
+                replan::with_stance(plan, rest, &mut into.plan);
+                into.plan.validate(&self.plan_limits)?;
+            }
+        }
+        into.edges = self.edge_contacts(&into.plan)?;
+        into.start = StartState::from_sample(rest);
+        into.trajectory.rebuild(&into.plan, Some(&into.start))?;
+        into.origin = 0.0;
+        into.base = 0;
+        into.blend = Blend::com_only(0.0, Vec3::zeros());
+        Ok(Prepared::Standing { rest: *rest })
+    }
+
+    /// A replacement of `walk` at controller time `switch` \[s\], planned into `into`.
+    fn plan_replacement(
+        &self,
+        plan: &Plan,
+        walk: &Walk,
+        switch: f64,
+        into: &mut Walk,
+    ) -> Result<(), ControllerError> {
+        let walked = &walk.plan;
+        if !plan.footsteps.is_empty() {
+            if plan.support != walked.support {
+                return Err(ControllerError::ReplanParameter {
+                    field: "support",
+                    walked: f64::from(walked.support as u8),
+                    plan: f64::from(plan.support as u8),
+                });
+            }
+            let windows = walked.support != SupportMode::Single;
+            let heel_to_toe = walked.support == SupportMode::HeelToToe;
+            for (field, used, w, p) in [
+                (
+                    "double_support_duration",
+                    windows,
+                    walked.double_support_duration,
+                    plan.double_support_duration,
+                ),
+                (
+                    "double_support_ratio",
+                    windows,
+                    walked.double_support_ratio,
+                    plan.double_support_ratio,
+                ),
+                (
+                    "heel_to_toe_ratio",
+                    heel_to_toe,
+                    walked.heel_to_toe_ratio,
+                    plan.heel_to_toe_ratio,
+                ),
+                (
+                    "heel_offset",
+                    heel_to_toe,
+                    walked.heel_offset,
+                    plan.heel_offset,
+                ),
+                (
+                    "toe_offset",
+                    heel_to_toe,
+                    walked.toe_offset,
+                    plan.toe_offset,
+                ),
+            ] {
+                if used && (w - p).abs() > 1e-12 * w.abs().max(1.0) {
+                    return Err(ControllerError::ReplanParameter {
+                        field,
+                        walked: w,
+                        plan: p,
+                    });
+                }
+            }
+        }
+        replan::join(
+            walk,
+            plan,
+            switch,
+            into,
+            &replan::JoinContext {
+                limits: &self.plan_limits,
+                foot: &self.foot,
+            },
+        )
+    }
+
+    /// Takes back a prepared plan's walk (an accepted plan returns a spare) to rebuild into
+    /// later.
     pub fn recycle(&mut self, plan: PreparedPlan) {
-        if self.spare.len() < SPARE_TRAJECTORIES {
-            self.spare.push(plan.trajectory);
+        if self.spare.len() < SPARE_WALKS {
+            self.spare.push(plan.walk);
         }
     }
 
@@ -1222,6 +1563,7 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
         support: SupportMode::Double,
         start: StartMode::Rest,
         ending: EndingMode::BetweenFeet,
+        stance: StanceForm::Included,
         vrp_height,
         double_support_duration: 0.2,
         double_support_ratio: 0.5,

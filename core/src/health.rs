@@ -3,7 +3,11 @@
 //!
 //! * [`LoopStats`] — ticks, overruns, missed deadlines and the distribution of the tick start
 //!   lateness (a fixed histogram: 1 µs bins up to 1 ms, 10 µs bins up to 10 ms), from which
-//!   percentiles are read without allocating.
+//!   percentiles are read without allocating; since the loop started and, in [`LoopWindow`],
+//!   since the last [`LoopStats::start_window`] (the node starts one per `/diagnostics`
+//!   message, so each message says what the last second was like, not only the whole run).
+//!   Recording and starting a window neither allocate nor take longer than a copy of the
+//!   histogram.
 //! * [`assess`] — the level (`OK` / `WARN` / `ERROR`) and message of one diagnostics period
 //!   from the counters now and one period ago:
 //!   1. `ERROR` while the feedback runs in the fault mode (the estimate is stale:
@@ -25,7 +29,8 @@ const COARSE_LIMIT_US: usize = 10_000;
 const COARSE_BIN_US: usize = 10;
 const BINS: usize = FINE_LIMIT_US + (COARSE_LIMIT_US - FINE_LIMIT_US) / COARSE_BIN_US + 1;
 
-/// Timing statistics of a fixed-rate loop. Recording does not allocate.
+/// Timing statistics of a fixed-rate loop, since it started and over the current window.
+/// Recording does not allocate.
 #[derive(Clone, Debug)]
 pub struct LoopStats {
     /// Ticks run.
@@ -39,6 +44,7 @@ pub struct LoopStats {
     /// Largest time one tick's work took \[s\].
     pub max_work: f64,
     histogram: [u32; BINS],
+    window: LoopWindow,
 }
 
 impl Default for LoopStats {
@@ -50,8 +56,60 @@ impl Default for LoopStats {
             max_lateness: 0.0,
             max_work: 0.0,
             histogram: [0; BINS],
+            window: LoopWindow::default(),
         }
     }
+}
+
+/// The same statistics over one window: the ticks recorded since the last
+/// [`LoopStats::start_window`] (or since the start).
+#[derive(Clone, Debug)]
+pub struct LoopWindow {
+    /// Ticks run in the window.
+    pub ticks: u64,
+    /// Ticks of the window that began after the next tick's deadline.
+    pub overruns: u64,
+    /// Deadlines skipped in the window.
+    pub missed_deadlines: u64,
+    /// Largest tick start lateness in the window \[s\] (exact, not binned).
+    pub max_lateness: f64,
+    /// Largest time one tick's work took in the window \[s\].
+    pub max_work: f64,
+    histogram: [u32; BINS],
+}
+
+impl Default for LoopWindow {
+    fn default() -> Self {
+        LoopWindow {
+            ticks: 0,
+            overruns: 0,
+            missed_deadlines: 0,
+            max_lateness: 0.0,
+            max_work: 0.0,
+            histogram: [0; BINS],
+        }
+    }
+}
+
+/// What one window says about the loop's start-time jitter, in seconds: what `/diagnostics`
+/// publishes for the last period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindowSummary {
+    /// Ticks in the window.
+    pub ticks: u64,
+    /// Median tick start lateness \[s\] (upper edge of its histogram bin, see
+    /// [`LoopStats::lateness_quantile`]).
+    pub lateness_p50: f64,
+    /// 99th percentile of the tick start lateness \[s\] (the same resolution).
+    pub lateness_p99: f64,
+    /// Largest tick start lateness \[s\] (exact).
+    pub lateness_max: f64,
+    /// Deadlines skipped in the window.
+    pub missed_deadlines: u64,
+    /// Ticks of the window that overran.
+    pub overruns: u64,
+    /// Longest tick's work in the window \[s\].
+    pub max_work: f64,
 }
 
 fn bin(seconds: f64) -> usize {
@@ -75,9 +133,62 @@ fn bin_upper(index: usize) -> f64 {
     us as f64 * 1e-6
 }
 
+/// The `q`-quantile of the values counted in `histogram`, whose largest is `max` \[s\].
+fn quantile(histogram: &[u32; BINS], max: f64, q: f64) -> f64 {
+    let total: u64 = histogram.iter().map(|&c| u64::from(c)).sum();
+    if total == 0 {
+        return 0.0;
+    }
+    let rank = ((q.clamp(0.0, 1.0) * total as f64).ceil() as u64).max(1);
+    let mut seen = 0u64;
+    for (i, &c) in histogram.iter().enumerate() {
+        seen += u64::from(c);
+        if seen >= rank {
+            // Every recorded value is ≥ its bin's lower edge and ≤ the maximum.
+            return bin_upper(i).min(max);
+        }
+    }
+    max
+}
+
+impl LoopWindow {
+    fn record(&mut self, lateness: f64, skipped: u64, work: f64, bin: usize) {
+        self.ticks += 1;
+        if skipped > 0 {
+            self.overruns += 1;
+            self.missed_deadlines += skipped;
+        }
+        self.max_lateness = self.max_lateness.max(lateness);
+        self.max_work = self.max_work.max(work);
+        if let Some(count) = self.histogram.get_mut(bin) {
+            *count = count.saturating_add(1);
+        }
+    }
+
+    /// The `q`-quantile (0 ≤ q ≤ 1) of the window's start lateness \[s\], as
+    /// [`LoopStats::lateness_quantile`] over the window's ticks only. 0 for an empty window.
+    pub fn lateness_quantile(&self, q: f64) -> f64 {
+        quantile(&self.histogram, self.max_lateness, q)
+    }
+
+    /// p50, p99 and maximum of the start lateness, misses and overruns of the window.
+    pub fn summary(&self) -> WindowSummary {
+        WindowSummary {
+            ticks: self.ticks,
+            lateness_p50: self.lateness_quantile(0.5),
+            lateness_p99: self.lateness_quantile(0.99),
+            lateness_max: self.max_lateness,
+            missed_deadlines: self.missed_deadlines,
+            overruns: self.overruns,
+            max_work: self.max_work,
+        }
+    }
+}
+
 impl LoopStats {
     /// Records one tick that started `lateness` \[s\] after its deadline, after `skipped`
-    /// deadlines had to be skipped, and whose work took `work` \[s\].
+    /// deadlines had to be skipped, and whose work took `work` \[s\]: in the totals and in the
+    /// current window.
     pub fn record(&mut self, lateness: f64, skipped: u64, work: f64) {
         self.ticks += 1;
         if skipped > 0 {
@@ -90,26 +201,31 @@ impl LoopStats {
         if let Some(count) = self.histogram.get_mut(i) {
             *count = count.saturating_add(1);
         }
+        self.window.record(lateness, skipped, work, i);
     }
 
-    /// The `q`-quantile (0 ≤ q ≤ 1) of the start lateness \[s\]: the upper edge of its bin
-    /// (1 µs resolution below 1 ms, 10 µs below 10 ms), at most `max_lateness`. 0 before any
-    /// tick.
+    /// The `q`-quantile (0 ≤ q ≤ 1) of the start lateness since the start \[s\]: the upper
+    /// edge of its bin (1 µs resolution below 1 ms, 10 µs below 10 ms), at most
+    /// `max_lateness`. 0 before any tick.
     pub fn lateness_quantile(&self, q: f64) -> f64 {
-        let total: u64 = self.histogram.iter().map(|&c| u64::from(c)).sum();
-        if total == 0 {
-            return 0.0;
-        }
-        let rank = ((q.clamp(0.0, 1.0) * total as f64).ceil() as u64).max(1);
-        let mut seen = 0u64;
-        for (i, &c) in self.histogram.iter().enumerate() {
-            seen += u64::from(c);
-            if seen >= rank {
-                // Every recorded value is ≥ its bin's lower edge and ≤ the maximum.
-                return bin_upper(i).min(self.max_lateness);
-            }
-        }
-        self.max_lateness
+        quantile(&self.histogram, self.max_lateness, q)
+    }
+
+    /// The current window: the ticks since the last [`LoopStats::start_window`].
+    pub fn window(&self) -> &LoopWindow {
+        &self.window
+    }
+
+    /// Ends the current window and starts an empty one; the totals are kept. In place: no
+    /// allocation.
+    pub fn start_window(&mut self) {
+        let w = &mut self.window;
+        w.ticks = 0;
+        w.overruns = 0;
+        w.missed_deadlines = 0;
+        w.max_lateness = 0.0;
+        w.max_work = 0.0;
+        w.histogram.fill(0);
     }
 }
 
@@ -277,6 +393,73 @@ mod tests {
         // The last bin holds 2.0005 ms: its 10 µs bin [2000, 2010) µs, capped at the max.
         assert!((s.lateness_quantile(1.0) - 2.0005e-3).abs() < 1e-12);
         assert_eq!(s.max_lateness, 2.0005e-3);
+    }
+
+    #[test]
+    fn a_window_sees_only_its_own_ticks() {
+        let mut s = LoopStats::default();
+        // Before any window was started, the window is the whole run.
+        for _ in 0..10 {
+            s.record(3.2e-3, 2, 40e-6);
+        }
+        assert_eq!((s.window().ticks, s.window().missed_deadlines), (10, 20));
+        assert_eq!(s.window().max_lateness, 3.2e-3);
+        s.start_window();
+        let empty = s.window().summary();
+        assert_eq!(
+            empty,
+            WindowSummary {
+                ticks: 0,
+                lateness_p50: 0.0,
+                lateness_p99: 0.0,
+                lateness_max: 0.0,
+                missed_deadlines: 0,
+                overruns: 0,
+                max_work: 0.0,
+            }
+        );
+        // 1000 ticks: 989 on time to 20.5 µs, 10 at 300.5 µs, one 1.5004 ms late with one
+        // deadline skipped. The late ticks of the earlier window are gone from this one.
+        for k in 0..989 {
+            s.record(0.5e-6 + 20e-6 * f64::from(k % 2), 0, 5e-6);
+        }
+        for _ in 0..10 {
+            s.record(300.5e-6, 0, 5e-6);
+        }
+        s.record(1.5004e-3, 1, 7e-6);
+        let w = s.window().summary();
+        assert_eq!((w.ticks, w.missed_deadlines, w.overruns), (1000, 1, 1));
+        // p50: the 500th value, 0.5 or 20.5 µs (495 of 989 are 0.5 µs): 20.5 µs, bin [20, 21).
+        assert!((w.lateness_p50 - 21e-6).abs() < 1e-12, "{w:?}");
+        // p99: the 990th value, the first of the ten 300.5 µs ticks.
+        assert!((w.lateness_p99 - 301e-6).abs() < 1e-12, "{w:?}");
+        assert_eq!((w.lateness_max, w.max_work), (1.5004e-3, 7e-6));
+        // The totals still hold every tick.
+        assert_eq!((s.ticks, s.missed_deadlines, s.overruns), (1010, 21, 11));
+        assert_eq!(s.max_lateness, 3.2e-3);
+        // A fresh record of only the window's ticks gives the same quantiles.
+        let mut alone = LoopStats::default();
+        for k in 0..989 {
+            alone.record(0.5e-6 + 20e-6 * f64::from(k % 2), 0, 5e-6);
+        }
+        for _ in 0..10 {
+            alone.record(300.5e-6, 0, 5e-6);
+        }
+        alone.record(1.5004e-3, 1, 7e-6);
+        for q in [0.0, 0.25, 0.5, 0.9, 0.99, 0.999, 1.0] {
+            assert_eq!(
+                s.window().lateness_quantile(q),
+                alone.lateness_quantile(q),
+                "q {q}"
+            );
+        }
+        // The next window starts empty again, the totals go on.
+        s.start_window();
+        s.record(12.5e-6, 0, 1e-6);
+        let w = s.window().summary();
+        assert_eq!((w.ticks, w.missed_deadlines), (1, 0));
+        assert!((w.lateness_p99 - 12.5e-6).abs() < 1e-12, "{w:?}");
+        assert_eq!(s.ticks, 1011);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //!
 //! Equation numbers in the docs, such as (2.14b) or (P1), and section numbers such as §3.3 refer
 //! to the project's theory document, `docs/theory.md`; its §5.1 lists where the code departs
-//! from the seed paper (D1–D18).
+//! from the seed paper (D1–D19).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

@@ -8,6 +8,7 @@
 //! support: double            # single | double | heel_to_toe
 //! start: rest                # rest | seed
 //! ending: between_feet       # between_feet | last_foot
+//! stance: included           # included | current (default included; docs/theory.md §2.5)
 //! vrp_height: 0.8            # Δz_vrp \[m\]
 //! double_support_duration: 0.2   # Δt_DS \[s\]       (double, heel_to_toe; default 0.2)
 //! double_support_ratio: 0.5      # α in [0, 1]     (double, heel_to_toe; default 0.5)
@@ -70,6 +71,22 @@ pub enum EndingMode {
     LastFoot,
 }
 
+/// What a plan's footsteps list (docs/theory.md §2.5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StanceForm {
+    /// `footsteps[0]` and `footsteps[1]` are where the two feet stand when the plan starts
+    /// (plan files, the offline planner). The controller checks them against where the feet
+    /// stand. Only accepted while the robot stands.
+    #[default]
+    Included,
+    /// The footsteps are only the steps to take (footstep planners, teleoperation): the
+    /// controller prepends where the feet stand (standing) or the steps already begun
+    /// (walking: the new steps replace every step not yet begun). No footsteps at all while
+    /// walking is a stop request. Needs the robot's state, so the offline planner refuses it.
+    Current,
+}
+
 /// One foothold of the plan.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -116,8 +133,13 @@ fn default_toe_offset() -> f64 {
     0.08
 }
 
+fn is_included(form: &StanceForm) -> bool {
+    *form == StanceForm::Included
+}
+
 /// A footstep plan (a YAML plan file, see the module docs). All points in the world frame, z up.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// `clone_from` reuses the footsteps' buffer (the controller copies plans without allocating).
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
     /// Support model.
@@ -126,6 +148,9 @@ pub struct Plan {
     pub start: StartMode,
     /// Where the robot comes to rest.
     pub ending: EndingMode,
+    /// Whether the footsteps include the stance (default) or are only the steps to take.
+    #[serde(default, skip_serializing_if = "is_included")]
+    pub stance: StanceForm,
     /// VRP height above the eCMP / foot point, Δz_vrp \[m\] (2.6); ω = √(g/Δz_vrp).
     pub vrp_height: f64,
     /// Length Δt_DS \[s\] of each double-support window (2.14); `double` and `heel_to_toe`
@@ -309,6 +334,10 @@ pub enum PlanError {
         /// Limit \[m\].
         limit: f64,
     },
+    /// A `stance: current` plan was given to something that does not know where the feet
+    /// stand (the offline planner).
+    #[error("stance: current lists only the steps to take; it needs the robot's stance, which only the controller knows (use stance: included to plan offline)")]
+    NeedsCurrentStance,
     /// A start state was given for a `start: seed` plan, whose initial DCM the recursion
     /// fixes (2.11).
     #[error("a start state cannot be used with start: seed (the seed fixes the initial DCM); use start: rest")]
@@ -390,6 +419,24 @@ fn out_of_range(
     }
 }
 
+impl Clone for Plan {
+    fn clone(&self) -> Plan {
+        Plan {
+            footsteps: self.footsteps.clone(),
+            ..*self
+        }
+    }
+
+    fn clone_from(&mut self, source: &Plan) {
+        let mut footsteps = std::mem::take(&mut self.footsteps);
+        footsteps.clone_from(&source.footsteps);
+        *self = Plan {
+            footsteps,
+            ..*source
+        };
+    }
+}
+
 impl Plan {
     /// Parses a plan from YAML text and validates it with [`PlanLimits::default`].
     /// Unknown keys, wrong types and missing fields give [`PlanError::Parse`].
@@ -429,7 +476,11 @@ impl Plan {
     /// α ∈ [0, 1] (double, heel_to_toe), α_HT ∈ (0, 1) and offsets ≥ 0 (heel_to_toe),
     /// alternating feet, and DS windows that fit strictly inside the step parts that contain
     /// them (docs/theory.md §5.1 D6). Does not apply [`PlanLimits`].
+    /// A `stance: current` plan fails with [`PlanError::NeedsCurrentStance`].
     pub fn check_structure(&self) -> Result<(), PlanError> {
+        if self.stance == StanceForm::Current {
+            return Err(PlanError::NeedsCurrentStance);
+        }
         let n = self.footsteps.len();
         if n < 2 {
             return Err(PlanError::TooFewFootsteps {
@@ -437,6 +488,13 @@ impl Plan {
                 required: 2,
             });
         }
+        self.check_fields()?;
+        self.check_windows_fit()
+    }
+
+    /// The checks of [`Plan::check_structure`] that need no stance: finite numbers, ranges,
+    /// alternating feet.
+    fn check_fields(&self) -> Result<(), PlanError> {
         check_finite(None, "vrp_height", self.vrp_height)?;
         check_finite(
             None,
@@ -522,7 +580,7 @@ impl Plan {
                 ));
             }
         }
-        self.check_windows_fit()
+        Ok(())
     }
 
     /// The DS windows must leave single-support time in every step part (strictly), so that
@@ -586,7 +644,10 @@ impl Plan {
         }
     }
 
-    /// Full validation: [`Plan::check_structure`] and then the plausibility `limits`.
+    /// Full validation: [`Plan::check_structure`] and then the plausibility `limits`. A
+    /// `stance: current` plan gets every check that needs no stance (any number of footsteps
+    /// up to the limit, `initial_com` not checked); the controller validates it again once
+    /// the stance is prepended.
     pub fn validate(&self, limits: &PlanLimits) -> Result<(), PlanError> {
         let n = self.footsteps.len();
         if n > limits.max_footsteps {
@@ -595,7 +656,10 @@ impl Plan {
                 max: limits.max_footsteps,
             });
         }
-        self.check_structure()?;
+        match self.stance {
+            StanceForm::Included => self.check_structure()?,
+            StanceForm::Current => self.check_fields()?,
+        }
         if !(limits.min_vrp_height..=limits.max_vrp_height).contains(&self.vrp_height) {
             return Err(out_of_range(
                 None,
@@ -657,7 +721,7 @@ impl Plan {
                 }
             }
         }
-        if let [a, b, ..] = self.footsteps.as_slice() {
+        if let (StanceForm::Included, [a, b, ..]) = (self.stance, self.footsteps.as_slice()) {
             let mid = 0.5 * (a.position + b.position) + Vec3::new(0.0, 0.0, self.vrp_height);
             let distance = (self.initial_com - mid).norm();
             if distance > limits.max_initial_com_offset {

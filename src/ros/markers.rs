@@ -520,7 +520,7 @@ footsteps:
         let plan = Plan::from_yaml_str(PLAN).unwrap();
         let mut builder = PlanBuilder::new(&config).unwrap();
         let mut prepared = builder
-            .prepare(&plan, 7, &c.standing_reference().unwrap())
+            .prepare(&plan, 7, &c.plan_reference().unwrap(), 0.0)
             .unwrap();
         let preview = PlanPreview::of_prepared(&prepared);
         c.accept(&mut prepared, 0.001).unwrap();

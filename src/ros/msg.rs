@@ -466,6 +466,8 @@ pub struct FootstepPlan {
     pub start: u8,
     /// `ENDING_*` constant.
     pub ending: u8,
+    /// `STANCE_*` constant: whether `footsteps` starts with the stance.
+    pub stance: u8,
     /// VRP height Δz_vrp above the eCMP \[m\].
     pub vrp_height: f64,
     /// Double-support window length \[s\].
@@ -480,7 +482,7 @@ pub struct FootstepPlan {
     pub toe_offset: f64,
     /// Initial CoM position \[m\] (start = rest).
     pub initial_com: Point,
-    /// The footholds in order; the first two are the initial stance.
+    /// The footholds in order; with `STANCE_INCLUDED` the first two are the initial stance.
     pub footsteps: Vec<Footstep>,
 }
 ros_message!(FootstepPlan, "dcm_walking", "FootstepPlan");
@@ -496,6 +498,12 @@ impl FootstepPlan {
     pub const START_REST: u8 = 0;
     /// `START_SEED`: the seed's start (DCM at the first VRP corner).
     pub const START_SEED: u8 = 1;
+    /// `STANCE_INCLUDED`: `footsteps[0]` and `footsteps[1]` are where the feet stand (only
+    /// while the robot stands).
+    pub const STANCE_INCLUDED: u8 = 0;
+    /// `STANCE_CURRENT`: `footsteps` are only the steps to take; the node prepends the stance
+    /// or, during a walk, the steps already begun. Empty during a walk: stop.
+    pub const STANCE_CURRENT: u8 = 1;
     /// `ENDING_BETWEEN_FEET`: end at rest between the last two feet.
     pub const ENDING_BETWEEN_FEET: u8 = 0;
     /// `ENDING_LAST_FOOT`: end at rest over the last foot.

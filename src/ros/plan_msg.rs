@@ -12,7 +12,7 @@
 //! identity up to the yaw's wrapping into (−π, π] (the quaternion's range).
 
 use crate::core::plan::{
-    EndingMode, Footstep, Plan, PlanError, PlanLimits, StartMode, SupportMode,
+    EndingMode, Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode,
 };
 
 use super::msg::{
@@ -90,6 +90,25 @@ fn ending_from_u8(value: u8) -> Result<EndingMode, MsgFieldError> {
     }
 }
 
+fn stance_from_u8(value: u8) -> Result<StanceForm, MsgFieldError> {
+    match value {
+        FootstepPlan::STANCE_INCLUDED => Ok(StanceForm::Included),
+        FootstepPlan::STANCE_CURRENT => Ok(StanceForm::Current),
+        _ => Err(MsgFieldError::new(
+            "stance",
+            value,
+            "must be STANCE_INCLUDED (0) or STANCE_CURRENT (1)",
+        )),
+    }
+}
+
+fn stance_to_u8(form: StanceForm) -> u8 {
+    match form {
+        StanceForm::Included => FootstepPlan::STANCE_INCLUDED,
+        StanceForm::Current => FootstepPlan::STANCE_CURRENT,
+    }
+}
+
 fn ending_to_u8(mode: EndingMode) -> u8 {
     match mode {
         EndingMode::BetweenFeet => FootstepPlan::ENDING_BETWEEN_FEET,
@@ -135,6 +154,7 @@ pub fn plan_from_msg(message: &FootstepPlan, world_frame: &str) -> Result<Plan, 
         support: support_from_u8(message.support)?,
         start: start_from_u8(message.start)?,
         ending: ending_from_u8(message.ending)?,
+        stance: stance_from_u8(message.stance)?,
         vrp_height: message.vrp_height,
         double_support_duration: message.double_support_duration,
         double_support_ratio: message.double_support_ratio,
@@ -160,6 +180,7 @@ pub fn plan_to_msg(plan: &Plan, plan_id: u32, world_frame: &str, stamp: Time) ->
         support: support_to_u8(plan.support),
         start: start_to_u8(plan.start),
         ending: ending_to_u8(plan.ending),
+        stance: stance_to_u8(plan.stance),
         vrp_height: plan.vrp_height,
         double_support_duration: plan.double_support_duration,
         double_support_ratio: plan.double_support_ratio,

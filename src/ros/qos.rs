@@ -30,14 +30,17 @@
 //! unacknowledged samples. The loop's publishers use `WhenFull::Fail`: a full window makes the
 //! write fail at once, the sample is dropped and [`CountingPublisher`] counts it.
 //!
-//! The send window of a reliable writer is its history depth, counted from the oldest sample
-//! that **any** matched reliable reader has not acknowledged (RustDDS keeps the minimum
-//! acknowledgement over all reliable readers). So one slow reliable subscriber — a loaded
-//! `ros2 topic echo`, a recorder that polls late — limits the writer for **all** its readers:
-//! once `depth` samples wait for its acknowledgement, every new sample is dropped for everyone.
-//! The streams therefore keep [`STREAM_DEPTH`] = 100 samples, 0.1 s of headroom at 1 kHz,
-//! instead of ROS 2's 10 (10 ms, less than one scheduler hiccup on a loaded machine). A reader
-//! that cannot keep up should subscribe best effort: it then never holds the writer back.
+//! The send window of a reliable writer is counted from the oldest sample that **any**
+//! matched reliable reader has not acknowledged (RustDDS keeps the minimum acknowledgement
+//! over all reliable readers). In RustDDS 0.15.1 its size is `ResourceLimits.max_samples`,
+//! 8192 samples when unset; the keep-last depth only bounds what is retained. So one slow
+//! reliable subscriber — a loaded `ros2 topic echo`, a recorder that polls late — limits the
+//! writer for **all** its readers once 8192 samples wait for its acknowledgement; and a
+//! reliable subscriber killed without leaving stays matched until its lease ends (50 s), so
+//! the streams stop for everyone from 8.2 s after its death until then (README, known
+//! defect; `tests/ros_faults.rs`). A reader that cannot keep up should subscribe best effort:
+//! it then never holds the writer back. The streams keep [`STREAM_DEPTH`] = 100 samples for
+//! late repairs.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -52,8 +55,8 @@ use super::msg::RosMessage;
 /// \[samples\].
 pub const DEFAULT_DEPTH: usize = 10;
 
-/// Depth of the keep-last history, and so of the reliable send window, of the streams
-/// published every tick \[samples\]: 0.1 s at 1 kHz (see the module docs).
+/// Depth of the keep-last history of the streams published every tick \[samples\]: 0.1 s at
+/// 1 kHz (see the module docs for the send window).
 pub const STREAM_DEPTH: usize = 100;
 
 /// Reliable, volatile, keep last [`STREAM_DEPTH`], never blocking: every stream the control

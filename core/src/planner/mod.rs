@@ -82,7 +82,7 @@ mod segment;
 
 pub use segment::{Segment, SegmentKind, SegmentPhase};
 
-use segment::hermite;
+pub(crate) use segment::hermite;
 
 use super::contact::ratio_share;
 use super::plan::{
@@ -312,6 +312,16 @@ impl Trajectory {
         &self.segments
     }
 
+    /// The segment holding time `t` \[s\] (the first before the start, the last after the
+    /// end); `None` for NaN.
+    pub fn segment_at(&self, t: f64) -> Option<&Segment> {
+        if t.is_nan() {
+            return None;
+        }
+        let index = self.segments.partition_point(|s| s.t1 <= t);
+        self.segments.get(index).or(self.segments.last())
+    }
+
     /// The desired state at time `t` \[s\] from the plan start. Allocation-free, O(log n).
     pub fn sample(&self, t: f64) -> TrajectorySample {
         let (Some(first), Some(last)) = (self.segments.first(), self.segments.last()) else {
@@ -422,7 +432,9 @@ fn check_start_state(start: &StartState, omega: f64) -> Result<(), PlanError> {
     Ok(())
 }
 
-/// Builds the skeleton and the segments of `plan` into the given buffers.
+/// Builds the plan into the given buffers, in three stages: the skeleton of constant-VRP
+/// phases ([`skeleton`]), their DCM corner points ([`corner_points`], (2.11)), and the DCM
+/// segments with the CoM, the foot poses and the contact states ([`segments_of`]).
 fn build(
     plan: &Plan,
     start: Option<&StartState>,
@@ -443,28 +455,67 @@ fn build(
     };
     footsteps.clear();
     footsteps.extend_from_slice(&plan.footsteps);
-    // Two footsteps at least; with two, the first is also the one before the last.
-    let ([f_first, f_second, ..], [.., f_before_last, f_last]) =
-        (plan.footsteps.as_slice(), plan.footsteps.as_slice())
-    else {
-        return Err(PlanError::TooFewFootsteps {
-            found: plan.footsteps.len(),
-            required: 2,
-        });
-    };
+    let stance = Stance::of(plan)?;
+    let duration = skeleton(plan, &stance, phases);
+    corner_points(phases, stance.end_point, omega);
+    segments_of(plan, &stance, start_state, phases, segments, omega);
+    Ok(Built {
+        omega,
+        duration,
+        end_point: stance.end_point,
+    })
+}
+
+/// The footholds and points every stage needs.
+struct Stance<'a> {
+    first: &'a Footstep,
+    second: &'a Footstep,
+    last: &'a Footstep,
+    /// The end point E \[m\] (VRP height included).
+    end_point: Vec3,
+    /// (0, 0, Δz_vrp) \[m\] (2.6).
+    lift: Vec3,
+}
+
+impl Stance<'_> {
+    fn of(plan: &Plan) -> Result<Stance<'_>, PlanError> {
+        // Two footsteps at least; with two, the first is also the one before the last.
+        let ([first, second, ..], [.., before_last, last]) =
+            (plan.footsteps.as_slice(), plan.footsteps.as_slice())
+        else {
+            return Err(PlanError::TooFewFootsteps {
+                found: plan.footsteps.len(),
+                required: 2,
+            });
+        };
+        let lift = Vec3::new(0.0, 0.0, plan.vrp_height); // (2.6)
+        let end_point = match plan.ending {
+            EndingMode::LastFoot => last.position + lift,
+            EndingMode::BetweenFeet => {
+                ((before_last.position + lift) + (last.position + lift)) * 0.5
+            }
+        };
+        Ok(Stance {
+            first,
+            second,
+            last,
+            end_point,
+            lift,
+        })
+    }
+}
+
+/// Stage 1: the constant-VRP phases, one per walking support (two in `heel_to_toe`), then the
+/// rest phase at E (docs/theory.md §2.2.1); returns the plan's duration \[s\].
+fn skeleton(plan: &Plan, stance: &Stance<'_>, phases: &mut Vec<VrpPhase>) -> f64 {
+    let (f_first, f_last, end_point, lift) =
+        (stance.first, stance.last, stance.end_point, stance.lift);
     let last = plan.footsteps.len() - 1;
     let first = plan.first_support();
-    let lift = Vec3::new(0.0, 0.0, plan.vrp_height); // (2.6)
     let centre = |f: &Footstep| f.position + lift;
-    let end_point = match plan.ending {
-        EndingMode::LastFoot => centre(f_last),
-        EndingMode::BetweenFeet => (centre(f_before_last) + centre(f_last)) * 0.5,
-    };
     let windows = plan.support != SupportMode::Single;
     let heel_to_toe = plan.support == SupportMode::HeelToToe;
     let ratio_ht = plan.heel_to_toe_ratio;
-
-    // 1. Skeleton.
     phases.clear();
     let mut t = match plan.start {
         StartMode::Rest => f_first.duration,
@@ -562,9 +613,12 @@ fn build(
             standing,
         );
     }
-    let duration = t;
+    t
+}
 
-    // 2. Backwards recursion (2.11); the rest phase keeps ξ ≡ E.
+/// Stage 2: the DCM corner points by the backwards recursion (2.11); the rest phase keeps
+/// ξ ≡ E.
+fn corner_points(phases: &mut [VrpPhase], end_point: Vec3, omega: f64) {
     let mut next_start = end_point;
     for phase in phases.iter_mut().rev() {
         phase.dcm_end = next_start;
@@ -574,8 +628,20 @@ fn build(
         }
         next_start = phase.dcm_start;
     }
+}
 
-    // 3. Segments, with the foot poses and contact states.
+/// Stage 3: the DCM segments ((2.12a) exponentials, (2.14)–(2.15) windows, the initial transfer
+/// of a rest start, the final rest) with the closed-form CoM, foot poses and contact states.
+fn segments_of(
+    plan: &Plan,
+    stance: &Stance<'_>,
+    start_state: Option<StartState>,
+    phases: &[VrpPhase],
+    segments: &mut Vec<Segment>,
+    omega: f64,
+) {
+    let (f_first, f_second, lift) = (stance.first, stance.second, stance.lift);
+    let heel_to_toe = plan.support == SupportMode::HeelToToe;
     segments.clear();
     let mut poses = initial_poses(f_first, f_second);
     let mut com = match start_state {
@@ -718,11 +784,6 @@ fn build(
             emit(segment, &mut com);
         }
     }
-    Ok(Built {
-        omega,
-        duration,
-        end_point,
-    })
 }
 
 /// `segment` with its load transfer (if any) running from the leading foot's share `start` to

@@ -13,7 +13,7 @@ use rtrb::{Consumer, Producer, RingBuffer};
 use crate::core::contact::DistributorStats;
 use crate::core::controller::{
     ComEstimate, Controller, ControllerError, ControllerState, PlanBuilder, PlanEvent,
-    PreparedPlan, Setpoint, StandingReference, Tuning,
+    PlanReference, PreparedPlan, Setpoint, Tuning,
 };
 use crate::core::guard::{EstimateRejections, FeedbackMode, OutputViolation};
 use crate::core::health::LoopStats;
@@ -57,12 +57,27 @@ pub enum LoopEvent {
         /// When.
         stamp: Time,
     },
+    /// A later plan replaced the plan's steps not yet begun.
+    Replaced {
+        /// The plan's id.
+        plan_id: u32,
+        /// When.
+        stamp: Time,
+    },
+    /// An accepted replacement was dropped: the walk it was to join ended first.
+    Dropped {
+        /// The plan's id.
+        plan_id: u32,
+        /// When.
+        stamp: Time,
+    },
 }
 
 /// What the loop reports about once a second (and at the end).
 #[derive(Clone, Debug)]
 pub struct Snapshot {
-    /// Tick timing so far.
+    /// Tick timing so far, and in its window the ticks since the previous snapshot that was
+    /// passed on.
     pub timing: LoopStats,
     /// Stamp of the tick that made it.
     pub stamp: Time,
@@ -120,7 +135,7 @@ struct LoopRings {
     estimates: Consumer<ComEstimate>,
     plans: Consumer<Box<PreparedPlan>>,
     spent: Producer<Box<PreparedPlan>>,
-    reference: Producer<Result<StandingReference, ControllerError>>,
+    reference: Producer<Result<PlanReference, ControllerError>>,
     setpoints: Producer<(Setpoint, Time)>,
     events: Producer<LoopEvent>,
     snapshots: Producer<Box<Snapshot>>,
@@ -350,7 +365,7 @@ fn control_loop(
     let mut drops = HandoffDrops::default();
     let mut published_ticks = 0u64;
     let mut estimates_used = 0u64;
-    let mut gate = controller.standing_reference();
+    let mut gate = controller.plan_reference();
     let _ = rings.reference.push(gate.clone());
     let diagnostics_every = (config.rate.round() as u64).max(1);
     let mut last_period = 0;
@@ -390,10 +405,12 @@ fn control_loop(
             let event = match event {
                 PlanEvent::Started { plan_id } => LoopEvent::Started { plan_id, stamp },
                 PlanEvent::Finished { plan_id } => LoopEvent::Finished { plan_id, stamp },
+                PlanEvent::Replaced { plan_id } => LoopEvent::Replaced { plan_id, stamp },
+                PlanEvent::Dropped { plan_id } => LoopEvent::Dropped { plan_id, stamp },
             };
             push_event(&mut rings.events, event, &mut drops);
         }
-        let reference = controller.standing_reference();
+        let reference = controller.plan_reference();
         if reference != gate {
             gate = reference;
             let _ = rings.reference.push(gate.clone());
@@ -416,8 +433,11 @@ fn control_loop(
                 snapshot.published_ticks = published_ticks;
                 snapshot.estimates_used = estimates_used;
                 snapshot.drops = drops;
-                if let Err(rtrb::PushError::Full(back)) = rings.snapshots.push(snapshot) {
-                    rings.snapshot_boxes.push(back);
+                // The window of the next snapshot starts once this one is on its way (a
+                // snapshot that could not be passed on leaves its ticks to the next one).
+                match rings.snapshots.push(snapshot) {
+                    Ok(()) => timing.start_window(),
+                    Err(rtrb::PushError::Full(back)) => rings.snapshot_boxes.push(back),
                 }
             }
         }

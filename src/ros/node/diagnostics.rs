@@ -1,5 +1,13 @@
 //! `/diagnostics`: one `DiagnosticStatus` per loop snapshot, its level and message from the
 //! core's health rules ([`crate::core::health::assess`]), its values the loop's counters.
+//!
+//! Tick timing comes twice: since the node started (`ticks`, `overruns`, `missed_deadlines`,
+//! `lateness_p99_us`, `max_lateness_ms`, `max_tick_us`) and over the window since the previous
+//! message, about one second ([`crate::core::health::LoopWindow`]): `window_ticks`,
+//! `window_lateness_p50_us`, `window_lateness_p99_us` and `window_lateness_max_us` (the tick
+//! start-time jitter \[µs\]: p50 and p99 to 1 µs below 1 ms and 10 µs below 10 ms, the
+//! maximum exact), `window_missed_deadlines`, `window_overruns` and `window_max_tick_us` (the
+//! longest tick's work \[µs\]).
 
 use crate::core::controller::ControllerState;
 use crate::core::guard::FeedbackMode;
@@ -53,6 +61,7 @@ pub fn diagnostics(
         value,
     };
     let t = &s.timing;
+    let w = t.window().summary();
     let mut values = vec![
         kv(
             "state",
@@ -82,6 +91,23 @@ pub fn diagnostics(
         ),
         kv("max_lateness_ms", format!("{:.3}", t.max_lateness * 1e3)),
         kv("max_tick_us", format!("{:.1}", t.max_work * 1e6)),
+        // The window: the ticks since the previous message (about one second).
+        kv("window_ticks", w.ticks.to_string()),
+        kv(
+            "window_lateness_p50_us",
+            format!("{:.0}", w.lateness_p50 * 1e6),
+        ),
+        kv(
+            "window_lateness_p99_us",
+            format!("{:.0}", w.lateness_p99 * 1e6),
+        ),
+        kv(
+            "window_lateness_max_us",
+            format!("{:.0}", w.lateness_max * 1e6),
+        ),
+        kv("window_missed_deadlines", w.missed_deadlines.to_string()),
+        kv("window_overruns", w.overruns.to_string()),
+        kv("window_max_tick_us", format!("{:.1}", w.max_work * 1e6)),
         kv("lost_sends", now.lost_sends.to_string()),
         kv("estimate_age_ms", format!("{:.3}", s.estimate_age * 1e3)),
         kv(
@@ -137,6 +163,46 @@ mod tests {
     use crate::core::health::LoopStats;
     use crate::core::types::Vec3;
     use crate::ros::msg::Time;
+
+    #[test]
+    fn the_window_keys_cover_the_ticks_since_the_previous_message() {
+        let config = NodeConfig::default();
+        let controller = Controller::new(config.controller.clone()).unwrap();
+        let mut timing = LoopStats::default();
+        // An earlier window with a 5 ms tick, then a window of 100 ticks 10.5 µs late and one
+        // 2.0004 ms late that skipped a deadline.
+        timing.record(5e-3, 4, 1e-6);
+        timing.start_window();
+        for _ in 0..100 {
+            timing.record(10.5e-6, 0, 3e-6);
+        }
+        timing.record(2.0004e-3, 1, 4.5e-6);
+        let snapshot = Snapshot::of(&controller, timing, Time::default());
+        let array = diagnostics(&config, &snapshot, 0, &mut DiagnosticsState::default());
+        let status = &array.status[0];
+        let value = |key: &str| {
+            status
+                .values
+                .iter()
+                .find(|kv| kv.key == key)
+                .map(|kv| kv.value.as_str())
+        };
+        for (key, expected) in [
+            ("window_ticks", "101"),
+            ("window_lateness_p50_us", "11"),
+            ("window_lateness_p99_us", "11"),
+            ("window_lateness_max_us", "2000"),
+            ("window_missed_deadlines", "1"),
+            ("window_overruns", "1"),
+            ("window_max_tick_us", "4.5"),
+            // Since the start: every tick.
+            ("ticks", "102"),
+            ("missed_deadlines", "5"),
+            ("max_lateness_ms", "5.000"),
+        ] {
+            assert_eq!(value(key), Some(expected), "{key}");
+        }
+    }
 
     #[test]
     fn diagnostics_are_an_error_in_the_fault_mode_and_a_warning_after_it() {

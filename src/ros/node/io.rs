@@ -9,8 +9,8 @@ use rtrb::{Consumer, Producer};
 
 use crate::core::contact::FootWrenchResult;
 use crate::core::controller::{
-    ComEstimate, ControllerError, ControllerState, GuardAction, PlanBuilder, PreparedPlan,
-    Setpoint, StandingReference,
+    ComEstimate, ControllerError, ControllerState, GuardAction, PlanBuilder, PlanReference,
+    PreparedPlan, Setpoint,
 };
 use crate::core::guard::FeedbackMode;
 use crate::core::types::{FootContact, FootPose, Side, Vec3, Wrench};
@@ -147,7 +147,7 @@ pub struct InboundRings {
     /// Plans coming back from the loop (accepted: holding the replaced trajectory).
     pub spent: Consumer<Box<PreparedPlan>>,
     /// The standing reference (or why no plan can start) whenever it changes.
-    pub reference: Consumer<Result<StandingReference, ControllerError>>,
+    pub reference: Consumer<Result<PlanReference, ControllerError>>,
     /// Rejections to the publishing thread.
     pub answers: Producer<InboundAnswer>,
     /// Previews (footholds, paths) of the prepared plans to the publishing thread, each
@@ -200,8 +200,8 @@ pub fn inbound(
         Idle,
     }
     let mut counts = InboundCounts::default();
-    let mut reference: Result<StandingReference, ControllerError> =
-        Err(ControllerError::NoEstimate);
+    let mut reference: Result<PlanReference, ControllerError> = Err(ControllerError::NoEstimate);
+    let lead = replan_lead(config.rate);
     while !shutdown.load(Ordering::Relaxed) {
         let arrival = smol::block_on(async {
             let estimate = async { Arrival::Estimate(endpoints.estimates.async_take().await) };
@@ -249,10 +249,11 @@ pub fn inbound(
             }
             Arrival::Plan(taken) => {
                 let (plan_id, result) = match taken {
-                    Ok((message, _)) => (
-                        message.plan_id,
-                        prepare(&mut builder, &message, config, &reference),
-                    ),
+                    Ok((message, _)) => {
+                        let switch = start.elapsed().as_secs_f64() + lead;
+                        let prepared = prepare(&mut builder, &message, config, &reference, switch);
+                        (message.plan_id, prepared)
+                    }
                     // No plan id can be read from an undecodable message: answer for id 0.
                     Err(e) => (0, Err(PlanRejection::Undecodable(e))),
                 };
@@ -291,12 +292,21 @@ pub fn inbound(
     counts
 }
 
-/// A plan message converted, validated and planned for the stance `reference`.
+/// How far ahead \[s\] of its preparation a replacement is switched in: the time the hand-off
+/// to the loop takes, with room (10 ms, or three loop periods at a loop rate \[Hz\] below
+/// 300 Hz). A replacement the loop takes after its switch time is answered `REJECTED`.
+pub fn replan_lead(rate: f64) -> f64 {
+    (3.0 / rate).max(0.01)
+}
+
+/// A plan message converted, validated and planned for `reference` (a replacement of the
+/// walk switched in at controller time `switch` \[s\]).
 fn prepare(
     builder: &mut PlanBuilder,
     message: &FootstepPlan,
     config: &NodeConfig,
-    reference: &Result<StandingReference, ControllerError>,
+    reference: &Result<PlanReference, ControllerError>,
+    switch: f64,
 ) -> Result<Box<PreparedPlan>, PlanRejection> {
     let plan = plan_from_msg(message, &config.world_frame)?;
     let reference = reference.as_ref().map_err(|e| e.clone())?;
@@ -304,13 +314,14 @@ fn prepare(
         &plan,
         message.plan_id,
         reference,
+        switch,
     )?))
 }
 
 /// The estimate of a `ComState` in `world_frame`, its stamp mapped onto the controller clock
 /// by subtracting `clock_offset` = system time − controller time \[s\]; `None` for another
 /// frame or non-finite values.
-fn estimate_from_msg(
+pub fn estimate_from_msg(
     state: &ComState,
     world_frame: &str,
     clock_offset: f64,
@@ -345,9 +356,11 @@ pub struct OutboundRings {
 }
 
 /// The publishing thread: woken (unparked) by the loop after each tick, publishes what the
-/// rings hold, oldest first, and the markers of every [`marker_period`]-th setpoint (about
-/// 10 Hz) with the preview of the plan the loop accepted; exits once `loop_done` is set and the
-/// rings are drained. Returns the publishers' counts and the plans it answered `ACCEPTED` and
+/// rings hold, oldest first: every setpoint on `/dcm/setpoint` and `/dcm/contact_wrench`, the
+/// per-value topics of every [`NodeConfig::auxiliary_period`]-th one (`auxiliary_rate`,
+/// 100 Hz by default) and the markers of every [`marker_period`]-th one (about 10 Hz) with the
+/// preview of the plan the loop accepted; exits once `loop_done` is set and the rings are
+/// drained. Returns the publishers' counts and the plans it answered `ACCEPTED` and
 /// `REJECTED`.
 pub fn outbound(
     endpoints: &Endpoints,
@@ -362,6 +375,7 @@ pub fn outbound(
     let mut diag = DiagnosticsState::default();
     let mut previews = PreviewSelector::default();
     let marker_every = marker_period(config.rate);
+    let auxiliary_every = config.auxiliary_period();
     let mut setpoints: u64 = 0;
     let mut state_log = super::state_log::StateLog::default();
     loop {
@@ -372,6 +386,9 @@ pub fn outbound(
         while let Ok((setpoint, stamp)) = rings.setpoints.pop() {
             state_log.observe(&setpoint);
             publish_setpoint(out, &setpoint, frame, stamp);
+            if auxiliary_every.is_some_and(|n| setpoints.is_multiple_of(n)) {
+                publish_auxiliary(out, &setpoint, frame, stamp);
+            }
             if setpoints.is_multiple_of(marker_every) {
                 publish_markers(out, &setpoint, &mut previews, config, stamp);
             }
@@ -401,6 +418,17 @@ pub fn outbound(
                 LoopEvent::Finished { plan_id, stamp } => {
                     log::info!("plan {plan_id} finished");
                     (plan_id, PlanStatus::FINISHED, String::new(), stamp)
+                }
+                LoopEvent::Replaced { plan_id, stamp } => {
+                    log::info!("plan {plan_id} replaced");
+                    (plan_id, PlanStatus::REPLACED, String::new(), stamp)
+                }
+                LoopEvent::Dropped { plan_id, stamp } => {
+                    rejected += 1;
+                    let reason =
+                        "plan rejected: the walk it was to replace ended first; send it again";
+                    log::warn!("plan {plan_id}: {reason}");
+                    (plan_id, PlanStatus::REJECTED, reason.to_owned(), stamp)
                 }
             };
             publish_status(&out.status, frame, stamp, plan_id, status, reason);
@@ -571,18 +599,25 @@ fn setpoint_msg(s: &Setpoint, world_frame: &str, stamp: Time) -> msg::Setpoint {
     }
 }
 
+/// The topics of every tick: the bundle (the whole-body controller's input) first, then the
+/// total contact wrench (the mock estimator's, or a force-controlled robot's, command).
 fn publish_setpoint(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
+    out.setpoint.publish(setpoint_msg(s, frame, stamp));
+    out.contact_wrench
+        .publish(wrench(stamp, frame, &s.contact_wrench));
+}
+
+/// The per-value topics (`auxiliary_rate`): desired CoM and DCM, commanded VRP, foot wrenches.
+/// Each is a field of the bundle too; they are there for RViz, plots and `ros2 topic echo`.
+fn publish_auxiliary(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
     out.com
         .publish(point(stamp, frame, &s.desired.com_position));
     out.dcm.publish(point(stamp, frame, &s.desired.dcm));
     out.vrp.publish(point(stamp, frame, &s.command.vrp));
-    out.contact_wrench
-        .publish(wrench(stamp, frame, &s.contact_wrench));
     out.left
         .publish(wrench(stamp, frame, &s.distribution.left.world));
     out.right
         .publish(wrench(stamp, frame, &s.distribution.right.world));
-    out.setpoint.publish(setpoint_msg(s, frame, stamp));
 }
 
 #[cfg(test)]

@@ -21,7 +21,9 @@
 //!   ([`PlanPreview`](crate::ros::markers::PlanPreview)) to `dcm_walking_out`. Invalid plans
 //!   are answered `REJECTED` from here.
 //! * `dcm_walking_out` ([`io::outbound`]) — woken by the loop after every tick, publishes the
-//!   setpoints, plan statuses, diagnostics and (every 100th setpoint at 1 kHz) the markers.
+//!   setpoints (`/dcm/setpoint` and `/dcm/contact_wrench` every tick, the per-value topics at
+//!   [`NodeConfig::auxiliary_rate`]), plan statuses, diagnostics and (every 100th setpoint at
+//!   1 kHz) the markers.
 //!   Publishing never blocks (`WhenFull::Fail`);
 //!   what could not be sent is counted per topic.
 //! * `dcm_walking_params` — the node's ros2-client `Spinner` and its parameter services
@@ -36,7 +38,9 @@
 //!
 //! # Topics
 //!
-//! * `/dcm/com`, `/dcm/dcm` (`PointStamped`): desired CoM x_d and DCM ξ_d \[m\];
+//! * `/dcm/com`, `/dcm/dcm` (`PointStamped`): desired CoM x_d and DCM ξ_d \[m\]; these two,
+//!   `/dcm/vrp` and the two foot wrenches at [`NodeConfig::auxiliary_rate`] \[Hz\] (100 Hz by
+//!   default), `/dcm/contact_wrench` and `/dcm/setpoint` every tick;
 //! * `/dcm/vrp` (`PointStamped`): the **commanded** VRP of (2.17a) \[m\] (the planned VRP is
 //!   in the bundle);
 //! * `/dcm/contact_wrench` (`WrenchStamped`): the total contact wrench setpoint, force
@@ -49,7 +53,8 @@
 //!   output guard did;
 //! * `/dcm/plan_status` (`dcm_walking/PlanStatus`): `ACCEPTED` / `REJECTED` (with the reason),
 //!   then `STARTED` and `FINISHED`;
-//! * `/diagnostics` (`DiagnosticArray`), about once a second: tick timing, lost sends, solver
+//! * `/diagnostics` (`DiagnosticArray`), about once a second: tick timing since the start and
+//!   over the window since the previous message ([`diagnostics`]), lost sends, solver
 //!   paths, estimate rejections by reason, guard interventions, fault mode; level and message
 //!   by the rules of [`crate::core::health::assess`];
 //! * `/dcm/markers` (`visualization_msgs/MarkerArray`), about 10 Hz: footholds, support
@@ -346,7 +351,7 @@ fn wait_for_robot_description(
 /// controller validates it ([`Tuning::validate`]) and goes to the loop as a whole [`Tuning`];
 /// a change of a stance tolerance goes to the receiving thread. When a ring is full the set is
 /// refused and nothing changes.
-fn runtime_handler(
+pub fn runtime_handler(
     vrp_height: f64,
     mut tuning: Producer<Tuning>,
     mut stance: Producer<(f64, f64)>,

@@ -102,6 +102,11 @@ pub struct NodeConfig {
     pub namespace: String,
     /// Control loop rate \[Hz\], in [`RATE_RANGE_HZ`].
     pub rate: f64,
+    /// Rate of the per-value topics `/dcm/com`, `/dcm/dcm`, `/dcm/vrp`,
+    /// `/dcm/contact_wrench/left` and `/right` \[Hz\], in [0, [`RATE_RANGE_HZ`].1]; 0: not
+    /// published. `/dcm/setpoint` and `/dcm/contact_wrench` go out every tick whatever it is
+    /// ([`NodeConfig::auxiliary_period`]).
+    pub auxiliary_rate: f64,
     /// `frame_id` of every published message and required of every plan and estimate.
     pub world_frame: String,
     /// The controller's parameters.
@@ -128,6 +133,7 @@ impl Default for NodeConfig {
             node_name: DEFAULT_NODE_NAME.into(),
             namespace: "/".into(),
             rate: 1000.0,
+            auxiliary_rate: DEFAULT_AUXILIARY_RATE_HZ,
             world_frame: "world".into(),
             controller: ControllerConfig::default(),
             topics: NodeTopics::default(),
@@ -141,6 +147,11 @@ impl Default for NodeConfig {
 }
 
 const PI: f64 = std::f64::consts::PI;
+
+/// Default rate of the per-value topics \[Hz\] (parameter `auxiliary_rate`): enough for RViz,
+/// plots and a person watching; a whole-body controller reads `/dcm/setpoint`, which goes out
+/// every tick.
+pub const DEFAULT_AUXILIARY_RATE_HZ: f64 = 100.0;
 
 /// Every parameter of the node: the one table that `from_parameters`, the parameter services
 /// (`ros2 param describe/set`), `--help`, the README and `config/dcm_walking.yaml` come from.
@@ -158,6 +169,21 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         },
         length: Length::Any,
         description: "control loop rate",
+        read_only: true,
+    },
+    ParamDecl {
+        name: "auxiliary_rate",
+        kind: ParamKind::Double,
+        unit: "Hz",
+        default: DefaultValue::Double(DEFAULT_AUXILIARY_RATE_HZ),
+        range: Range::Double {
+            min: 0.0,
+            max: RATE_RANGE_HZ.1,
+        },
+        length: Length::Any,
+        description: "rate of /dcm/com, /dcm/dcm, /dcm/vrp, /dcm/contact_wrench/left and /right: \
+                      on every round(rate / auxiliary_rate)-th tick (at most every tick); 0: not \
+                      published. /dcm/setpoint and /dcm/contact_wrench go out every tick",
         read_only: true,
     },
     ParamDecl {
@@ -527,6 +553,7 @@ impl NodeConfig {
         };
         let mut config = NodeConfig {
             rate: checked.f64("rate"),
+            auxiliary_rate: checked.f64("auxiliary_rate"),
             world_frame: checked.string("world_frame").to_owned(),
             loop_priority: u8::try_from(checked.i64("loop_priority")).unwrap_or(0),
             lock_memory: checked.bool("lock_memory"),
@@ -536,6 +563,21 @@ impl NodeConfig {
         config.controller = controller_config(&checked, model.as_ref())?;
         config.parameters = checked;
         Ok(config)
+    }
+
+    /// Every how many setpoints the per-value topics are published (the setpoints numbered
+    /// 0, n, 2n, … since the first): `round(rate / auxiliary_rate)`, at least 1 (every tick);
+    /// `None` when `auxiliary_rate` is 0 (not published).
+    pub fn auxiliary_period(&self) -> Option<u64> {
+        if self.auxiliary_rate <= 0.0 {
+            return None;
+        }
+        let period = (self.rate / self.auxiliary_rate).round();
+        Some(if period.is_finite() && period >= 1.0 {
+            period as u64
+        } else {
+            1
+        })
     }
 
     /// This configuration with the robot described by `urdf` (from `origin`, e.g. the
@@ -811,6 +853,33 @@ mod tests {
         assert!(matches!(
             NodeConfig::from_parameters(&p),
             Err(NodeError::Robot(RobotDescriptionError::File { .. }))
+        ));
+    }
+
+    #[test]
+    fn the_auxiliary_rate_decimates_the_per_value_topics() {
+        let config = |rate: f64, auxiliary: f64| {
+            let mut p = Parameters::default();
+            p.set("rate", ParamValue::Double(rate));
+            p.set("auxiliary_rate", ParamValue::Double(auxiliary));
+            NodeConfig::from_parameters(&p).unwrap()
+        };
+        // The default: 100 Hz of a 1 kHz loop, every 10th tick.
+        let d = NodeConfig::from_parameters(&Parameters::default()).unwrap();
+        assert_eq!((d.auxiliary_rate, d.auxiliary_period()), (100.0, Some(10)));
+        assert_eq!(config(1000.0, 50.0).auxiliary_period(), Some(20));
+        assert_eq!(config(500.0, 30.0).auxiliary_period(), Some(17));
+        // At or above the loop rate (and anything rounding to one tick): every tick.
+        assert_eq!(config(1000.0, 1000.0).auxiliary_period(), Some(1));
+        assert_eq!(config(200.0, 10000.0).auxiliary_period(), Some(1));
+        assert_eq!(config(1000.0, 700.0).auxiliary_period(), Some(1));
+        // 0: not published.
+        assert_eq!(config(1000.0, 0.0).auxiliary_period(), None);
+        let mut p = Parameters::default();
+        p.set("auxiliary_rate", ParamValue::Double(-1.0));
+        assert!(matches!(
+            NodeConfig::from_parameters(&p),
+            Err(NodeError::Args(ArgsError::ParamRange { .. }))
         ));
     }
 
