@@ -13,6 +13,8 @@
 //! * [`bench`](mod@bench) — `dcm_walking bench`: the tick, planning, distribution and node-over-DDS
 //!   figures against their budgets.
 //! * [`fsutil`] — writing output files atomically (temporary file and rename).
+//! * [`simulate`] — `dcm_walking simulate`: the controller in closed loop with the point-mass
+//!   plant, offline, with the disturbances of the robustness analysis (§2.4, §4).
 //!
 //! Equation numbers such as "(2.12a)" refer to `docs/theory.md`, which keeps the numbering of
 //! the seed document.
@@ -22,3 +24,4 @@ pub mod bench;
 pub mod fsutil;
 pub mod plot;
 pub mod ros;
+pub mod simulate;

@@ -6,6 +6,8 @@
 //!   tracking law for given gains (seed section 2.4).
 //! * `demo` — the node, the mock estimator and a plan publisher on loopback DDS walking a plan.
 //! * `publish-plan` — send a plan file to a running node and print its answer.
+//! * `simulate` — the controller in closed loop with the point-mass plant, offline, under the
+//!   disturbances of the robustness analysis (`dcm_walking::simulate`); CSV and a PNG plot.
 //! * `bench` — the tick, allocation, planning, distribution and node-over-DDS figures against
 //!   their budgets (`dcm_walking::bench`), as a table or one JSON object.
 //!
@@ -17,20 +19,21 @@ use std::cell::Cell;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use clap::{Parser, Subcommand};
 
 use dcm_walking::bench::{self, BenchOptions};
 use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis};
 use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
-use dcm_walking::core::{FootContact, TrajectorySample};
+use dcm_walking::core::{FootContact, TrajectorySample, Vec3};
 use dcm_walking::fsutil::write_atomically;
 use dcm_walking::plot::{plot_walk, WalkPlot};
 use dcm_walking::ros::context::DdsConfig;
 use dcm_walking::ros::demo::{self, DemoError, DemoOptions};
 use dcm_walking::ros::msg::PlanStatus;
 use dcm_walking::ros::publish;
+use dcm_walking::simulate::{self as simulation, AppliedForce, SimulationOptions};
 
 /// The system allocator, counting allocations and reallocations per thread (for `bench`).
 struct CountingAllocator;
@@ -146,6 +149,48 @@ enum Command {
         #[arg(long, default_value = "world")]
         frame: String,
     },
+    /// Simulate the controller in closed loop with the point-mass CoM plant, offline (no DDS):
+    /// the plan from t = 0 through its end plus --tail, one tick every --dt; writes every tick
+    /// as CSV and optionally a PNG plot, and prints the final DCM error beside the static error
+    /// the analysis predicts (P21).
+    Simulate {
+        /// Footstep plan file (YAML).
+        plan: PathBuf,
+        /// Output CSV: one row per tick (true CoM and DCM, desired DCM, commanded VRP, ...).
+        #[arg(long)]
+        csv: PathBuf,
+        /// Output PNG plot (the desired walk and the simulated one).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Tick period of controller and plant \[s\].
+        #[arg(long, default_value_t = 0.001, allow_negative_numbers = true)]
+        dt: f64,
+        /// Time simulated after the end of the plan, standing \[s\].
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        tail: f64,
+        /// True plant mass m \[kg\].
+        #[arg(long, default_value_t = 36.0, allow_negative_numbers = true)]
+        mass: f64,
+        /// DCM feedback gain k_ξ of (2.16) \[1/s\].
+        #[arg(long = "k-xi", default_value_t = 4.0, allow_negative_numbers = true)]
+        k_xi: f64,
+        /// Constant external force ΔF on the CoM (2.25), world frame \[N\].
+        #[arg(long = "external-force", value_name = "FX,FY,FZ", allow_hyphen_values = true, value_parser = parse_vec3)]
+        external_force: Option<Vec3>,
+        /// Constant bias of the CoM estimate, estimate = true + bias (2.21a) \[m\].
+        #[arg(long = "com-bias", value_name = "DX,DY,DZ", allow_hyphen_values = true, value_parser = parse_vec3)]
+        com_bias: Option<Vec3>,
+        /// Contact-force lag rate k_f of (2.27) \[1/s\] (default: no lag).
+        #[arg(long = "force-lag", allow_negative_numbers = true)]
+        force_lag: Option<f64>,
+        /// Mass m̂ the controller uses \[kg\] (default: the true mass).
+        #[arg(long = "mass-estimate", allow_negative_numbers = true)]
+        mass_estimate: Option<f64>,
+        /// Feed the plant the sum of the distributed foot forces instead of the commanded
+        /// contact force.
+        #[arg(long)]
+        contacts: bool,
+    },
     /// Measure the control tick, its allocations, plan preparation, the contact distribution
     /// and the node over DDS (LOCALHOST, domain --domain, else $ROS_DOMAIN_ID, else 42) against
     /// their budgets; under two minutes. Needs dcm_walking_node and mock_estimator next to this
@@ -210,6 +255,39 @@ fn main() {
             domain,
             burn,
         } => run_bench(quick, !no_load, json, domain, burn),
+        Command::Simulate {
+            plan,
+            csv,
+            plot,
+            dt,
+            tail,
+            mass,
+            k_xi,
+            external_force,
+            com_bias,
+            force_lag,
+            mass_estimate,
+            contacts,
+        } => run_simulate(
+            &plan,
+            &csv,
+            plot.as_deref(),
+            &SimulationOptions {
+                dt,
+                tail,
+                mass,
+                mass_estimate,
+                k_xi,
+                external_force: external_force.unwrap_or_else(Vec3::zeros),
+                com_bias: com_bias.unwrap_or_else(Vec3::zeros),
+                force_lag,
+                applied_force: if contacts {
+                    AppliedForce::Contacts
+                } else {
+                    AppliedForce::Commanded
+                },
+            },
+        ),
     };
     if let Err(error) = result {
         eprintln!("dcm_walking: error: {error:#}");
@@ -322,6 +400,61 @@ fn run_publish_plan(path: &Path, timeout: f64, id: Option<u32>, frame: &str) -> 
         println!("plan {plan_id}: {name}: {}", answer.reason);
         bail!("plan {plan_id} was {name}")
     }
+}
+
+/// A vector given as three comma-separated numbers, e.g. `--external-force 10,0,-5`.
+fn parse_vec3(text: &str) -> std::result::Result<Vec3, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [x, y, z] = parts.as_slice() else {
+        return Err(format!(
+            "expected three comma-separated numbers (x,y,z), got {} in '{text}'",
+            parts.len()
+        ));
+    };
+    let number = |s: &str| {
+        s.parse::<f64>()
+            .map_err(|_| format!("'{s}' in '{text}' is not a number"))
+    };
+    Ok(Vec3::new(number(x)?, number(y)?, number(z)?))
+}
+
+fn run_simulate(
+    plan_path: &Path,
+    csv_path: &Path,
+    plot_path: Option<&Path>,
+    options: &SimulationOptions,
+) -> Result<()> {
+    // The options first: a bad value is named before any file is read. The error's message
+    // already carries its causes, so it is passed on as one message (not as a chain, which
+    // would print each cause twice).
+    options.validate().map_err(|e| anyhow!("{e}"))?;
+    let plan = read_plan(plan_path)?;
+    let run = simulation::simulate(&plan, options)
+        .map_err(|e| anyhow!("cannot simulate {}: {e}", plan_path.display()))?;
+    // Everything is computed before any file is touched; each file is written to a temporary
+    // name and renamed, so an error leaves no partial output.
+    write_file(csv_path, run.csv().as_bytes())?;
+    if let Some(plot_path) = plot_path {
+        let title = format!(
+            "{} — simulated closed loop, final DCM error {:.1} mm",
+            plan_path.display(),
+            run.last().map_or(0.0, |s| s.dcm_error().norm() * 1e3)
+        );
+        if let Err(error) = run.plot(plot_path, &title) {
+            let _ = std::fs::remove_file(csv_path);
+            return Err(error).context("cannot write the plot");
+        }
+    }
+    println!("{run}");
+    println!(
+        "{} rows to {}{}",
+        run.samples.len(),
+        csv_path.display(),
+        plot_path
+            .map(|p| format!(", plot {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
 }
 
 fn run_analyze(params: AnalysisParams) -> Result<()> {

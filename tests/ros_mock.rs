@@ -1,5 +1,6 @@
 //! The mock estimator over real DDS on loopback: a test participant commands contact forces
-//! and reads back the published CoM states. Each test has its own domain (161–170); every wait
+//! and reads back the published CoM states; and the node walking on it, with a constant
+//! external force, against the static error of the analysis (2.26). Each test has its own domain (161–170); every wait
 //! is bounded and says what never arrived. The DDS tests run one at a time
 //! ([`ros_support::serial_dds_test`]): parallel 1 kHz loops would starve each other on a small
 //! machine.
@@ -12,16 +13,20 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use dcm_walking::core::types::GRAVITY;
+use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis, Stability, StaticDisturbance};
+use dcm_walking::core::types::{Vec3, GRAVITY};
 use dcm_walking::ros::args::{ArgsError, ParamValue, Parameters};
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
 use dcm_walking::ros::mock::{run, MockConfig, MockError, MockReport};
-use dcm_walking::ros::msg::{ComState, Header, Vector3, Wrench, WrenchStamped};
+use dcm_walking::ros::msg::{ComState, Header, Setpoint, Vector3, Wrench, WrenchStamped};
+use dcm_walking::ros::node::{self, NodeConfig, NodeError, NodeReport};
 use dcm_walking::ros::qos::stream_publisher_qos;
 use dcm_walking::ros::qos::{create_publisher, create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
 use ros2_client::{Context, Node, Subscription};
-use ros_support::{assert_refuses_parameter, join_within, serial_dds_test, STOP_TIMEOUT};
+use ros_support::{
+    assert_refuses_parameter, join_within, serial_dds_test, SetpointRecorder, STOP_TIMEOUT,
+};
 
 const DOMAIN_CONSTANT_FORCE: u16 = 161;
 const DOMAIN_NO_COMMAND: u16 = 162;
@@ -480,4 +485,186 @@ fn binary_publishes_on_the_remapped_topic_and_stops_on_sigint() {
         std::thread::sleep(Duration::from_millis(10));
     };
     assert_eq!(status.code(), Some(0));
+}
+
+const DOMAIN_STATIC_ERROR: u16 = 165;
+
+/// The node on its own thread; stopped (and joined) when dropped.
+struct NodeThread {
+    shutdown: Arc<AtomicBool>,
+    handle: Option<JoinHandle<Result<NodeReport, NodeError>>>,
+}
+
+impl NodeThread {
+    fn start(domain: u16, config: NodeConfig) -> NodeThread {
+        let shutdown = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&shutdown);
+        let dds = DdsConfig::loopback(domain).unwrap();
+        let handle = std::thread::spawn(move || node::run(&dds, config, &flag));
+        NodeThread {
+            shutdown,
+            handle: Some(handle),
+        }
+    }
+
+    fn stop(mut self) -> NodeReport {
+        self.shutdown.store(true, Ordering::Relaxed);
+        let handle = self.handle.take().unwrap();
+        match join_within(handle, STOP_TIMEOUT, "node thread") {
+            Ok(Ok(report)) => report,
+            Ok(Err(e)) => panic!("the node failed: {e}"),
+            Err(e) => panic!("{e} of the shutdown flag"),
+        }
+    }
+}
+
+impl Drop for NodeThread {
+    fn drop(&mut self) {
+        self.shutdown.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            if let Err(e) = join_within(h, STOP_TIMEOUT, "node thread") {
+                eprintln!("{e} of the shutdown flag (left running)");
+            }
+        }
+    }
+}
+
+/// Over DDS, node and mock estimator as separate participants at 1 kHz: a constant external
+/// force ΔF on the mock's plant makes the standing node's DCM error settle at (2.26),
+/// b ΔF / (m̂ k_ξ), as in the offline closed loop (tests/simulate.rs).
+///
+/// **What the transport delay does.** Between the plant's state and the force that acts on
+/// it lie the estimate's transport, its wait for the node's tick, the command's transport and
+/// the mock's hold: a delay τ of a few milliseconds. To first order e^{−sτ} = 1/(1 + sτ), so
+/// a delay τ in the loop acts like the force lag (2.27) with k_f = 1/τ: by (P17) the loop
+/// stays stable while τ < b + 1/k_ξ = 0.536 s, and by §4.4 the static error does not depend
+/// on k_f. Exactly, without the expansion: at the equilibrium every signal is constant, and a
+/// constant delayed by any τ (even a varying one) is the same constant; so the delay does
+/// not move the static error at all. What it changes is the transient: the slowest mode
+/// decays at σ_τ, the largest real part of (P16) with k_f = 1/τ (−3.3 1/s for τ = 5 ms instead
+/// of −3.5 1/s), and the error left after the settling time T is about
+/// |e(t₀) − e_∞| e^{σ_τ T}, with e(t₀) the error when the loop closed. That residue is how much
+/// the delay widens the tolerance: tolerance = min(5 % |e_∞|, 1 mm) (the offline one) +
+/// |e(t₀) − e_∞| e^{σ_τ T}, with τ bounded by twice the largest estimate age the node reports
+/// in the run (the command's transport taken as long as the estimate's) plus a 1 ms hold.
+///
+/// Measured: the mean of `/dcm/setpoint`'s DCM error over 1 s, after 3 s of setpoints that
+/// all ran closed-loop on fresh estimates with no guard intervention (a stale estimate would
+/// fade the feedback out, §2.3, and the loop would not be the analysed one; any such
+/// setpoint restarts the count).
+#[test]
+fn over_dds_a_constant_external_force_gives_the_static_error_of_2_26() {
+    let _serial = serial_dds_test();
+    let force = Vec3::new(6.0, -4.0, 8.0);
+    let node_config = NodeConfig::default();
+    let controller = node_config.controller.clone();
+    let analysis = GainAnalysis::new(AnalysisParams {
+        k_xi: controller.k_xi,
+        vrp_height: controller.vrp_height,
+        mass: MockConfig::default().mass,
+        force_lag: None,
+        mass_estimate: Some(controller.mass),
+    })
+    .unwrap();
+    let predicted = analysis.static_error(&StaticDisturbance {
+        external_force: force,
+        ..StaticDisturbance::default()
+    });
+    let b = (controller.vrp_height / GRAVITY).sqrt();
+    assert!((predicted - force * (b / (controller.mass * controller.k_xi))).norm() < 1e-12);
+
+    let recorder = SetpointRecorder::new(DOMAIN_STATIC_ERROR);
+    let node = NodeThread::start(DOMAIN_STATIC_ERROR, node_config);
+    let mock = MockThread::start(
+        DOMAIN_STATIC_ERROR,
+        MockConfig {
+            external_force: force,
+            ..MockConfig::default()
+        },
+    );
+    let (settle, window) = (3.0, 1.0);
+    let good = |s: &Setpoint| {
+        s.state == Setpoint::STATE_STANDING
+            && s.feedback == Setpoint::FEEDBACK_CLOSED
+            && s.guard == Setpoint::GUARD_PASSED
+            && !s.estimate_stale
+    };
+    let error = |s: &Setpoint| Vec3::new(s.dcm_error.x, s.dcm_error.y, s.dcm_error.z);
+    let deadline = Instant::now() + Duration::from_secs(40);
+    let mut run: Vec<Setpoint> = Vec::new();
+    let mut restarts = 0;
+    loop {
+        for s in recorder.record_for(Duration::from_millis(50)) {
+            if good(&s) {
+                run.push(s);
+            } else {
+                restarts += usize::from(!run.is_empty());
+                run.clear();
+            }
+        }
+        let span = match (run.first(), run.last()) {
+            (Some(a), Some(z)) => z.header.stamp.as_secs_f64() - a.header.stamp.as_secs_f64(),
+            _ => 0.0,
+        };
+        if span >= settle + window {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no {} s of closed-loop standing setpoints within 40 s ({restarts} restarts, {} in the current run)",
+            settle + window,
+            run.len()
+        );
+    }
+    let mock_report = mock.stop();
+    let node_report = node.stop();
+    assert_eq!(mock_report.commands_rejected, 0);
+    assert_eq!(node_report.distribution_errors, 0);
+
+    let t0 = run[0].header.stamp.as_secs_f64();
+    let end = run.last().unwrap().header.stamp.as_secs_f64();
+    let measured: Vec<&Setpoint> = run
+        .iter()
+        .filter(|s| s.header.stamp.as_secs_f64() >= end - window)
+        .collect();
+    assert!(
+        measured.len() > 500,
+        "only {} setpoints in the window",
+        measured.len()
+    );
+    let mean = measured.iter().map(|s| error(s)).sum::<Vec3>() / measured.len() as f64;
+    let spread = measured
+        .iter()
+        .map(|s| (error(s) - mean).norm())
+        .fold(0.0, f64::max);
+    let max_age = run.iter().map(|s| s.estimate_age).fold(0.0, f64::max);
+    let tau = 2.0 * max_age + 1e-3;
+    let lagged = GainAnalysis::new(AnalysisParams {
+        force_lag: Some(1.0 / tau),
+        ..*analysis.params()
+    })
+    .unwrap();
+    assert_eq!(lagged.stability(), Stability::Stable, "τ = {tau} s");
+    let settled_for = end - window - t0;
+    let residue =
+        (error(&run[0]) - predicted).norm() * (lagged.largest_real_part() * settled_for).exp();
+    let tolerance = (0.05 * predicted.norm()).min(1e-3) + residue;
+    let miss = (mean - predicted).norm();
+    println!(
+        "over DDS: e_ξ = {:?} mm (mean of {} setpoints, spread {spread:.2e} m), predicted \
+         {:?} mm, |difference| {miss:.3e} m; largest estimate age {:.2} ms, τ ≤ {:.2} ms, \
+         σ_τ = {:.4} 1/s (lag-free {:.4}), delay residue {residue:.2e} m after {settled_for:.2} s, \
+         tolerance {tolerance:.3e} m; {restarts} restarts",
+        (mean * 1e3).as_slice(),
+        measured.len(),
+        (predicted * 1e3).as_slice(),
+        max_age * 1e3,
+        tau * 1e3,
+        lagged.largest_real_part(),
+        analysis.largest_real_part()
+    );
+    assert!(
+        miss <= tolerance,
+        "over DDS: {mean:?} vs predicted {predicted:?}: {miss:e} m > {tolerance:e} m"
+    );
 }
