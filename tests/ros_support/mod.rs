@@ -456,3 +456,301 @@ pub fn write_cdr_cases(tag: &str, cases: &[CdrCase]) -> (PathBuf, PathBuf) {
     std::fs::write(&file, text).unwrap();
     (dir, file)
 }
+
+// ---------------------------------------------------------------------------------------------
+// Built executables as child processes, and topics recorded on a thread of their own
+// (tests/ros_faults.rs).
+
+/// A built executable (`env!("CARGO_BIN_EXE_...")`) run as a child process on one loopback
+/// domain (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`), its stdout and stderr in files (a full
+/// pipe cannot stall it). Dropping it kills it (SIGKILL) if it still runs; its files are
+/// removed unless the thread is panicking (their paths are in every failure message).
+pub struct ExeChild {
+    what: String,
+    child: Option<Child>,
+    stdout: PathBuf,
+    stderr: PathBuf,
+    status: Option<std::process::ExitStatus>,
+}
+
+impl ExeChild {
+    /// Starts `exe args...` on `domain` with `RUST_LOG=info` (the executables log their state
+    /// changes and, on a clean stop, their final counters to stderr) and `env` added; `tag`
+    /// names its log files and messages.
+    pub fn spawn(exe: &str, args: &[&str], env: &[(&str, &str)], domain: u16, tag: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("dcm_walking_children_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let stdout = dir.join(format!("{tag}.out"));
+        let stderr = dir.join(format!("{tag}.err"));
+        let what = format!("{tag} ({exe} {})", args.join(" "));
+        let child = Command::new(exe)
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .env_remove("ROS_STATIC_PEERS")
+            .env("RUST_LOG", "info,rustdds=error,ros2_client=error")
+            .envs(env.iter().copied())
+            .stdin(Stdio::null())
+            .stdout(std::fs::File::create(&stdout).unwrap())
+            .stderr(std::fs::File::create(&stderr).unwrap())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {what}: {e}"));
+        ExeChild {
+            what,
+            child: Some(child),
+            stdout,
+            stderr,
+            status: None,
+        }
+    }
+
+    /// The process id.
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().map_or(0, Child::id)
+    }
+
+    /// True while the process has not exited.
+    pub fn is_running(&mut self) -> bool {
+        if let Some(c) = self.child.as_mut() {
+            if let Ok(Some(status)) = c.try_wait() {
+                self.status = Some(status);
+            }
+        }
+        self.status.is_none() && self.child.is_some()
+    }
+
+    /// What it printed so far on stdout.
+    pub fn stdout(&self) -> String {
+        std::fs::read_to_string(&self.stdout).unwrap_or_default()
+    }
+
+    /// What it printed so far on stderr.
+    pub fn stderr(&self) -> String {
+        std::fs::read_to_string(&self.stderr).unwrap_or_default()
+    }
+
+    /// Its name, command line, log files and output so far, for a failure message.
+    pub fn output(&self) -> String {
+        format!(
+            "{} [{} / {}]\n--- stdout:\n{}--- stderr:\n{}",
+            self.what,
+            self.stdout.display(),
+            self.stderr.display(),
+            self.stdout(),
+            self.stderr()
+        )
+    }
+
+    /// Waits (at most `timeout`) for a line of stdout starting with `prefix` and returns it;
+    /// panics naming `what` never came (and what the process printed) otherwise, or when the
+    /// process exits first.
+    pub fn wait_stdout_line(&mut self, prefix: &str, timeout: Duration, what: &str) -> String {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(line) = self.stdout().lines().find(|l| l.starts_with(prefix)) {
+                return line.to_owned();
+            }
+            assert!(
+                self.is_running(),
+                "{what} never came: the process exited\n{}",
+                self.output()
+            );
+            assert!(
+                Instant::now() < deadline,
+                "{what} never came within {timeout:?}\n{}",
+                self.output()
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// Waits (at most `timeout`) for the process to exit and returns its status; kills it and
+    /// panics naming it otherwise.
+    pub fn wait_exit(&mut self, timeout: Duration) -> std::process::ExitStatus {
+        let deadline = Instant::now() + timeout;
+        while self.is_running() {
+            if Instant::now() > deadline {
+                let _ = self.kill();
+                panic!("did not exit within {timeout:?}: {}", self.output());
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        self.status.expect("the process was never started")
+    }
+
+    /// SIGKILL (no clean-up of any kind: its participant is not disposed, so its peers keep
+    /// it until its lease runs out) and reaps it; returns its status.
+    pub fn kill(&mut self) -> std::process::ExitStatus {
+        if let Some(status) = self.status {
+            return status;
+        }
+        let child = self.child.as_mut().expect("the process was never started");
+        let _ = child.kill();
+        let status = child.wait().expect("cannot reap a killed child");
+        self.status = Some(status);
+        status
+    }
+
+    /// SIGINT, then waits (at most [`STOP_TIMEOUT`]) for a clean exit (status 0); returns
+    /// stderr, where the executables log their final counters.
+    pub fn interrupt(&mut self) -> String {
+        assert!(
+            self.is_running(),
+            "exited before it was stopped: {}",
+            self.output()
+        );
+        // SAFETY: kill(2) has no memory preconditions; the pid is our own unreaped child.
+        let sent = unsafe { libc::kill(self.pid() as libc::pid_t, libc::SIGINT) };
+        assert_eq!(sent, 0, "cannot send SIGINT to {}", self.what);
+        let status = self.wait_exit(STOP_TIMEOUT);
+        assert_eq!(status.code(), Some(0), "after SIGINT: {}", self.output());
+        self.stderr()
+    }
+}
+
+impl Drop for ExeChild {
+    fn drop(&mut self) {
+        if self.is_running() {
+            let _ = self.kill();
+        }
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_file(&self.stdout);
+            let _ = std::fs::remove_file(&self.stderr);
+            // The directory goes with its last file.
+            if let Some(dir) = self.stdout.parent() {
+                let _ = std::fs::remove_dir(dir);
+            }
+        }
+    }
+}
+
+/// Every sample of one topic, taken by a thread of its own (a participant of its own on a
+/// loopback domain) as soon as it arrives, each with the instant it was taken: the test thread
+/// can start and kill processes without losing samples. Dropping it stops the thread.
+pub struct TopicLog<M> {
+    samples: Arc<Mutex<Vec<(Instant, M)>>>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+    topic: String,
+}
+
+/// Reliable, volatile, keep last 1000: a recorder that never loses a sample to its own
+/// history while the test thread is busy (the writer's window is the writer's; this reader
+/// acknowledges on receipt).
+pub fn deep_reliable_qos() -> ros2_client::QosProfile {
+    dcm_walking::ros::qos::reliable_subscription_qos()
+        .history(ros2_client::qos::History::KeepLast { depth: 1000 })
+}
+
+/// Best effort, volatile, keep last 1000: a recorder that can never hold the writer back.
+pub fn deep_best_effort_qos() -> ros2_client::QosProfile {
+    dcm_walking::ros::qos::latest_only_subscription_qos()
+        .history(ros2_client::qos::History::KeepLast { depth: 1000 })
+}
+
+impl<M: dcm_walking::ros::msg::RosMessage + Clone + Send> TopicLog<M> {
+    /// Starts recording `topic` on `domain` with `qos`, as node `name`; returns once the
+    /// subscription exists.
+    pub fn start(domain: u16, topic: &str, qos: ros2_client::QosProfile, name: &str) -> Self {
+        use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
+        let samples = Arc::new(Mutex::new(Vec::new()));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let thread = {
+            let (samples, stop, topic, name) = (
+                Arc::clone(&samples),
+                Arc::clone(&stop),
+                topic.to_owned(),
+                name.to_owned(),
+            );
+            std::thread::Builder::new()
+                .name(format!("log {topic}"))
+                .spawn(move || {
+                    let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
+                    let mut node = new_node(&context, "/", &name, false).unwrap();
+                    let subscription =
+                        dcm_walking::ros::qos::create_subscription::<M>(&mut node, &topic, qos)
+                            .unwrap();
+                    let _ = ready_tx.send(());
+                    while !stop.load(Ordering::Relaxed) {
+                        let mut got = Vec::new();
+                        while let Ok(Some((m, _))) = subscription.take() {
+                            got.push((Instant::now(), m));
+                        }
+                        if !got.is_empty() {
+                            samples
+                                .lock()
+                                .unwrap_or_else(PoisonError::into_inner)
+                                .extend(got);
+                        }
+                        std::thread::sleep(Duration::from_micros(500));
+                    }
+                })
+                .unwrap()
+        };
+        ready_rx
+            .recv_timeout(STOP_TIMEOUT)
+            .unwrap_or_else(|_| panic!("the recorder of {topic} did not start"));
+        TopicLog {
+            samples,
+            stop,
+            thread: Some(thread),
+            topic: topic.to_owned(),
+        }
+    }
+
+    /// Samples recorded so far.
+    pub fn len(&self) -> usize {
+        self.samples
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .len()
+    }
+
+    /// A copy of the samples from index `from` on, with their arrival instants.
+    pub fn since(&self, from: usize) -> Vec<(Instant, M)> {
+        let samples = self.samples.lock().unwrap_or_else(PoisonError::into_inner);
+        samples.get(from..).map(<[_]>::to_vec).unwrap_or_default()
+    }
+
+    /// Waits (at most `timeout`) for a sample at index `from` or later for which `wanted`
+    /// holds; returns its index, arrival and value. Panics naming `what` (and the last
+    /// sample seen) otherwise.
+    pub fn wait_for(
+        &self,
+        from: usize,
+        what: &str,
+        timeout: Duration,
+        wanted: impl Fn(&M) -> bool,
+    ) -> (usize, Instant, M) {
+        let deadline = Instant::now() + timeout;
+        let mut next = from;
+        loop {
+            {
+                let samples = self.samples.lock().unwrap_or_else(PoisonError::into_inner);
+                if let Some(i) = (next..samples.len()).find(|&i| wanted(&samples[i].1)) {
+                    return (i, samples[i].0, samples[i].1.clone());
+                }
+                next = next.max(samples.len());
+                if Instant::now() >= deadline {
+                    panic!(
+                        "nothing on {} within {timeout:?}: {what}; last seen: {:?}",
+                        self.topic,
+                        samples.last().map(|s| to_value(&s.1))
+                    );
+                }
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
+impl<M> Drop for TopicLog<M> {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            let _ = join_within(thread, STOP_TIMEOUT, "topic recorder");
+        }
+    }
+}
