@@ -69,7 +69,7 @@ use super::planner::{StartState, Trajectory};
 use super::robot::RobotModel;
 use super::tracking::{TrackingCommand, TrackingError, TrackingLaw, TrackingParams};
 use super::types::{
-    wrap_angle, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3, Wrench,
+    heading_difference, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3, Wrench,
 };
 
 /// Configuration of the controller, validated by [`Controller::new`].
@@ -1512,7 +1512,7 @@ impl PlanBuilder {
         for (index, step) in [(0, first), (1, second)] {
             let stands = standing.foot(step.side);
             let distance = (step.position - stands.position).norm();
-            let yaw_error = wrap_angle(step.yaw - stands.yaw).abs();
+            let yaw_error = heading_difference(stands.yaw, step.yaw).abs();
             if distance > self.stance_position_tolerance || yaw_error > self.stance_yaw_tolerance {
                 return Err(ControllerError::StanceMismatch {
                     index,

@@ -31,7 +31,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::types::{wrap_angle, FootPose, Side, Vec3};
+use super::types::{heading_difference, FootPose, Side, Vec3};
 
 /// Which support model the DCM plan uses (docs/theory.md §2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -711,7 +711,7 @@ impl Plan {
                         limit: limits.max_step_height,
                     });
                 }
-                let turn = wrap_angle(b.yaw - a.yaw);
+                let turn = heading_difference(a.yaw, b.yaw);
                 if turn.abs() > limits.max_step_turn {
                     return Err(PlanError::TurnTooLarge {
                         footstep: i + 1,

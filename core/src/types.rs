@@ -14,6 +14,23 @@ pub fn gravity_vector() -> Vec3 {
     Vec3::new(0.0, 0.0, -GRAVITY)
 }
 
+/// The turn \[rad\] from heading `from` to heading `to` (yaws about the world z axis), in
+/// (−π, π]: atan2(sin(to − from), cos(to − from)) evaluated from the sines and cosines of the
+/// two yaws, so it is the turn between the headings a foot actually gets (its rotation, its
+/// quaternion) for any finite yaw. `wrap_angle(to − from)` is not: beyond about 10⁷ rad the
+/// difference of two yaws loses the fraction of a turn. NaN when either is not finite.
+pub fn heading_difference(from: f64, to: f64) -> f64 {
+    let (sa, ca) = from.sin_cos();
+    let (sb, cb) = to.sin_cos();
+    let turn = (sb * ca - cb * sa).atan2(cb * ca + sb * sa);
+    // atan2 gives [−π, π]; the half-open interval of wrap_angle.
+    if turn == -std::f64::consts::PI {
+        std::f64::consts::PI
+    } else {
+        turn
+    }
+}
+
 /// Wraps an angle \[rad\] to (−π, π]. An angle already in that interval is returned unchanged
 /// (bit for bit); NaN and ±∞ give NaN.
 pub fn wrap_angle(angle: f64) -> f64 {
@@ -260,6 +277,38 @@ mod tests {
             // Sums of products of values ≤ 50 · 2.7: rounding ≤ a few 1e-14.
             assert!((moved.torque - direct.torque).norm() < 1e-12, "b = {b}");
         }
+    }
+
+    #[test]
+    fn heading_difference_is_the_turn_between_the_headings_for_any_finite_yaw() {
+        use std::f64::consts::{FRAC_PI_2, PI, TAU};
+        for (from, to, turn) in [
+            (0.0, FRAC_PI_2, FRAC_PI_2),
+            (FRAC_PI_2, 0.0, -FRAC_PI_2),
+            (3.0, -3.0, TAU - 6.0),
+            (0.0, PI, PI),
+            (0.0, -PI, PI),
+            (10.0 * TAU + 0.25, 0.5, 0.25),
+        ] {
+            let got = heading_difference(from, to);
+            assert!(
+                (got - turn).abs() < 1e-12,
+                "{from} → {to}: {got}, not {turn}"
+            );
+        }
+        // Beyond ~1e7 rad the difference of the yaws has lost the fraction of a turn; the
+        // headings (the sin/cos the feet get) have not.
+        for yaw in [1e300, -3.7e200, 1e17, 123_456_789.123] {
+            let (s, c) = f64::sin_cos(yaw);
+            let heading = s.atan2(c);
+            let got = heading_difference(yaw, 0.0);
+            assert!(
+                (wrap_angle(got + heading)).abs() < 1e-12,
+                "yaw {yaw}: heading {heading}, turn to 0 {got}"
+            );
+        }
+        assert!(heading_difference(f64::NAN, 0.0).is_nan());
+        assert!(heading_difference(0.0, f64::INFINITY).is_nan());
     }
 
     #[test]

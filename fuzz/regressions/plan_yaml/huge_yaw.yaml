@@ -1,0 +1,8 @@
+support: single
+start: rest
+ending: between_feet
+vrp_height: 0.8
+initial_com: [0.0, 0.0, 0.8]
+footsteps:
+  - {side: left, position: [0.0, 0.1, 0.0], yaw: 1e300, duration: 0.7}
+  - {side: right, position: [0.0, -0.1, 0.0], yaw: 0.0, duration: 0.7}
