@@ -1,5 +1,6 @@
 # A footstep plan, accepted or rejected as a whole (the answer goes to /dcm/plan_status).
-# Mirrors the plan files in config/plans/*.yaml field by field; validated exactly like them.
+# Mirrors the plan files in config/plans/*.yaml field by field; validated exactly like them,
+# once, by the controller with its limits (a defect reads the same from a file and a message).
 
 uint8 SUPPORT_SINGLE=0
 uint8 SUPPORT_DOUBLE=1

@@ -6,6 +6,7 @@ mod controller_support;
 
 use controller_support::{plan, realised_force, standing_com, Loop, DT};
 use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis, StaticDisturbance};
+use dcm_walking::core::check::InvalidValue;
 use dcm_walking::core::contact::FootGeometry;
 use dcm_walking::core::controller::{
     ComEstimate, Controller, ControllerConfig, ControllerError, ControllerState, PlanEvent,
@@ -555,10 +556,12 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
             Box::new(|e| {
                 matches!(
                     e,
-                    ControllerError::Plan(PlanError::OutOfRange {
+                    ControllerError::Plan(PlanError::Invalid {
                         footstep: Some(3),
-                        field: "duration",
-                        ..
+                        value: InvalidValue {
+                            field: "duration",
+                            ..
+                        },
                     })
                 )
             }),

@@ -964,7 +964,9 @@ fn regression_a_huge_yaw_passes_the_turn_limit() {
     let plan = Plan::from_yaml_str(&plan_text(1e300, right))
         .unwrap_or_else(|e| panic!("yaw 1e300 and a foot 0.5 rad from its heading refused: {e}"));
     let message = plan_to_msg(&plan, 1, twin::WORLD, Time::default());
-    let from_message = dcm_walking::ros::plan_msg::plan_from_msg(&message, twin::WORLD);
+    let from_message = dcm_walking::ros::plan_msg::plan_from_msg(&message, twin::WORLD, 1000)
+        .expect("converted")
+        .validate(&dcm_walking::core::plan::PlanLimits::default());
     assert!(from_message.is_ok(), "{from_message:?}");
 }
 
@@ -975,10 +977,7 @@ fn regression_a_huge_yaw_passes_the_turn_limit() {
 #[test]
 fn the_replacement_harness_joins_the_example_walks_at_most_instants() {
     use dcm_walking::core::plan::StanceForm;
-    for (which, name) in ["walk", "double", "heel_to_toe"].iter().enumerate() {
-        let path = repo_root().join(format!("config/plans/{name}.yaml"));
-        let text = std::fs::read_to_string(&path).expect("an example plan");
-        let walk = Plan::from_yaml_str(&text).expect("a valid plan");
+    for (which, (name, walk)) in fuzz_support::replace::example_walks().iter().enumerate() {
         let mut joined = 0;
         for k in 0..100 {
             let at = f64::from(k) / 100.0;

@@ -1,6 +1,7 @@
 //! Every `PlanError` variant, triggered from plan files and from edited plans: the error
 //! names the footstep, the field and the value, and nothing panics.
 
+use dcm_walking::core::check::{InvalidValue, Rule};
 use dcm_walking::core::plan::{Plan, PlanError, PlanLimits, SupportMode};
 use dcm_walking::core::planner::{StartState, Trajectory};
 use dcm_walking::core::types::{Side, Vec3};
@@ -88,13 +89,12 @@ fn too_few_and_too_many_footsteps() {
 #[test]
 fn non_finite_numbers_name_footstep_and_component() {
     match bad_file("nan_position") {
-        PlanError::NonFinite {
-            footstep,
-            field,
-            value,
-        } => {
-            assert_eq!((footstep, field), (Some(1), "position.y"));
-            assert!(value.is_nan());
+        PlanError::Invalid { footstep, value } => {
+            assert_eq!(
+                (footstep, value.field, value.rule),
+                (Some(1), "position.y", Rule::Finite)
+            );
+            assert!(value.value.is_nan());
         }
         e => panic!("{e}"),
     }
@@ -103,24 +103,27 @@ fn non_finite_numbers_name_footstep_and_component() {
     let e = refused(&plan);
     assert_eq!(
         e,
-        PlanError::NonFinite {
+        PlanError::Invalid {
             footstep: Some(4),
-            field: "yaw",
-            value: f64::INFINITY
+            value: InvalidValue {
+                field: "yaw",
+                value: f64::INFINITY,
+                rule: Rule::Finite
+            }
         }
     );
-    assert_eq!(
-        e.to_string(),
-        "footstep 4: yaw = inf is not a finite number"
-    );
+    assert_eq!(e.to_string(), "footstep 4: `yaw` must be finite, got inf");
     let mut plan = walk();
     plan.initial_com.z = f64::NEG_INFINITY;
     assert!(matches!(
         refused(&plan),
-        PlanError::NonFinite {
+        PlanError::Invalid {
             footstep: None,
-            field: "initial_com.z",
-            ..
+            value: InvalidValue {
+                field: "initial_com.z",
+                rule: Rule::Finite,
+                ..
+            }
         }
     ));
 }
@@ -128,22 +131,33 @@ fn non_finite_numbers_name_footstep_and_component() {
 #[test]
 fn out_of_range_values() {
     match bad_file("negative_duration") {
-        PlanError::OutOfRange {
-            footstep,
-            field,
-            value,
-            ..
-        } => assert_eq!((footstep, field, value), (Some(2), "duration", -0.5)),
+        PlanError::Invalid { footstep, value } => assert_eq!(
+            (footstep, value.field, value.value, value.rule),
+            (Some(2), "duration", -0.5, Rule::Positive)
+        ),
         e => panic!("{e}"),
     }
     type Edit = fn(&mut Plan);
-    let cases: Vec<(Edit, &str)> = vec![
-        (|p| p.vrp_height = 0.0, "vrp_height"),
-        (|p| p.vrp_height = 5.0, "vrp_height"),
-        (|p| p.double_support_ratio = 1.5, "double_support_ratio"),
+    let l = PlanLimits::default();
+    let cases: Vec<(Edit, &str, Rule)> = vec![
+        (|p| p.vrp_height = 0.0, "vrp_height", Rule::Positive),
+        (
+            |p| p.vrp_height = 5.0,
+            "vrp_height",
+            Rule::InRange {
+                min: l.min_vrp_height,
+                max: l.max_vrp_height,
+            },
+        ),
+        (
+            |p| p.double_support_ratio = 1.5,
+            "double_support_ratio",
+            Rule::InRange { min: 0.0, max: 1.0 },
+        ),
         (
             |p| p.double_support_duration = -0.1,
             "double_support_duration",
+            Rule::AtLeast { min: 1e-3 },
         ),
         (
             |p| {
@@ -151,6 +165,7 @@ fn out_of_range_values() {
                 p.heel_to_toe_ratio = 1.0;
             },
             "heel_to_toe_ratio",
+            Rule::Between { min: 0.0, max: 1.0 },
         ),
         (
             |p| {
@@ -158,6 +173,7 @@ fn out_of_range_values() {
                 p.heel_offset = -0.01;
             },
             "heel_offset",
+            Rule::NonNegative,
         ),
         (
             |p| {
@@ -165,14 +181,24 @@ fn out_of_range_values() {
                 p.toe_offset = 0.5;
             },
             "toe_offset",
+            Rule::AtMost {
+                max: l.max_foot_offset,
+            },
         ),
-        (|p| p.footsteps[3].duration = 100.0, "duration"),
+        (
+            |p| p.footsteps[3].duration = 100.0,
+            "duration",
+            Rule::InRange {
+                min: l.min_duration,
+                max: l.max_duration,
+            },
+        ),
     ];
-    for (edit, name) in cases {
+    for (edit, name, rule) in cases {
         let mut plan = walk();
         edit(&mut plan);
         match refused(&plan) {
-            PlanError::OutOfRange { field, .. } => assert_eq!(field, name),
+            PlanError::Invalid { value, .. } => assert_eq!((value.field, value.rule), (name, rule)),
             e => panic!("{name}: {e}"),
         }
     }
@@ -180,7 +206,7 @@ fn out_of_range_values() {
     plan.double_support_ratio = -0.25;
     assert_eq!(
         refused(&plan).to_string(),
-        "double_support_ratio = -0.25 is out of range: must be in [0, 1]"
+        "`double_support_ratio` must be in [0, 1], got -0.25"
     );
 }
 

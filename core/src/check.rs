@@ -21,11 +21,28 @@ pub enum Rule {
     Positive,
     /// It must be ≥ 0.
     NonNegative,
+    /// It must be ≥ `min`.
+    AtLeast {
+        /// Smallest accepted value.
+        min: f64,
+    },
+    /// It must be ≤ `max`.
+    AtMost {
+        /// Largest accepted value.
+        max: f64,
+    },
     /// It must lie in [`min`, `max`].
     InRange {
         /// Smallest accepted value.
         min: f64,
         /// Largest accepted value.
+        max: f64,
+    },
+    /// It must lie in (`min`, `max`), bounds excluded.
+    Between {
+        /// The lower bound, itself refused.
+        min: f64,
+        /// The upper bound, itself refused.
         max: f64,
     },
 }
@@ -36,7 +53,10 @@ impl fmt::Display for Rule {
             Rule::Finite => f.write_str("finite"),
             Rule::Positive => f.write_str("> 0"),
             Rule::NonNegative => f.write_str(">= 0"),
+            Rule::AtLeast { min } => write!(f, ">= {min}"),
+            Rule::AtMost { max } => write!(f, "<= {max}"),
             Rule::InRange { min, max } => write!(f, "in [{min}, {max}]"),
+            Rule::Between { min, max } => write!(f, "in ({min}, {max})"),
         }
     }
 }
@@ -107,6 +127,23 @@ pub fn in_range(
     check(field, value, rule, |v| range.contains(&v))
 }
 
+/// `value` if it is finite and ≥ `min`.
+pub fn at_least(field: &'static str, value: f64, min: f64) -> Result<f64, InvalidValue> {
+    check(field, value, Rule::AtLeast { min }, |v| v >= min)
+}
+
+/// `value` if it is finite and ≤ `max`.
+pub fn at_most(field: &'static str, value: f64, max: f64) -> Result<f64, InvalidValue> {
+    check(field, value, Rule::AtMost { max }, |v| v <= max)
+}
+
+/// `value` if it is finite and strictly between `min` and `max`.
+pub fn between(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64, InvalidValue> {
+    check(field, value, Rule::Between { min, max }, |v| {
+        v > min && v < max
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -135,13 +172,39 @@ mod tests {
             positive("k", -3.0).unwrap_err().to_string(),
             "`k` must be > 0, got -3"
         );
+        assert_eq!(at_least("dt", 1e-3, 1e-3), Ok(1e-3));
+        assert_eq!(
+            at_least("dt", 0.0, 1e-3).unwrap_err().to_string(),
+            "`dt` must be >= 0.001, got 0"
+        );
+        assert_eq!(
+            at_most("offset", 0.3, 0.2).unwrap_err().to_string(),
+            "`offset` must be <= 0.2, got 0.3"
+        );
+        assert_eq!(between("ratio", 0.5, 0.0, 1.0), Ok(0.5));
+        for v in [0.0, 1.0, 2.0] {
+            assert_eq!(
+                between("ratio", v, 0.0, 1.0).unwrap_err().rule,
+                Rule::Between { min: 0.0, max: 1.0 }
+            );
+        }
+        assert_eq!(
+            between("ratio", 1.0, 0.0, 1.0).unwrap_err().to_string(),
+            "`ratio` must be in (0, 1), got 1"
+        );
     }
 
     #[test]
     fn non_finite_values_break_the_finite_rule_first() {
-        for check in [finite, positive, non_negative, |f: &'static str, v: f64| {
-            in_range(f, v, 0.0..=1.0)
-        }] {
+        for check in [
+            finite,
+            positive,
+            non_negative,
+            |f: &'static str, v: f64| in_range(f, v, 0.0..=1.0),
+            |f: &'static str, v: f64| at_least(f, v, 1.0),
+            |f: &'static str, v: f64| at_most(f, v, 1.0),
+            |f: &'static str, v: f64| between(f, v, 0.0, 1.0),
+        ] {
             for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let e = check("x", v).unwrap_err();
                 assert_eq!((e.field, e.rule), ("x", Rule::Finite));

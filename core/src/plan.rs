@@ -31,6 +31,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::check::{self, InvalidValue};
 use super::types::{heading_difference, FootPose, Side, Vec3};
 
 /// Which support model the DCM plan uses (docs/theory.md §2.2).
@@ -253,27 +254,14 @@ pub enum PlanError {
         /// Largest allowed number.
         max: usize,
     },
-    /// A number is NaN or infinite.
-    #[error("{}{field} = {value} is not a finite number", at(*.footstep))]
-    NonFinite {
+    /// A number breaks its rule (not finite, out of range): the field (components as
+    /// `position.x`), its value and the rule.
+    #[error("{}{value}", at(*.footstep))]
+    Invalid {
         /// Footstep index, or `None` for a plan-level field.
         footstep: Option<usize>,
-        /// Field name (components as `position.x`).
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// A number lies outside its allowed range.
-    #[error("{}{field} = {value} is out of range: must be {expected}", at(*.footstep))]
-    OutOfRange {
-        /// Footstep index, or `None` for a plan-level field.
-        footstep: Option<usize>,
-        /// Field name.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-        /// The condition it must meet, e.g. "> 0" or "in [0, 1]".
-        expected: String,
+        /// The field, the offending value and the rule it breaks.
+        value: InvalidValue,
     },
     /// Two consecutive footholds belong to the same foot.
     #[error("footstep {footstep}: side = {} repeats the previous footstep's side; feet must alternate", .side.as_str())]
@@ -380,42 +368,16 @@ pub(crate) fn check_finite_vec(
     field: &'static str,
     v: &Vec3,
 ) -> Result<(), PlanError> {
-    let names = component_names(field);
-    for (name, value) in names.iter().zip(v.iter()) {
-        if !value.is_finite() {
-            return Err(PlanError::NonFinite {
-                footstep,
-                field: name,
-                value: *value,
-            });
-        }
+    for (name, value) in component_names(field).into_iter().zip(v.iter()) {
+        check::finite(name, *value).map_err(PlanError::field(footstep))?;
     }
     Ok(())
 }
 
-fn check_finite(footstep: Option<usize>, field: &'static str, value: f64) -> Result<(), PlanError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(PlanError::NonFinite {
-            footstep,
-            field,
-            value,
-        })
-    }
-}
-
-fn out_of_range(
-    footstep: Option<usize>,
-    field: &'static str,
-    value: f64,
-    expected: String,
-) -> PlanError {
-    PlanError::OutOfRange {
-        footstep,
-        field,
-        value,
-        expected,
+impl PlanError {
+    /// Wraps a field check of footstep `footstep` (`None`: a plan-level field).
+    pub(crate) fn field(footstep: Option<usize>) -> impl Fn(InvalidValue) -> PlanError {
+        move |value| PlanError::Invalid { footstep, value }
     }
 }
 
@@ -495,34 +457,29 @@ impl Plan {
     /// The checks of [`Plan::check_structure`] that need no stance: finite numbers, ranges,
     /// alternating feet.
     fn check_fields(&self) -> Result<(), PlanError> {
-        check_finite(None, "vrp_height", self.vrp_height)?;
-        check_finite(
-            None,
+        let plan = |r: Result<f64, InvalidValue>| r.map(drop).map_err(PlanError::field(None));
+        // Every number finite first, so a NaN is reported as such wherever it is.
+        plan(check::finite("vrp_height", self.vrp_height))?;
+        plan(check::finite(
             "double_support_duration",
             self.double_support_duration,
-        )?;
-        check_finite(None, "double_support_ratio", self.double_support_ratio)?;
-        check_finite(None, "heel_to_toe_ratio", self.heel_to_toe_ratio)?;
-        check_finite(None, "heel_offset", self.heel_offset)?;
-        check_finite(None, "toe_offset", self.toe_offset)?;
+        ))?;
+        plan(check::finite(
+            "double_support_ratio",
+            self.double_support_ratio,
+        ))?;
+        plan(check::finite("heel_to_toe_ratio", self.heel_to_toe_ratio))?;
+        plan(check::finite("heel_offset", self.heel_offset))?;
+        plan(check::finite("toe_offset", self.toe_offset))?;
         check_finite_vec(None, "initial_com", &self.initial_com)?;
         for (i, f) in self.footsteps.iter().enumerate() {
             check_finite_vec(Some(i), "position", &f.position)?;
-            check_finite(Some(i), "yaw", f.yaw)?;
-            check_finite(Some(i), "duration", f.duration)?;
+            check::finite("yaw", f.yaw).map_err(PlanError::field(Some(i)))?;
+            check::finite("duration", f.duration).map_err(PlanError::field(Some(i)))?;
         }
-        if self.vrp_height <= 0.0 {
-            return Err(out_of_range(
-                None,
-                "vrp_height",
-                self.vrp_height,
-                "> 0".into(),
-            ));
-        }
+        plan(check::positive("vrp_height", self.vrp_height))?;
         for (i, f) in self.footsteps.iter().enumerate() {
-            if f.duration <= 0.0 {
-                return Err(out_of_range(Some(i), "duration", f.duration, "> 0".into()));
-            }
+            check::positive("duration", f.duration).map_err(PlanError::field(Some(i)))?;
         }
         for (i, pair) in self.footsteps.windows(2).enumerate() {
             if let [a, b] = pair {
@@ -536,49 +493,28 @@ impl Plan {
         }
         if self.support != SupportMode::Single {
             // The window's cubic (2.15) divides by Δt_DS³: below a millisecond it is a corner in
-            // all but name and its coefficients overflow, so it is refused here, limits or not.
-            if self.double_support_duration < MIN_DOUBLE_SUPPORT_DURATION {
-                return Err(out_of_range(
-                    None,
-                    "double_support_duration",
-                    self.double_support_duration,
-                    format!(">= {MIN_DOUBLE_SUPPORT_DURATION} (use support: single for none)"),
-                ));
-            }
-            if !(0.0..=1.0).contains(&self.double_support_ratio) {
-                return Err(out_of_range(
-                    None,
-                    "double_support_ratio",
-                    self.double_support_ratio,
-                    "in [0, 1]".into(),
-                ));
-            }
+            // all but name and its coefficients overflow, so it is refused here, limits or not
+            // (a plan without double support says `support: single`).
+            plan(check::at_least(
+                "double_support_duration",
+                self.double_support_duration,
+                MIN_DOUBLE_SUPPORT_DURATION,
+            ))?;
+            plan(check::in_range(
+                "double_support_ratio",
+                self.double_support_ratio,
+                0.0..=1.0,
+            ))?;
         }
         if self.support == SupportMode::HeelToToe {
-            if !(self.heel_to_toe_ratio > 0.0 && self.heel_to_toe_ratio < 1.0) {
-                return Err(out_of_range(
-                    None,
-                    "heel_to_toe_ratio",
-                    self.heel_to_toe_ratio,
-                    "in (0, 1)".into(),
-                ));
-            }
-            if self.heel_offset < 0.0 {
-                return Err(out_of_range(
-                    None,
-                    "heel_offset",
-                    self.heel_offset,
-                    ">= 0".into(),
-                ));
-            }
-            if self.toe_offset < 0.0 {
-                return Err(out_of_range(
-                    None,
-                    "toe_offset",
-                    self.toe_offset,
-                    ">= 0".into(),
-                ));
-            }
+            plan(check::between(
+                "heel_to_toe_ratio",
+                self.heel_to_toe_ratio,
+                0.0,
+                1.0,
+            ))?;
+            plan(check::non_negative("heel_offset", self.heel_offset))?;
+            plan(check::non_negative("toe_offset", self.toe_offset))?;
         }
         Ok(())
     }
@@ -660,38 +596,25 @@ impl Plan {
             StanceForm::Included => self.check_structure()?,
             StanceForm::Current => self.check_fields()?,
         }
-        if !(limits.min_vrp_height..=limits.max_vrp_height).contains(&self.vrp_height) {
-            return Err(out_of_range(
-                None,
-                "vrp_height",
-                self.vrp_height,
-                format!("in [{}, {}]", limits.min_vrp_height, limits.max_vrp_height),
-            ));
-        }
+        check::in_range(
+            "vrp_height",
+            self.vrp_height,
+            limits.min_vrp_height..=limits.max_vrp_height,
+        )
+        .map_err(PlanError::field(None))?;
         if self.support == SupportMode::HeelToToe {
-            for (field, value) in [
-                ("heel_offset", self.heel_offset),
-                ("toe_offset", self.toe_offset),
-            ] {
-                if value > limits.max_foot_offset {
-                    return Err(out_of_range(
-                        None,
-                        field,
-                        value,
-                        format!("<= {}", limits.max_foot_offset),
-                    ));
-                }
-            }
+            check::at_most("heel_offset", self.heel_offset, limits.max_foot_offset)
+                .map_err(PlanError::field(None))?;
+            check::at_most("toe_offset", self.toe_offset, limits.max_foot_offset)
+                .map_err(PlanError::field(None))?;
         }
         for (i, f) in self.footsteps.iter().enumerate() {
-            if !(limits.min_duration..=limits.max_duration).contains(&f.duration) {
-                return Err(out_of_range(
-                    Some(i),
-                    "duration",
-                    f.duration,
-                    format!("in [{}, {}]", limits.min_duration, limits.max_duration),
-                ));
-            }
+            check::in_range(
+                "duration",
+                f.duration,
+                limits.min_duration..=limits.max_duration,
+            )
+            .map_err(PlanError::field(Some(i)))?;
         }
         for (i, pair) in self.footsteps.windows(2).enumerate() {
             if let [a, b] = pair {
@@ -764,9 +687,18 @@ footsteps:
                 &format!("double_support_duration: {dt:e}"),
             );
             match Plan::from_yaml_str(&text) {
-                Err(PlanError::OutOfRange { field, value, .. }) => {
-                    assert_eq!(field, "double_support_duration");
-                    assert_eq!(value, dt);
+                Err(PlanError::Invalid {
+                    footstep: None,
+                    value: v,
+                }) => {
+                    assert_eq!(v.field, "double_support_duration");
+                    assert_eq!(v.value, dt);
+                    assert_eq!(
+                        v.rule,
+                        check::Rule::AtLeast {
+                            min: MIN_DOUBLE_SUPPORT_DURATION
+                        }
+                    );
                 }
                 other => panic!("Δt_DS = {dt}: {other:?}"),
             }

@@ -1,18 +1,24 @@
-//! `dcm_walking/FootstepPlan` messages ⇄ [`Plan`], validated exactly like plan files.
+//! `dcm_walking/FootstepPlan` messages ⇄ [`Plan`].
 //!
-//! A message becomes a plan in three checks, each a typed error (never a panic):
+//! A message becomes a plan in three checks of what only a message can get wrong, each a
+//! typed error (never a panic):
 //! 1. `header.frame_id` must be the node's world frame (every position of the plan is in it);
-//! 2. every enumeration constant is known and every orientation is a unit quaternion about z
-//!    only ([`MsgFieldError`], naming the field, e.g. `footsteps[3].pose.orientation`);
-//! 3. the plan passes [`Plan::validate`] with [`PlanLimits::default`], the very check
-//!    [`Plan::from_yaml_str`] applies to a plan file ([`PlanError`], same text as for a file).
+//! 2. no more footsteps than the controller takes ([`PlanError::TooManyFootsteps`], before any
+//!    footstep is converted);
+//! 3. every enumeration constant is known and every orientation is a unit quaternion about z
+//!    only ([`MsgFieldError`], naming the field, e.g. `footsteps[3].pose.orientation`).
+//!
+//! The plan itself is validated once, by the controller's
+//! [`PlanBuilder`](crate::core::controller::PlanBuilder) with the controller's
+//! [`PlanLimits`](crate::core::plan::PlanLimits): the very [`Plan::validate`] a plan file goes
+//! through, so a defect gives the same [`PlanError`] text from a file and from a message.
 //!
 //! The message carries every timing field (a message has no "absent"), so a file plan and its
 //! message give the same [`Plan`]: [`plan_to_msg`] followed by [`plan_from_msg`] is the
 //! identity up to the yaw's wrapping into (−π, π] (the quaternion's range).
 
 use crate::core::plan::{
-    EndingMode, Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode,
+    EndingMode, Footstep, Plan, PlanError, StanceForm, StartMode, SupportMode,
 };
 
 use super::msg::{
@@ -33,7 +39,7 @@ pub enum PlanMsgError {
     /// A field holds a value the `.msg` file does not allow.
     #[error(transparent)]
     Field(#[from] MsgFieldError),
-    /// The plan fails the validation every plan file goes through.
+    /// More footsteps than the controller takes ([`PlanError::TooManyFootsteps`]).
     #[error(transparent)]
     Plan(#[from] PlanError),
 }
@@ -116,22 +122,26 @@ fn ending_to_u8(mode: EndingMode) -> u8 {
     }
 }
 
-/// The plan of a message whose positions are in `world_frame`, validated like a plan file
-/// (see the module docs). The message's `plan_id` is not part of the [`Plan`]; read it from the
-/// message. Nothing is changed on error.
-pub fn plan_from_msg(message: &FootstepPlan, world_frame: &str) -> Result<Plan, PlanMsgError> {
+/// The plan of a message whose positions are in `world_frame`, of at most `max_footsteps`
+/// footsteps (the controller's [`PlanLimits::max_footsteps`](crate::core::plan::PlanLimits)):
+/// converted, not validated (see the module docs). The message's `plan_id` is not part of the
+/// [`Plan`]; read it from the message.
+pub fn plan_from_msg(
+    message: &FootstepPlan,
+    world_frame: &str,
+    max_footsteps: usize,
+) -> Result<Plan, PlanMsgError> {
     if message.header.frame_id != world_frame {
         return Err(PlanMsgError::Frame {
             found: message.header.frame_id.clone(),
             expected: world_frame.to_owned(),
         });
     }
-    // The count limit first, so a huge message is refused before its footsteps are converted.
-    let limits = PlanLimits::default();
-    if message.footsteps.len() > limits.max_footsteps {
+    // The count first, so a huge message is refused before its footsteps are converted.
+    if message.footsteps.len() > max_footsteps {
         return Err(PlanError::TooManyFootsteps {
             found: message.footsteps.len(),
-            max: limits.max_footsteps,
+            max: max_footsteps,
         }
         .into());
     }
@@ -144,13 +154,13 @@ pub fn plan_from_msg(message: &FootstepPlan, world_frame: &str) -> Result<Plan, 
             .to_yaw(&format!("footsteps[{i}].pose.orientation"))?;
         footsteps.push(Footstep {
             side,
-            // Non-finite coordinates are reported by Plan::validate with the footstep index.
+            // Non-finite coordinates are for Plan::validate to report, with the footstep index.
             position: step.pose.position.to_vec3(),
             yaw,
             duration: step.duration,
         });
     }
-    let plan = Plan {
+    Ok(Plan {
         support: support_from_u8(message.support)?,
         start: start_from_u8(message.start)?,
         ending: ending_from_u8(message.ending)?,
@@ -163,9 +173,7 @@ pub fn plan_from_msg(message: &FootstepPlan, world_frame: &str) -> Result<Plan, 
         toe_offset: message.toe_offset,
         initial_com: message.initial_com.to_vec3(),
         footsteps,
-    };
-    plan.validate(&limits)?;
-    Ok(plan)
+    })
 }
 
 /// The message of `plan` with identifier `plan_id`, positions in `world_frame`, stamped
@@ -206,8 +214,12 @@ pub fn plan_to_msg(plan: &Plan, plan_id: u32, world_frame: &str, stamp: Time) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::plan::PlanLimits;
     use crate::core::types::Side;
     use proptest::prelude::*;
+
+    /// The controller's default footstep limit.
+    const MAX: usize = 1000;
 
     fn walk() -> Plan {
         let text = include_str!("../../config/plans/walk.yaml");
@@ -225,7 +237,7 @@ mod tests {
             let message = plan_to_msg(&plan, 7, "world", Time::default());
             assert_eq!(message.plan_id, 7);
             assert_eq!(message.header.frame_id, "world");
-            let back = plan_from_msg(&message, "world").unwrap();
+            let back = plan_from_msg(&message, "world", MAX).unwrap();
             assert_eq!(back.support, plan.support);
             assert_eq!(back.start, plan.start);
             assert_eq!(back.ending, plan.ending);
@@ -245,7 +257,7 @@ mod tests {
     fn wrong_frame_is_refused() {
         let message = plan_to_msg(&walk(), 1, "odom", Time::default());
         assert_eq!(
-            plan_from_msg(&message, "world"),
+            plan_from_msg(&message, "world", MAX),
             Err(PlanMsgError::Frame {
                 found: "odom".into(),
                 expected: "world".into()
@@ -258,14 +270,14 @@ mod tests {
         let good = plan_to_msg(&walk(), 1, "world", Time::default());
         let mut m = good.clone();
         m.support = 9;
-        let Err(PlanMsgError::Field(e)) = plan_from_msg(&m, "world") else {
+        let Err(PlanMsgError::Field(e)) = plan_from_msg(&m, "world", MAX) else {
             panic!("support 9 accepted");
         };
         assert_eq!((e.field.as_str(), e.value.as_str()), ("support", "9"));
 
         let mut m = good.clone();
         m.footsteps[3].side = 2;
-        let Err(PlanMsgError::Field(e)) = plan_from_msg(&m, "world") else {
+        let Err(PlanMsgError::Field(e)) = plan_from_msg(&m, "world", MAX) else {
             panic!("side 2 accepted");
         };
         assert_eq!(e.field, "footsteps[3].side");
@@ -277,7 +289,7 @@ mod tests {
             z: 0.0,
             w: 0.96f64.sqrt(),
         };
-        let Err(PlanMsgError::Field(e)) = plan_from_msg(&m, "world") else {
+        let Err(PlanMsgError::Field(e)) = plan_from_msg(&m, "world", MAX) else {
             panic!("tilted foot accepted");
         };
         assert_eq!(e.field, "footsteps[2].pose.orientation");
@@ -285,53 +297,59 @@ mod tests {
         let mut m = good;
         m.ending = 5;
         assert!(matches!(
-            plan_from_msg(&m, "world"),
+            plan_from_msg(&m, "world", MAX),
             Err(PlanMsgError::Field(MsgFieldError { ref field, .. })) if field == "ending"
         ));
     }
 
     #[test]
-    fn invalid_plans_give_the_plan_file_error() {
-        // The same defect in a file and in a message gives the same PlanError.
+    fn a_message_is_converted_not_validated_so_its_defects_read_as_a_files() {
+        // The plan is validated once, by the controller (PlanBuilder::prepare): the same
+        // defect in a file and in a message gives the same PlanError.
         let mut plan = walk();
         plan.footsteps[4].position.x += 1.0; // too long a step
         let message = plan_to_msg(&plan, 1, "world", Time::default());
-        let from_msg = plan_from_msg(&message, "world").unwrap_err();
+        let from_msg = plan_from_msg(&message, "world", MAX)
+            .expect("converted")
+            .validate(&PlanLimits::default())
+            .unwrap_err();
         let from_file =
             Plan::from_yaml_str(&crate::core::yaml::to_string(&plan).unwrap()).unwrap_err();
-        assert_eq!(from_msg, PlanMsgError::Plan(from_file));
+        assert_eq!(from_msg, from_file);
 
         let mut message = plan_to_msg(&walk(), 1, "world", Time::default());
         message.footsteps[1].pose.position.y = f64::NAN;
+        let converted = plan_from_msg(&message, "world", MAX).expect("converted");
+        assert!(converted.footsteps[1].position.y.is_nan());
         assert!(matches!(
-            plan_from_msg(&message, "world"),
-            Err(PlanMsgError::Plan(PlanError::NonFinite {
+            converted.validate(&PlanLimits::default()),
+            Err(PlanError::Invalid {
                 footstep: Some(1),
-                field: "position.y",
-                ..
-            }))
+                value: crate::core::check::InvalidValue {
+                    field: "position.y",
+                    ..
+                },
+            })
         ));
+    }
 
-        let mut message = plan_to_msg(&walk(), 1, "world", Time::default());
-        message.footsteps.truncate(1);
-        assert!(matches!(
-            plan_from_msg(&message, "world"),
-            Err(PlanMsgError::Plan(PlanError::TooFewFootsteps {
-                found: 1,
-                ..
-            }))
-        ));
-
+    #[test]
+    fn too_many_footsteps_are_refused_before_conversion() {
         let mut message = plan_to_msg(&walk(), 1, "world", Time::default());
         let step = message.footsteps[0].clone();
-        message.footsteps = vec![step; 1001];
-        assert!(matches!(
-            plan_from_msg(&message, "world"),
+        message.footsteps = vec![step; MAX + 1];
+        // An unknown side beyond the limit is not even looked at.
+        message.footsteps[MAX].side = 7;
+        assert_eq!(
+            plan_from_msg(&message, "world", MAX),
             Err(PlanMsgError::Plan(PlanError::TooManyFootsteps {
-                found: 1001,
-                ..
+                found: MAX + 1,
+                max: MAX,
             }))
-        ));
+        );
+        message.footsteps.truncate(MAX);
+        assert!(plan_from_msg(&message, "world", MAX).is_ok());
+        assert!(plan_from_msg(&message, "world", MAX - 1).is_err());
     }
 
     fn any_f64() -> impl Strategy<Value = f64> {
@@ -347,8 +365,8 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
 
-        /// Arbitrary field values never panic: they give a plan that passes validation or an
-        /// error, and an accepted plan re-encodes to a message that decodes to it again.
+        /// Arbitrary field values never panic: they give a plan or an error, and a plan that
+        /// then passes validation re-encodes to a message that decodes to it again.
         #[test]
         fn arbitrary_messages_never_panic(
             support in 0u8..4, start in 0u8..3, ending in 0u8..3,
@@ -378,9 +396,11 @@ mod tests {
                     duration,
                 })
                 .collect();
-            if let Ok(plan) = plan_from_msg(&message, "world") {
-                prop_assert!(plan.validate(&PlanLimits::default()).is_ok());
-                let again = plan_from_msg(&plan_to_msg(&plan, 3, "world", Time::default()), "world");
+            if let Some(plan) = plan_from_msg(&message, "world", MAX)
+                .ok()
+                .filter(|p| p.validate(&PlanLimits::default()).is_ok())
+            {
+                let again = plan_from_msg(&plan_to_msg(&plan, 3, "world", Time::default()), "world", MAX);
                 prop_assert!(again.is_ok());
                 prop_assert!(plan.footsteps.iter().all(|f| matches!(f.side, Side::Left | Side::Right)));
             }

@@ -6,6 +6,7 @@
 use std::collections::BTreeMap;
 
 use dcm_walking::core::controller::{ComEstimate, Tuning};
+use dcm_walking::core::plan::{PlanError, PlanLimits};
 use dcm_walking::core::Vec3;
 use dcm_walking::ros::args::ParamValue;
 use dcm_walking::ros::markers::{markers, PlanPreview};
@@ -31,7 +32,7 @@ use serde::Serialize;
 use super::cdr;
 use super::plans::check_accepted_plan;
 use super::replace;
-use super::twin::{assert_finite, Twins, WORLD};
+use super::twin::{self, assert_finite, Twins, WORLD};
 
 /// System time − controller time \[s\] of the harness's node: an estimate stamped
 /// `CLOCK_OFFSET + t` holds at controller time `t`.
@@ -44,10 +45,11 @@ const AFTER_TICKS: u32 = 3;
 /// Checks:
 ///
 /// * decoding never panics; a decoded message round-trips ([`cdr::assert_round_trip`]);
-/// * [`plan_from_msg`] in the node's frame refuses another frame first and too many footsteps
-///   next, always with a typed error; a plan it accepts passes `Plan::validate` and
-///   [`check_accepted_plan`];
-/// * the accepted plan is prepared and accepted as the node does
+/// * [`plan_from_msg`] in the node's frame (with the controller's footstep limit) refuses
+///   another frame first and too many footsteps next, always with a typed error; a plan it
+///   converts that passes `Plan::validate` passes [`check_accepted_plan`];
+/// * every converted plan (valid or not: the builder validates) is prepared and accepted as
+///   the node does
 ///   ([`Twins::prepare_and_accept`]): refused, the controller is unchanged; accepted, it walks
 ///   with finite setpoints. The markers preview of a prepared plan is finite, and the markers
 ///   of the first walking setpoint encode;
@@ -59,31 +61,28 @@ pub fn fuzz_footstep_plan_cdr(data: &[u8]) {
         return;
     };
     cdr::assert_round_trip(&message, rep, cdr::decode_topic::<FootstepPlan>);
-    let plan = match plan_from_msg(&message, WORLD) {
+    let max_footsteps = twin::config().plan_limits.max_footsteps;
+    let plan = match plan_from_msg(&message, WORLD, max_footsteps) {
         Ok(plan) => plan,
         Err(e) => {
             if message.header.frame_id != WORLD {
                 assert!(matches!(e, PlanMsgError::Frame { .. }), "{e:?}");
-            } else if message.footsteps.len() > 1000 {
+            } else if message.footsteps.len() > max_footsteps {
                 assert!(
-                    matches!(
-                        e,
-                        PlanMsgError::Plan(
-                            dcm_walking::core::plan::PlanError::TooManyFootsteps { .. }
-                        )
-                    ),
+                    matches!(e, PlanMsgError::Plan(PlanError::TooManyFootsteps { .. })),
                     "{e:?}"
                 );
+            } else {
+                assert!(matches!(e, PlanMsgError::Field(_)), "{e:?}");
             }
             assert!(!e.to_string().is_empty());
             return;
         }
     };
     assert_eq!(message.header.frame_id, WORLD);
-    assert!(plan
-        .validate(&dcm_walking::core::plan::PlanLimits::default())
-        .is_ok());
-    check_accepted_plan(&plan);
+    if plan.validate(&PlanLimits::default()).is_ok() {
+        check_accepted_plan(&plan);
+    }
     let at = f64::from(message.header.stamp.nanosec % 1_000_000_000) / 1e9;
     // Refused or not, the checks are in it.
     let _ = replace::check_replacement(&plan, message.plan_id, message.plan_id, at);

@@ -6,7 +6,7 @@ use dcm_walking::core::plan::{Plan, PlanError, PlanLimits};
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::core::yaml::{self, YamlError};
 use dcm_walking::ros::msg::{FootstepPlan, Quaternion, Time};
-use dcm_walking::ros::plan_msg::{plan_from_msg, plan_to_msg, PlanMsgError};
+use dcm_walking::ros::plan_msg::{plan_from_msg, plan_to_msg};
 use rustdds::RepresentationIdentifier;
 
 use super::cdr;
@@ -80,8 +80,8 @@ pub fn fuzz_plan_yaml(data: &[u8]) {
 ///   DCM, and the DCM at rest on the end point once the walk is over; otherwise the planner
 ///   refuses it with that same error;
 /// * its `FootstepPlan` message, CDR-encoded and decoded the node's way, converts back to
-///   the same plan ([`plan_from_msg`]), with every foot heading the same rotation; only a
-///   turn that lay exactly on the limit may be refused, by rounding.
+///   the same plan ([`plan_from_msg`]), with every foot heading the same rotation, which
+///   validates too (only a turn that lay exactly on the limit may be refused, by rounding).
 pub fn check_accepted_plan(plan: &Plan) {
     let text = yaml::to_string(plan).unwrap_or_else(|e| panic!("a valid plan does not write: {e}"));
     assert_eq!(
@@ -156,22 +156,23 @@ fn check_message_round_trip(plan: &Plan) {
     let bytes = cdr::encode(&message, RepresentationIdentifier::CDR_LE);
     let (decoded, _) = cdr::decode_topic::<FootstepPlan>(&bytes)
         .unwrap_or_else(|e| panic!("the message of a valid plan does not decode: {e:?}"));
-    match plan_from_msg(&decoded, WORLD) {
-        Ok(mut back) => {
-            assert_eq!(back.footsteps.len(), plan.footsteps.len());
-            for (i, (b, p)) in back.footsteps.iter_mut().zip(&plan.footsteps).enumerate() {
-                assert!(
-                    same_heading(b.yaw, p.yaw),
-                    "footsteps[{i}].yaw {} came back as {}",
-                    p.yaw,
-                    b.yaw
-                );
-                b.yaw = p.yaw;
-            }
-            assert_eq!(&back, plan, "plan → message → plan changed the plan");
+    let mut back = plan_from_msg(&decoded, WORLD, PlanLimits::default().max_footsteps)
+        .unwrap_or_else(|e| panic!("the message of a valid plan is not converted: {e}"));
+    match back.validate(&PlanLimits::default()) {
+        Ok(()) => {}
+        Err(PlanError::TurnTooLarge { turn, limit, .. }) if turn.abs() - limit <= TURN_ROUNDING => {
         }
-        Err(PlanMsgError::Plan(PlanError::TurnTooLarge { turn, limit, .. }))
-            if turn.abs() - limit <= TURN_ROUNDING => {}
-        Err(e) => panic!("the message of a valid plan is refused: {e}"),
+        Err(e) => panic!("the message of a valid plan gives an invalid plan: {e}"),
     }
+    assert_eq!(back.footsteps.len(), plan.footsteps.len());
+    for (i, (b, p)) in back.footsteps.iter_mut().zip(&plan.footsteps).enumerate() {
+        assert!(
+            same_heading(b.yaw, p.yaw),
+            "footsteps[{i}].yaw {} came back as {}",
+            p.yaw,
+            b.yaw
+        );
+        b.yaw = p.yaw;
+    }
+    assert_eq!(&back, plan, "plan → message → plan changed the plan");
 }

@@ -7,21 +7,35 @@ use std::sync::OnceLock;
 use dcm_walking::core::controller::{
     ControllerError, PlanBuilder, PlanReference, PreparedPlan, Walk,
 };
-use dcm_walking::core::plan::Plan;
+use dcm_walking::core::plan::{Plan, SupportMode};
 use dcm_walking::core::{TrajectorySample, Vec3};
 
 use super::twin::{assert_finite_sample, config, rest_sample};
 
-/// The example walks (`config/plans/`): single support, continuous double support and
-/// heel-to-toe. Read at compile time: the harnesses do no I/O.
-const WALKS: [(&str, &str); 3] = [
-    ("walk", include_str!("../../config/plans/walk.yaml")),
-    ("double", include_str!("../../config/plans/double.yaml")),
-    (
-        "heel_to_toe",
-        include_str!("../../config/plans/heel_to_toe.yaml"),
-    ),
-];
+/// The example walk plans replaced, one per support mode: `config/plans/walk.yaml` walked in
+/// single support, `double.yaml` and `heel_to_toe.yaml`. Read at compile time: the harnesses
+/// do no I/O.
+pub fn example_walks() -> [(&'static str, Plan); 3] {
+    let plan = |name: &str, text: &str| {
+        Plan::from_yaml_str(text).unwrap_or_else(|e| panic!("config/plans/{name}.yaml: {e}"))
+    };
+    let mut single = plan("walk", include_str!("../../config/plans/walk.yaml"));
+    single.support = SupportMode::Single;
+    [
+        ("single", single),
+        (
+            "double",
+            plan("double", include_str!("../../config/plans/double.yaml")),
+        ),
+        (
+            "heel_to_toe",
+            plan(
+                "heel_to_toe",
+                include_str!("../../config/plans/heel_to_toe.yaml"),
+            ),
+        ),
+    ]
+}
 
 /// Plan id of the walks replaced (a fuzzed plan with this id is an update of the walk).
 pub const WALKED_ID: u32 = 1;
@@ -41,12 +55,11 @@ fn walks() -> &'static [Walk] {
         let reference = PlanReference::Standing {
             rest: rest_sample(&config),
         };
-        WALKS
+        example_walks()
             .iter()
-            .map(|(name, text)| {
-                let plan = Plan::from_yaml_str(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+            .map(|(name, plan)| {
                 builder
-                    .prepare(&plan, WALKED_ID, &reference, 0.0)
+                    .prepare(plan, WALKED_ID, &reference, 0.0)
                     .unwrap_or_else(|e| panic!("{name}: {e}"))
                     .walk()
                     .clone()
@@ -55,11 +68,9 @@ fn walks() -> &'static [Walk] {
     })
 }
 
-/// Offers `plan` (id `plan_id`) as the replacement of example walk `which % 3` at the
-/// fraction `at` ∈ [0, 1) of a span from 0.1 s before that walk starts to 0.1 s after it
-/// ends. Checks:
-///
-/// Returns the refusal, if any.
+/// Offers `plan` (id `plan_id`) as the replacement of example walk `which % 3`
+/// ([`example_walks`]) at the fraction `at` ∈ [0, 1) of a span from 0.1 s before that walk
+/// starts to 0.1 s after it ends. Returns the refusal, if any. Checks:
 ///
 /// * a refusal is a typed error with a message (the walk itself is untouched: it is shared);
 /// * an accepted replacement switches at the time asked; at the switch its desired DCM, DCM

@@ -21,7 +21,7 @@ use serde::Serialize;
 
 use super::cdr::encode;
 use super::messages::{raw_parameter, CLOCK_OFFSET};
-use super::replace::WALKED_ID;
+use super::replace::{example_walks, WALKED_ID};
 use super::twin::{DT, WORLD};
 
 /// One seed input.
@@ -246,15 +246,9 @@ pub fn footstep_plan_cdr() -> Vec<Seed> {
     // Replacements (`replace::check_replacement`): the steps after the stance of each example
     // walk, as a `stance: current` plan whose id picks that walk, at several instants of it; an
     // update of the walk (its own id) and a stop (no steps).
-    for (name, id) in [
-        ("walk", 3),
-        ("double", 4),
-        ("heel_to_toe", 5),
-        ("double", WALKED_ID),
-    ] {
-        let text = std::fs::read_to_string(repo_root().join(format!("config/plans/{name}.yaml")))
-            .unwrap_or_else(|e| panic!("config/plans/{name}.yaml: {e}"));
-        let mut plan = Plan::from_yaml_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let walks = example_walks();
+    for (which, id) in [(0, 3), (1, 4), (2, 5), (1, WALKED_ID)] {
+        let (name, mut plan) = walks[which].clone();
         plan.stance = StanceForm::Current;
         plan.footsteps.drain(..3.min(plan.footsteps.len()));
         for nanosec in [150_000_000, 400_000_000, 700_000_000] {

@@ -452,25 +452,9 @@ fn support_margin(
 fn renumbered(error: PlanError, kept: usize) -> PlanError {
     let shift = |i: usize| i.saturating_sub(kept);
     match error {
-        PlanError::NonFinite {
-            footstep,
-            field,
-            value,
-        } => PlanError::NonFinite {
+        PlanError::Invalid { footstep, value } => PlanError::Invalid {
             footstep: footstep.map(shift),
-            field,
             value,
-        },
-        PlanError::OutOfRange {
-            footstep,
-            field,
-            value,
-            expected,
-        } => PlanError::OutOfRange {
-            footstep: footstep.map(shift),
-            field,
-            value,
-            expected,
         },
         PlanError::SidesNotAlternating { footstep, side } => PlanError::SidesNotAlternating {
             footstep: shift(footstep),

@@ -406,9 +406,9 @@ fn check_start_state(start: &StartState, omega: f64) -> Result<(), PlanError> {
     ];
     for (field, v) in fields {
         check_finite_vec(None, field, v).map_err(|e| match e {
-            PlanError::NonFinite { field, value, .. } => PlanError::InvalidStartState {
-                field,
-                value,
+            PlanError::Invalid { value: v, .. } => PlanError::InvalidStartState {
+                field: v.field,
+                value: v.value,
                 reason: "not a finite number",
             },
             other => other,

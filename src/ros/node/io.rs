@@ -123,7 +123,7 @@ pub struct InboundAnswer {
 /// Why a plan message is answered `REJECTED` by the receiving thread.
 #[derive(Debug, thiserror::Error)]
 enum PlanRejection {
-    /// The message does not convert into a valid plan.
+    /// The message does not convert into a plan (frame, count, enumerations, orientations).
     #[error(transparent)]
     Invalid(#[from] PlanMsgError),
     /// The controller's rules refuse the plan.
@@ -308,7 +308,9 @@ fn prepare(
     reference: &Result<PlanReference, ControllerError>,
     switch: f64,
 ) -> Result<Box<PreparedPlan>, PlanRejection> {
-    let plan = plan_from_msg(message, &config.world_frame)?;
+    // Converted here, validated once by the builder with the controller's limits.
+    let max_footsteps = config.controller.plan_limits.max_footsteps;
+    let plan = plan_from_msg(message, &config.world_frame, max_footsteps)?;
     let reference = reference.as_ref().map_err(|e| e.clone())?;
     Ok(Box::new(builder.prepare(
         &plan,
@@ -649,6 +651,53 @@ mod tests {
         let mut nan = state;
         nan.velocity.y = f64::NAN;
         assert!(estimate_from_msg(&nan, "world", 0.0).is_none());
+    }
+
+    /// A message is validated once, with the controller's limits: a step the default limits
+    /// refuse is taken by a node whose limits allow it, and refused with the controller's
+    /// limit in the reason by one whose limits do not.
+    #[test]
+    fn plan_messages_are_validated_with_the_controllers_limits() {
+        use crate::core::plan::{Plan, PlanError};
+        use crate::ros::plan_msg::plan_to_msg;
+        let mut plan = Plan::from_yaml_str(include_str!("../../../config/plans/walk.yaml"))
+            .expect("the example walk");
+        plan.footsteps[4].position.x += 0.6; // a 0.87 m step; the default reach is 0.8 m
+        let message = plan_to_msg(&plan, 4, "world", Time::default());
+        for reach in [0.8, 1.0] {
+            let mut config = NodeConfig::default();
+            config.controller.plan_limits.max_step_reach = reach;
+            let c = &config.controller;
+            let mut controller =
+                crate::core::controller::Controller::new(c.clone()).expect("the controller");
+            let com = 0.5 * (c.initial_left_foot.position + c.initial_right_foot.position)
+                + Vec3::new(0.0, 0.0, c.vrp_height);
+            controller.tick(
+                0.0,
+                Some(&ComEstimate {
+                    time: 0.0,
+                    com_position: com,
+                    com_velocity: Vec3::zeros(),
+                }),
+            );
+            let mut builder = PlanBuilder::new(c).expect("the builder");
+            let reference = controller.plan_reference();
+            match (
+                reach,
+                prepare(&mut builder, &message, &config, &reference, 0.01),
+            ) {
+                (1.0, Ok(prepared)) => assert_eq!(prepared.plan_id(), 4),
+                (
+                    0.8,
+                    Err(PlanRejection::Refused(ControllerError::Plan(PlanError::StepTooLong {
+                        footstep: 4,
+                        limit,
+                        ..
+                    }))),
+                ) => assert_eq!(limit, 0.8),
+                (reach, other) => panic!("reach {reach}: {other:?}"),
+            }
+        }
     }
 
     #[test]
