@@ -180,7 +180,7 @@ pub fn system_seconds() -> f64 {
 }
 
 /// How often the receiving thread looks at the shutdown flag and the rings from the loop
-/// while no message arrives.
+/// when no message arrives in between.
 const INBOUND_IDLE: Duration = Duration::from_millis(20);
 
 /// The receiving thread: waits for estimates and plans (no polling), converts and checks them,
@@ -202,12 +202,17 @@ pub fn inbound(
     let mut counts = InboundCounts::default();
     let mut reference: Result<PlanReference, ControllerError> = Err(ControllerError::NoEstimate);
     let lead = replan_lead(config.rate);
+    // One periodic timer for the thread's life, not one per wait: a timer made and dropped
+    // around every estimate is inserted into and removed from async-io's reactor each time,
+    // and every insertion wakes the reactor's thread (1.2 wake-ups per tick at 1 kHz, some
+    // 30 µs of CPU each on this VM: README, "Why the misses").
+    let mut idle = smol::Timer::interval(INBOUND_IDLE);
     while !shutdown.load(Ordering::Relaxed) {
         let arrival = smol::block_on(async {
             let estimate = async { Arrival::Estimate(endpoints.estimates.async_take().await) };
             let plan = async { Arrival::Plan(endpoints.plans.async_take().await) };
             let idle = async {
-                smol::Timer::after(INBOUND_IDLE).await;
+                (&mut idle).await;
                 Arrival::Idle
             };
             smol::future::or(estimate, smol::future::or(plan, idle)).await
