@@ -639,10 +639,12 @@ fn walk_once(plan: &Plan, times: &mut WalkTimes) -> Result<(), String> {
         let t1 = Instant::now();
         black_box(plant.step(black_box(now), DT, black_box(&force))).map_err(|e| e.to_string())?;
         times.plant.push(t1.elapsed().as_secs_f64() * 1e9);
-        while let Some(ev) = ctl.poll_event() {
-            if matches!(ev, PlanEvent::Finished { .. }) {
-                finished = true;
-            }
+        if sp
+            .events
+            .iter()
+            .any(|ev| matches!(ev, PlanEvent::Finished { .. }))
+        {
+            finished = true;
         }
         if finished {
             break;

@@ -783,20 +783,18 @@ fn start_walk(config: ControllerConfig, plan: &Plan) -> Result<(Controller, ComP
 }
 
 /// Closes the loop of one tick: the plant driven by the realised force; true when the plan
-/// finished.
+/// finished at this tick.
 fn step_plant(
-    ctl: &mut Controller,
     plant: &mut ComPlant,
     now: f64,
     sp: &crate::core::controller::Setpoint,
 ) -> Result<bool> {
     let force = sp.contact_wrench.force - sp.distribution.residual.force;
     plant.step(now, DT, &force)?;
-    let mut finished = false;
-    while let Some(event) = ctl.poll_event() {
-        finished |= matches!(event, PlanEvent::Finished { .. });
-    }
-    Ok(finished)
+    Ok(sp
+        .events
+        .iter()
+        .any(|event| matches!(event, PlanEvent::Finished { .. })))
 }
 
 struct WalkFigures {
@@ -821,7 +819,7 @@ fn tick_walk(footsteps: usize, allocations: Option<fn() -> u64>) -> Result<WalkF
         for _ in 0..((plan_duration(&plan) + 0.5) / DT) as usize {
             let now = plant.time();
             let sp = *ctl.tick(now, Some(&estimate_of(&plant)));
-            if step_plant(&mut ctl, &mut plant, now, &sp)? {
+            if step_plant(&mut plant, now, &sp)? {
                 break;
             }
         }
@@ -884,7 +882,7 @@ fn tick_walk(footsteps: usize, allocations: Option<fn() -> u64>) -> Result<WalkF
         } else {
             single.push(us);
         }
-        if step_plant(&mut ctl, &mut plant, now, &sp)? {
+        if step_plant(&mut plant, now, &sp)? {
             finished = true;
             break;
         }
@@ -958,7 +956,7 @@ fn clarabel_walk(
             counted.add(a1 - a0);
             times.push(elapsed.as_secs_f64() * 1e6);
         }
-        if step_plant(&mut ctl, &mut plant, now, &sp)? {
+        if step_plant(&mut plant, now, &sp)? {
             break;
         }
     }

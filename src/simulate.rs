@@ -359,7 +359,6 @@ pub fn simulate(plan: &Plan, options: &SimulationOptions) -> Result<Simulation, 
     // The first estimate turns the controller to standing; the plan starts at t = 0.
     controller.tick(0.0, Some(&estimate_of(&plant)));
     controller.submit_plan(plan, 1, 0.0)?;
-    while controller.poll_event().is_some() {}
 
     let mut samples = Vec::with_capacity(ticks + 1);
     let mut finished_at = None;
@@ -369,10 +368,13 @@ pub fn simulate(plan: &Plan, options: &SimulationOptions) -> Result<Simulation, 
         let rejected_before = controller.estimate_rejections().total();
         let sp = *controller.tick(t, Some(&estimate_of(&plant)));
         let estimate_rejected = controller.estimate_rejections().total() > rejected_before;
-        while let Some(event) = controller.poll_event() {
-            if matches!(event, PlanEvent::Finished { .. }) && finished_at.is_none() {
-                finished_at = Some(t);
-            }
+        if finished_at.is_none()
+            && sp
+                .events
+                .iter()
+                .any(|event| matches!(event, PlanEvent::Finished { .. }))
+        {
+            finished_at = Some(t);
         }
         let applied_force = match options.applied_force {
             AppliedForce::Commanded => sp.contact_wrench.force,

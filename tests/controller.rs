@@ -1,6 +1,6 @@
 //! The walking controller as a pure core: closed loop with the point-mass plant at 1 kHz,
 //! static errors against the analysis, continuity of the desired DCM, rejections, estimate
-//! handling, the event queue, and the per-foot wrenches of every tick.
+//! handling, the plan events each tick reports, and the per-foot wrenches of every tick.
 
 mod controller_support;
 
@@ -9,9 +9,9 @@ use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis, StaticDisturbanc
 use dcm_walking::core::contact::FootGeometry;
 use dcm_walking::core::controller::{
     ComEstimate, Controller, ControllerConfig, ControllerError, ControllerState, PlanEvent,
-    Setpoint,
+    PlanReference, Setpoint, TickEvents,
 };
-use dcm_walking::core::plan::{Plan, PlanError, StartMode};
+use dcm_walking::core::plan::{Plan, PlanError, StanceForm, StartMode};
 use dcm_walking::core::planner::{StartState, Trajectory};
 use dcm_walking::core::plant::{PlantParams, PlantState};
 use dcm_walking::core::{FootContact, FootPose, Side, Vec3};
@@ -20,7 +20,7 @@ use dcm_walking::core::{FootContact, FootPose, Side, Vec3};
 struct Walk {
     /// (true plant state seen by the tick, setpoint) for every tick in `Walking`.
     ticks: Vec<(PlantState, Setpoint)>,
-    /// Events with the tick index (from the submission) they were polled at.
+    /// Events with the index (from the submission) of the tick that reported them.
     events: Vec<(usize, PlanEvent)>,
     /// The setpoint of the last tick before the submission.
     before: Setpoint,
@@ -30,7 +30,7 @@ struct Walk {
 }
 
 /// Submits `plan` as `id` at the next tick time and runs the loop until the controller is
-/// standing again, then `settle` seconds more (events polled every tick).
+/// standing again, then `settle` seconds more (the events of the ticks until it stands).
 fn walk(lp: &mut Loop, plan: &Plan, id: u32, settle: f64) -> Walk {
     let before = *lp.controller.setpoint();
     lp.controller
@@ -42,9 +42,7 @@ fn walk(lp: &mut Loop, plan: &Plan, id: u32, settle: f64) -> Walk {
     let limit = ((plan_duration(plan) + 1.0) / DT) as usize;
     for i in 0..limit {
         let (truth, sp) = lp.tick();
-        while let Some(e) = lp.controller.poll_event() {
-            events.push((i, e));
-        }
+        events.extend(sp.events.iter().map(|e| (i, e)));
         if sp.state != ControllerState::Walking {
             after.push((truth, sp));
             break;
@@ -249,7 +247,10 @@ fn closed_loop_walk_reaches_the_end_point_with_a_small_dcm_error() {
         "{settled:e} m, {v_bound:e} m/s"
     );
     assert_eq!(lp.controller.state(), ControllerState::Standing);
-    assert_eq!(lp.controller.poll_event(), None);
+    // Standing after the walk, no tick reports an event (the first one reported `Finished`).
+    for (_, sp) in &w.after[1..] {
+        assert!(sp.events.is_empty(), "t = {}: {:?}", sp.time, sp.events);
+    }
     // The desired CoM does not jump when the walk ends (it used to jump 2.8 mm onto the end
     // point): from the last walking tick on, the desired DCM is at rest at E and the desired
     // CoM on the tail (P5), x_d − E = (x_d,0 − E) e^{−ω(t − t₀)}, so per tick it moves by
@@ -482,11 +483,10 @@ fn rest_estimate(time: f64, com: Vec3) -> ComEstimate {
 /// Everything observable of a controller, to compare two of them.
 fn observable(c: &Controller) -> String {
     format!(
-        "{:?} {:?} {:?} {} {}",
+        "{:?} {:?} {:?} {}",
         c.state(),
         c.setpoint(),
         c.distributor().stats(),
-        c.dropped_events(),
         c.distribution_errors()
     )
 }
@@ -497,10 +497,10 @@ fn assert_twins(a: &mut Controller, b: &mut Controller, from: f64, n: usize, com
     for i in 0..n {
         let now = from + i as f64 * DT;
         let e = rest_estimate(now, com);
-        a.tick(now, Some(&e));
-        b.tick(now, Some(&e));
+        let sa = *a.tick(now, Some(&e));
+        let sb = *b.tick(now, Some(&e));
         assert_eq!(observable(a), observable(b), "tick {i}");
-        assert_eq!(a.poll_event(), b.poll_event(), "tick {i}");
+        assert_eq!(sa.events, sb.events, "tick {i}");
     }
 }
 
@@ -686,73 +686,186 @@ fn non_finite_estimates_are_ignored() {
     }
 }
 
-#[test]
-fn plan_events_are_queued_oldest_first_and_the_oldest_dropped_when_full() {
-    let config = ControllerConfig::default();
-    let com = standing_com(&config);
-    let mut c = Controller::new(config.clone()).expect("controller");
-    assert_eq!(c.poll_event(), None);
-    // A plan of the two stance feet only: stands 0.02 + 0.02 s.
+/// A plan of the two stance feet of the default configuration only: stands 0.02 + 0.02 s.
+fn short_stand() -> Plan {
     let mut stand = plan("walk");
     stand.footsteps.truncate(2);
     stand.footsteps[0].duration = 0.02;
     stand.footsteps[1].duration = 0.02;
     stand.double_support_duration = 0.01;
+    stand
+}
+
+#[test]
+fn each_tick_reports_its_plan_events_with_its_setpoint_and_none_are_lost() {
+    let config = ControllerConfig::default();
+    let com = standing_com(&config);
+    let mut c = Controller::new(config.clone()).expect("controller");
+    let stand = short_stand();
     let mut now = 0.0;
-    c.tick(now, Some(&rest_estimate(now, com)));
-    let mut walks = 0;
-    // Five walks, nobody polling: 10 events into a queue of 8.
-    while walks < 5 {
-        if c.state() == ControllerState::Standing {
-            c.submit_plan(&stand, 100 + walks, now)
-                .expect("stance plan");
-            walks += 1;
-        }
-        while c.state() == ControllerState::Walking || now == 0.0 {
+    assert!(c.tick(now, None).events.is_empty(), "waiting: no events");
+    assert!(c
+        .tick(now, Some(&rest_estimate(now, com)))
+        .events
+        .is_empty());
+    // Twenty walks (40 events: more than the old queue of 8 held): every event comes with the
+    // setpoint of the tick it happened in, and nothing else does.
+    let mut reported = Vec::new();
+    for walk in 0..20u32 {
+        let id = 100 + walk;
+        c.submit_plan(&stand, id, now).expect("stance plan");
+        assert_eq!(c.walking_since(), Some(now));
+        let submitted = now;
+        // A non-finite tick reports nothing (and starts nothing).
+        assert!(c.tick(f64::NAN, None).events.is_empty());
+        let mut ticks = 0usize;
+        loop {
             now += DT;
-            c.tick(now, Some(&rest_estimate(now, com)));
+            ticks += 1;
+            let sp = *c.tick(now, Some(&rest_estimate(now, com)));
+            for e in sp.events.iter() {
+                reported.push((ticks, e));
+            }
+            if sp.state == ControllerState::Standing {
+                assert_eq!(c.walking_since(), None);
+                break;
+            }
+            assert_eq!(c.walking_since(), Some(submitted));
+            assert!(ticks < 100, "plan {id} did not end");
+        }
+        let expected_ticks = (0.04 / DT).round() as usize;
+        // Derived tolerance: the end is seen on the first tick after it, at most one tick
+        // late; one more for the rounding of the tick times.
+        assert!(
+            ticks.abs_diff(expected_ticks) <= 2,
+            "plan {id} finished after {ticks} ticks"
+        );
+        assert_eq!(
+            reported[reported.len() - 2..],
+            [
+                (1, PlanEvent::Started { plan_id: id }),
+                (ticks, PlanEvent::Finished { plan_id: id })
+            ],
+            "Started on the first tick, Finished on the last"
+        );
+        // Standing: quiet.
+        for _ in 0..3 {
+            now += DT;
+            assert!(c
+                .tick(now, Some(&rest_estimate(now, com)))
+                .events
+                .is_empty());
         }
     }
-    assert_eq!(c.dropped_events(), 2);
-    let mut polled = Vec::new();
-    while let Some(e) = c.poll_event() {
-        polled.push(e);
-    }
-    let mut expected = Vec::new();
-    for id in 101..105 {
-        expected.push(PlanEvent::Started { plan_id: id });
-        expected.push(PlanEvent::Finished { plan_id: id });
-    }
-    assert_eq!(polled, expected, "the two oldest (plan 100) dropped");
-    assert_eq!(c.poll_event(), None);
-    // Polled one at a time while walking: Started on the first tick, Finished at the end.
-    c.submit_plan(&stand, 7, now).expect("stance plan");
-    assert_eq!(c.poll_event(), None, "no event before the first tick");
-    now += DT;
-    c.tick(now, Some(&rest_estimate(now, com)));
-    assert_eq!(c.poll_event(), Some(PlanEvent::Started { plan_id: 7 }));
-    assert_eq!(c.poll_event(), None);
-    let started = now;
-    let mut finished_at = None;
-    for _ in 0..100 {
-        now += DT;
-        c.tick(now, Some(&rest_estimate(now, com)));
-        if let Some(e) = c.poll_event() {
-            assert_eq!(e, PlanEvent::Finished { plan_id: 7 });
-            finished_at = Some(now);
-            break;
-        }
-    }
-    // The plan lasts 0.04 s from its submission (one tick before `started`). Derived
-    // tolerance: the end is seen on the first tick at or after it, at most one tick late;
-    // 1.5 DT leaves half a tick for the rounding of the tick times.
-    let walked = finished_at.expect("finished") - (started - DT);
-    assert!(
-        (walked - 0.04).abs() < 1.5 * DT,
-        "finished after {walked} s"
+    assert_eq!(reported.len(), 40);
+}
+
+#[test]
+fn a_plan_is_reported_by_its_first_tick_and_none_is_taken_before_it() {
+    let config = ControllerConfig::default();
+    let com = standing_com(&config);
+    let mut c = Controller::new(config).expect("controller");
+    c.tick(0.0, Some(&rest_estimate(0.0, com)));
+    let stand = short_stand();
+    c.submit_plan(&stand, 7, 0.0).expect("stance plan");
+    // Accepting reports nothing: the setpoint is still the last tick's.
+    assert!(c.setpoint().events.is_empty());
+    // Until the tick that starts plan 7, no other plan is taken (so a tick never has more than
+    // one start to report).
+    assert_eq!(
+        c.plan_reference(),
+        Err(ControllerError::NotYetStarted),
+        "plan reference before the first tick"
     );
-    assert_eq!(c.state(), ControllerState::Standing);
-    assert_eq!(c.dropped_events(), 2);
+    let mut current = stand.clone();
+    current.stance = StanceForm::Current;
+    current.footsteps.clear();
+    assert_eq!(
+        c.submit_plan(&current, 8, 0.0),
+        Err(ControllerError::NotYetStarted)
+    );
+    assert_eq!(c.walk().plan_id(), 7);
+    let sp = *c.tick(DT, Some(&rest_estimate(DT, com)));
+    assert_eq!(
+        sp.events.iter().collect::<Vec<_>>(),
+        [PlanEvent::Started { plan_id: 7 }]
+    );
+    assert!(matches!(
+        c.plan_reference(),
+        Ok(PlanReference::Walking { plan_id: 7, .. })
+    ));
+}
+
+#[test]
+fn a_plan_already_over_at_its_first_tick_reports_started_and_finished_together() {
+    let config = ControllerConfig::default();
+    let com = standing_com(&config);
+    let mut c = Controller::new(config).expect("controller");
+    c.tick(0.0, Some(&rest_estimate(0.0, com)));
+    c.submit_plan(&short_stand(), 7, 0.0).expect("stance plan");
+    // The loop stalls longer than the whole plan (0.04 s): its first tick is past its end.
+    let now = 0.1;
+    let sp = *c.tick(now, Some(&rest_estimate(now, com)));
+    assert_eq!(
+        sp.events.iter().collect::<Vec<_>>(),
+        [
+            PlanEvent::Started { plan_id: 7 },
+            PlanEvent::Finished { plan_id: 7 }
+        ]
+    );
+    assert_eq!(sp.events.len(), 2);
+    assert_eq!(sp.state, ControllerState::Standing);
+    assert_eq!(sp.plan_id, 7);
+    let next = *c.tick(now + DT, Some(&rest_estimate(now + DT, com)));
+    assert!(next.events.is_empty());
+}
+
+#[test]
+fn one_tick_reports_replaced_started_and_finished_together() {
+    // The most one tick can report (TickEvents::CAPACITY): a stop switched in, and over, by
+    // the same tick.
+    let mut lp = Loop::ideal();
+    lp.run(0.1);
+    let walk = plan("walk");
+    lp.controller
+        .submit_plan(&walk, 1, lp.now())
+        .expect("walk accepted");
+    let (_, first) = lp.tick();
+    assert_eq!(
+        first.events.iter().collect::<Vec<_>>(),
+        [PlanEvent::Started { plan_id: 1 }]
+    );
+    lp.run(0.8);
+    let mut stop = walk.clone();
+    stop.stance = StanceForm::Current;
+    stop.footsteps.clear();
+    // A stop cannot be joined at every instant: offer it at the next ticks until it is taken.
+    let mut offers = 0;
+    while let Err(e) = lp.controller.submit_plan(&stop, 2, lp.now()) {
+        offers += 1;
+        assert!(offers < 1000, "stop never accepted: {e}");
+        lp.tick();
+    }
+    assert_eq!(lp.controller.walk().plan_id(), 2, "switched in at once");
+    // No second replacement before the tick that reports this one.
+    assert_eq!(
+        lp.controller.submit_plan(&stop, 3, lp.now()),
+        Err(ControllerError::NotYetStarted)
+    );
+    // The loop stalls past the end of the stop's walk: the next tick reports all three.
+    let later = lp.controller.walk().end_time() + 0.1;
+    let e = lp.estimate();
+    let sp = *lp.controller.tick(later, Some(&e));
+    assert_eq!(
+        sp.events.iter().collect::<Vec<_>>(),
+        [
+            PlanEvent::Replaced { plan_id: 1 },
+            PlanEvent::Started { plan_id: 2 },
+            PlanEvent::Finished { plan_id: 2 }
+        ]
+    );
+    assert_eq!(sp.events.len(), TickEvents::CAPACITY);
+    assert_eq!(lp.controller.state(), ControllerState::Standing);
 }
 
 /// Position of `p` in the frame of a sole at `pose` (x forward, y left) [m].

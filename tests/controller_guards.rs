@@ -18,7 +18,7 @@ use controller_support::{plan, standing_com, Loop, DT};
 use dcm_walking::core::contact::{DistributionMethod, SupportPolygon};
 use dcm_walking::core::controller::{
     ComEstimate, Controller, ControllerConfig, ControllerError, ControllerState, GuardAction,
-    PlanBuilder, PlanEvent, PlanReference, Setpoint,
+    PlanBuilder, PlanEvent, PlanReference, Setpoint, TickEvents,
 };
 use dcm_walking::core::guard::{
     EstimateContext, EstimateRejection, EstimateRejections, FeedbackMode, OutputCheck,
@@ -154,7 +154,7 @@ fn non_finite_field(sp: &Setpoint) -> Option<String> {
 /// differs between a controller given a rejected estimate and one given none).
 fn observable(c: &Controller) -> String {
     format!(
-        "{:?} {:?} {:?} {:?} {} {} {:?} {} {} {}",
+        "{:?} {:?} {:?} {:?} {} {} {:?} {} {}",
         c.state(),
         c.setpoint(),
         c.feedback(),
@@ -163,7 +163,6 @@ fn observable(c: &Controller) -> String {
         c.guard_holds(),
         c.last_violation(),
         c.stale_ticks(),
-        c.dropped_events(),
         c.distribution_errors(),
     )
 }
@@ -415,10 +414,8 @@ fn a_walk_with_absurd_estimates_at_random_ticks_publishes_finite_setpoints_and_f
             observable(&twin),
             "tick {i}: a rejected estimate is as if none had come"
         );
-        while let Some(event) = lp.controller.poll_event() {
-            assert_eq!(twin.poll_event(), Some(event));
-            events.push(event);
-        }
+        // The twin's setpoint (events included) is the same: compared above.
+        events.extend(sp.events.iter());
     }
     eprintln!("absurd estimates rejected: {expected:?}");
     assert!(
@@ -699,6 +696,7 @@ fn without_tick_fields(sp: &Setpoint) -> Setpoint {
         estimate_age: 0.0,
         estimate_stale: false,
         guard: GuardAction::Passed,
+        events: TickEvents::NONE,
         ..*sp
     }
 }
@@ -746,9 +744,10 @@ fn random_estimates_during_a_walk(events: &[(usize, Corruption)]) -> Result<(), 
         let before = *lp.controller.estimate_rejections();
         let (_, sp) = tick_with(&mut lp, given.as_ref());
         let after = *lp.controller.estimate_rejections();
-        while let Some(event) = lp.controller.poll_event() {
-            finished |= event == PlanEvent::Finished { plan_id: 1 };
-        }
+        finished |= sp
+            .events
+            .iter()
+            .any(|event| event == PlanEvent::Finished { plan_id: 1 });
         // All outputs finite.
         if let Some(field) = non_finite_field(&sp) {
             return Err(TestCaseError::fail(format!(
@@ -1409,7 +1408,10 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
     assert_eq!(a.state(), ControllerState::Walking);
     a.tick(now + DT, Some(&rest(now + DT, com)));
     assert_eq!(a.setpoint().plan_id, 5);
-    assert_eq!(a.poll_event(), Some(PlanEvent::Started { plan_id: 5 }));
+    assert_eq!(
+        a.setpoint().events.iter().collect::<Vec<_>>(),
+        [PlanEvent::Started { plan_id: 5 }]
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1443,7 +1445,11 @@ fn a_prepared_and_accepted_plan_gives_bitwise_the_setpoints_of_submit_plan() {
         b.tick(now, Some(&e));
         tick_with(lp, Some(&e));
         assert_eq!(everything(&lp.controller), everything(b), "t = {now}");
-        assert_eq!(lp.controller.poll_event(), b.poll_event(), "t = {now}");
+        assert_eq!(
+            lp.controller.setpoint().events,
+            b.setpoint().events,
+            "t = {now}"
+        );
     };
     for _ in 0..300 {
         step(&mut lp, &mut b);
@@ -1469,7 +1475,7 @@ fn a_prepared_and_accepted_plan_gives_bitwise_the_setpoints_of_submit_plan() {
 #[test]
 fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
     // Prepared while standing on the initial stance; then walk.yaml is walked. While walking,
-    // accepting the old plan is refused (StanceChanged: it was planned for standing); after the walk the feet and the rest DCM are elsewhere:
+    // accepting the old plan is refused (before its first tick NotYetStarted, then StanceChanged: it was planned for standing); after the walk the feet and the rest DCM are elsewhere:
     // StanceChanged. Neither changes anything (twin B is offered nothing) nor the prepared
     // plan.
     let mut lp = Loop::ideal();
@@ -1495,6 +1501,16 @@ fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
     let now = lp.now();
     lp.controller.submit_plan(&walk, 1, now).expect("walk");
     b.submit_plan(&walk, 1, now).expect("walk");
+    // Nothing is taken before the tick that starts plan 1.
+    assert_eq!(
+        lp.controller.plan_reference(),
+        Err(ControllerError::NotYetStarted)
+    );
+    assert_eq!(
+        lp.controller.accept(&mut old, now),
+        Err(ControllerError::NotYetStarted)
+    );
+    step(&mut lp, &mut b);
     assert!(matches!(
         lp.controller.plan_reference(),
         Ok(PlanReference::Walking { plan_id: 1, .. })
@@ -1646,6 +1662,12 @@ fn accepting_a_plan_and_replacing_a_setpoint_allocate_nothing() {
     let (n, accepted) = counted(|| lp.controller.accept(&mut prepared, now));
     accepted.expect("accepted");
     assert_eq!(n, 0, "accept allocated {n} times");
+    // Before the tick that starts plan 1, and after it (planned for the stance it left).
+    let (n, busy) = counted(|| lp.controller.accept(&mut stale, now));
+    assert_eq!(busy, Err(ControllerError::NotYetStarted));
+    assert_eq!(n, 0, "a refused accept allocated {n} times");
+    lp.tick();
+    let now = lp.now();
     let (n, busy) = counted(|| lp.controller.accept(&mut stale, now));
     assert_eq!(busy, Err(ControllerError::StanceChanged));
     assert_eq!(n, 0, "a refused accept allocated {n} times");

@@ -410,7 +410,6 @@ fn a_stop_ends_the_walk_standing_on_the_footholds_begun() {
     let base = random_walk(&mut rng, SupportMode::Double, 8);
     let mut lp = walking(&base);
     lp.run(1.6);
-    while lp.controller.poll_event().is_some() {}
     let now = lp.now();
     let before = lp.controller.walk().sample(now);
     let begun = last_begun(&before).expect("walking");
@@ -424,10 +423,8 @@ fn a_stop_ends_the_walk_standing_on_the_footholds_begun() {
         .expect("stop accepted");
     let mut events = Vec::new();
     while lp.controller.state() == ControllerState::Walking {
-        lp.tick();
-        while let Some(e) = lp.controller.poll_event() {
-            events.push(e);
-        }
+        let (_, sp) = lp.tick();
+        events.extend(sp.events.iter());
     }
     assert_eq!(
         events,
@@ -540,18 +537,14 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     assert_eq!(lp.controller.walk().plan_id(), 1);
     assert_same_state(&lp.controller.walk().sample(now), &before, 0.0, "unchanged");
 
-    // An update: the same id, handled the same way.
-    while lp.controller.poll_event().is_some() {}
+    // An update: the same id, handled the same way; the tick after it reports the
+    // replacement and the start together.
     lp.controller
         .submit_plan(&good, 1, now)
         .expect("update accepted");
-    let mut events = Vec::new();
-    lp.tick();
-    while let Some(e) = lp.controller.poll_event() {
-        events.push(e);
-    }
+    let (_, sp) = lp.tick();
     assert_eq!(
-        events,
+        sp.events.iter().collect::<Vec<_>>(),
         [
             PlanEvent::Replaced { plan_id: 1 },
             PlanEvent::Started { plan_id: 1 }

@@ -46,8 +46,16 @@
 //! published phase and the distribution agree. With offsets on the edges the line contacts
 //! are kept (docs/theory.md §3.3, §5.1 D10).
 //!
+//! Plan events ([`PlanEvent`]) are returned with the setpoint of the tick they happened in
+//! ([`Setpoint::events`], [`TickEvents`]): nothing is queued, so nothing can be lost or
+//! reported late. A walk's start is reported by its first tick (with the `Replaced` of the
+//! walk it replaced, if any, and its `Finished` if it is already over); until that tick no
+//! other plan can take its place ([`ControllerError::NotYetStarted`]), which bounds the events
+//! of one tick by [`TickEvents::CAPACITY`].
+//!
 //! Time: a non-finite `now` is refused by [`Controller::submit_plan`] and ignored by
-//! [`Controller::tick`] (which then returns the previous setpoint unchanged).
+//! [`Controller::tick`] (which then returns the previous setpoint unchanged, but with no
+//! events: they were reported by the tick that produced them).
 
 mod replan;
 
@@ -171,7 +179,7 @@ impl ControllerConfig {
     }
 }
 
-/// What the controller is doing.
+/// What the controller is doing ([`Controller::state`]; published on ROS messages as a `u8`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControllerState {
     /// No CoM estimate yet.
@@ -206,12 +214,14 @@ pub enum PlanEvent {
         /// Id the plan was submitted with.
         plan_id: u32,
     },
-    /// The plan was replaced during its walk by a later one (which then reports `Started`).
+    /// The plan was replaced during its walk by a later one (which reports `Started` with the
+    /// same tick).
     Replaced {
         /// Id the replaced plan was submitted with.
         plan_id: u32,
     },
-    /// An accepted replacement could not be switched in: the walk it was to join ended first.
+    /// An accepted replacement could not be switched in: the walk it was to join ended first
+    /// (reported with that walk's `Finished`).
     Dropped {
         /// Id the dropped plan was submitted with.
         plan_id: u32,
@@ -288,6 +298,10 @@ pub enum ControllerError {
     /// A replacement is waiting for its switch time.
     #[error("plan rejected: a replacement is being switched in; send again")]
     ReplacementPending,
+    /// The plan accepted last has not had its first tick yet (its start is not reported):
+    /// only one plan can be taken between two ticks.
+    #[error("plan rejected: the plan accepted last has not had its first tick yet; send again after the next tick")]
+    NotYetStarted,
     /// A replacement reached the control loop after its switch time.
     #[error(
         "plan rejected: it reached the control loop {late:.4} s after its switch time; send again"
@@ -362,6 +376,81 @@ pub struct Setpoint {
     pub feedback: FeedbackMode,
     /// What the output guard did to this setpoint.
     pub guard: GuardAction,
+    /// What happened to plans at this tick, in order (at most [`TickEvents::CAPACITY`]).
+    pub events: TickEvents,
+}
+
+/// The plan events of one tick, in the order they happened; fixed capacity, no allocation
+/// (a [`Setpoint`] is `Copy`).
+///
+/// Why [`TickEvents::CAPACITY`] = 3 is enough. A tick reports what happened since the
+/// previous tick: in [`Controller::accept`] or [`Controller::submit_plan`] calls in between
+/// (which report nothing themselves: the next tick reports what they changed) and in the tick
+/// itself. A walk's start is reported by its first tick, and until then no plan is taken
+/// ([`ControllerError::NotYetStarted`]). Hence:
+/// * `Started`: at most one. A walk becomes current only by `accept` while standing or by
+///   switching in a replacement (in the tick, or in `submit_plan`), and after either no other
+///   plan is taken before the first tick of that walk, which reports it.
+/// * `Replaced`: at most one, and only just before a `Started`: the walk switched in reports
+///   the walk it replaced with its own start, on its first tick.
+/// * `Finished`: at most one: the tick that reports it turns to standing.
+/// * `Dropped`: at most one, and only just after a `Finished`: a replacement waits only while
+///   walking, and the tick that ends the walk drops it. Never with a `Started`: a replacement
+///   is taken only during a walk already started, so none waits at a walk's first tick.
+///
+/// So a tick reports part of `Replaced, Started, Finished` or of `Finished, Dropped`, in that
+/// order: at most 3. All three happen together when a replacement is already over by the tick
+/// that switches it in (`one_tick_reports_replaced_started_and_finished_together` in
+/// `tests/controller.rs`).
+#[derive(Clone, Copy, Default, PartialEq, Eq)]
+pub struct TickEvents {
+    /// The events, first in the first slots; `None` after the last.
+    events: [Option<PlanEvent>; TickEvents::CAPACITY],
+}
+
+impl TickEvents {
+    /// The most events a single tick can report (see the type's docs).
+    pub const CAPACITY: usize = 3;
+
+    /// No events.
+    pub const NONE: TickEvents = TickEvents {
+        events: [None; TickEvents::CAPACITY],
+    };
+
+    /// The events in the order they happened.
+    pub fn iter(&self) -> impl Iterator<Item = PlanEvent> + '_ {
+        self.events.iter().map_while(|e| *e)
+    }
+
+    /// How many events there are.
+    pub fn len(&self) -> usize {
+        self.iter().count()
+    }
+
+    /// No event happened.
+    pub fn is_empty(&self) -> bool {
+        self.events[0].is_none()
+    }
+
+    /// Appends `event`. By the capacity argument of the type's docs there is always room;
+    /// were there none, the event would be lost (and a debug build panics), never the tick.
+    fn push(&mut self, event: PlanEvent) {
+        let slot = self.events.iter_mut().find(|e| e.is_none());
+        debug_assert!(
+            slot.is_some(),
+            "more than {} events in a tick",
+            TickEvents::CAPACITY
+        );
+        if let Some(slot) = slot {
+            *slot = Some(event);
+        }
+    }
+}
+
+impl std::fmt::Debug for TickEvents {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
 }
 
 /// What the output guard did to a tick's setpoint ([`OutputLimits::check`]).
@@ -379,8 +468,6 @@ pub enum GuardAction {
     /// Everything failed; the last setpoint that passed is repeated.
     Held,
 }
-
-const EVENT_CAPACITY: usize = 8;
 
 /// The support polygon of no contact (a phase with no loaded foot).
 const EMPTY_POLYGON: SupportPolygon = SupportPolygon::EMPTY;
@@ -407,22 +494,10 @@ pub struct Controller {
     next: Walk,
     /// Controller time \[s\] at which `next` replaces `walk`.
     pending: Option<f64>,
-    state: ControllerState,
-    /// Controller time \[s\] the current walk began (replacements keep it).
-    walk_started: f64,
-    started_reported: bool,
-    /// Desired state while standing (after a walk: its final rest, feet at their last
-    /// footholds).
-    standing: TrajectorySample,
-    /// After a walk: the desired CoM while standing follows the walk's tail
-    /// (`walk.sample(now)`), which converges onto `standing`.
-    standing_on_tail: bool,
+    /// What the controller is doing, with that state's data.
+    mode: Mode,
     estimate: Option<ComEstimate>,
     setpoint: Setpoint,
-    events: [Option<PlanEvent>; EVENT_CAPACITY],
-    event_head: usize,
-    event_len: usize,
-    dropped_events: u64,
     distribution_errors: u64,
     stale_ticks: u64,
     /// Plans the controller prepares itself ([`Controller::submit_plan`]).
@@ -436,6 +511,45 @@ pub struct Controller {
     /// The last setpoint that passed the output guard.
     last_safe: Option<Setpoint>,
     last_tick: Option<f64>,
+}
+
+/// What the controller is doing, with the data of that state ([`ControllerState`] is its
+/// public, data-free face). (Its size does not matter: there is one, inside the
+/// [`Controller`]; boxing the rest would allocate when a walk ends, in the tick.)
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug)]
+enum Mode {
+    /// No estimate yet: the desired state is the initial rest ([`Controller::initial_rest`]).
+    WaitingForEstimate,
+    /// Standing.
+    Standing {
+        /// The rest: desired DCM at rest, feet where they stand (the initial stance, or after
+        /// a walk its end point E with the feet on its last footholds).
+        rest: TrajectorySample,
+        /// After a walk: the desired CoM follows the walk's tail (`walk.sample(now)`, (2.9)),
+        /// which converges onto `rest`, instead of `rest` itself.
+        on_tail: bool,
+    },
+    /// Walking `Controller::walk` (whose `plan_id` says which plan).
+    Walking {
+        /// Controller time \[s\] the walk began: when it was accepted standing (a
+        /// replacement keeps it, so the desired sample's time runs on).
+        since: f64,
+        /// The walk's start, if its first tick has not run yet: that tick reports it.
+        unreported: Option<Start>,
+    },
+}
+
+/// How a walk that has not had its first tick began: what that tick reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Start {
+    /// From standing: `Started`.
+    FromStanding,
+    /// By replacing the walk of plan `replaced`: `Replaced { replaced }`, then `Started`.
+    Replacing {
+        /// Id of the replaced plan.
+        replaced: u32,
+    },
 }
 
 /// Which of a plan's edge contacts are modelled `Flat`: a heel (toe) VRP point inside the sole
@@ -468,7 +582,7 @@ impl EdgeContacts {
 impl std::fmt::Debug for Controller {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Controller")
-            .field("state", &self.state)
+            .field("mode", &self.mode)
             .field("plan_id", &self.walk.plan_id)
             .field("walk_origin", &self.walk.origin)
             .field("pending", &self.pending)
@@ -505,11 +619,7 @@ impl Controller {
             k_xi: config.k_xi,
         })?;
         let distributor = ContactDistributor::new(config.distribution, config.foot, config.foot)?;
-        let standing = standing_sample(
-            &config.initial_left_foot,
-            &config.initial_right_foot,
-            config.vrp_height,
-        );
+        let standing = initial_rest(&config);
         let builder = PlanBuilder::new(&config)?;
         let walk = builder.new_walk()?;
         let next = builder.new_walk()?;
@@ -531,6 +641,7 @@ impl Controller {
             estimate_stale: false,
             feedback: FeedbackMode::Closed,
             guard: GuardAction::Passed,
+            events: TickEvents::NONE,
         };
         Ok(Controller {
             config,
@@ -539,17 +650,9 @@ impl Controller {
             walk,
             next,
             pending: None,
-            state: ControllerState::WaitingForEstimate,
-            walk_started: 0.0,
-            started_reported: false,
-            standing,
-            standing_on_tail: false,
+            mode: Mode::WaitingForEstimate,
             estimate: None,
             setpoint,
-            events: [None; EVENT_CAPACITY],
-            event_head: 0,
-            event_len: 0,
-            dropped_events: 0,
             distribution_errors: 0,
             stale_ticks: 0,
             builder,
@@ -571,7 +674,21 @@ impl Controller {
 
     /// Current state.
     pub fn state(&self) -> ControllerState {
-        self.state
+        match self.mode {
+            Mode::WaitingForEstimate => ControllerState::WaitingForEstimate,
+            Mode::Standing { .. } => ControllerState::Standing,
+            Mode::Walking { .. } => ControllerState::Walking,
+        }
+    }
+
+    /// While walking, the controller time \[s\] the walk began (when its plan was accepted
+    /// standing; replacements keep it, [`TrajectorySample::time`] of the desired state counts
+    /// from it); `None` otherwise. The plan is [`Walk::plan_id`] of [`Controller::walk`].
+    pub fn walking_since(&self) -> Option<f64> {
+        match self.mode {
+            Mode::Walking { since, .. } => Some(since),
+            _ => None,
+        }
     }
 
     /// The tracking law in use.
@@ -587,11 +704,6 @@ impl Controller {
     /// The last setpoint computed by [`Controller::tick`].
     pub fn setpoint(&self) -> &Setpoint {
         &self.setpoint
-    }
-
-    /// Plan events dropped because nobody polled them (the queue holds 8).
-    pub fn dropped_events(&self) -> u64 {
-        self.dropped_events
     }
 
     /// Ticks whose contact request the distributor refused (nothing was sent to the feet).
@@ -678,7 +790,8 @@ impl Controller {
             .prepare_from(plan, plan_id, &reference, walk, now)?;
         let accepted = self.accept(&mut prepared, now);
         if accepted.is_ok() && self.pending.is_some() {
-            // Switch now rather than at the next tick, so that `walk()` is the new one.
+            // Switch now rather than at the next tick, so that `walk()` is the new one (the
+            // next tick reports it).
             self.switch(now);
         }
         self.builder.recycle(prepared);
@@ -687,26 +800,29 @@ impl Controller {
 
     /// What a plan is planned from now: the stance and rest DCM while standing, or the walk
     /// being walked (a replacement joins it); or why no plan can be taken now (no estimate
-    /// yet, a replacement being switched in, or standing in the fault mode). It changes only
-    /// when the walk, the state or the feedback mode does.
+    /// yet, a replacement being switched in, a walk not yet started by a tick, or standing in
+    /// the fault mode). It changes only when the walk, the state, the feedback mode or
+    /// whether the walk has started does.
     pub fn plan_reference(&self) -> Result<PlanReference, ControllerError> {
-        match self.state {
-            ControllerState::WaitingForEstimate => Err(ControllerError::NoEstimate),
-            ControllerState::Walking if self.pending.is_some() => {
+        match self.mode {
+            Mode::WaitingForEstimate => Err(ControllerError::NoEstimate),
+            Mode::Walking { .. } if self.pending.is_some() => {
                 Err(ControllerError::ReplacementPending)
             }
-            ControllerState::Walking => Ok(PlanReference::Walking {
+            Mode::Walking {
+                unreported: Some(_),
+                ..
+            } => Err(ControllerError::NotYetStarted),
+            Mode::Walking { .. } => Ok(PlanReference::Walking {
                 ticket: self.walk.ticket,
                 plan_id: self.walk.plan_id,
                 origin: self.walk.origin,
                 blend: self.walk.blend,
             }),
-            ControllerState::Standing if self.blend.mode() != FeedbackMode::Closed => {
+            Mode::Standing { .. } if self.blend.mode() != FeedbackMode::Closed => {
                 Err(ControllerError::EstimateFault)
             }
-            ControllerState::Standing => Ok(PlanReference::Standing {
-                rest: self.standing,
-            }),
+            Mode::Standing { rest, .. } => Ok(PlanReference::Standing { rest }),
         }
     }
 
@@ -724,7 +840,9 @@ impl Controller {
     /// first tick at or after its switch time. Refused (nothing changes) while waiting for an
     /// estimate; when the plan was prepared for another stance or walk than the current one
     /// ([`ControllerError::StanceChanged`]); standing in the fault mode; while another
-    /// replacement waits; or after a replacement's switch time.
+    /// replacement waits; before the tick that starts the plan accepted last
+    /// ([`ControllerError::NotYetStarted`]); or after a replacement's switch time. It reports
+    /// no event: the tick that starts the walk does.
     pub fn accept(&mut self, prepared: &mut PreparedPlan, now: f64) -> Result<(), ControllerError> {
         if !now.is_finite() {
             return Err(ControllerError::NonFiniteTime { value: now });
@@ -742,10 +860,10 @@ impl Controller {
                 walk.origin = now;
                 walk.blend = Blend::com_only(0.0, now_desired.com_position - rest.com_position);
                 std::mem::swap(&mut self.walk, walk);
-                self.standing_on_tail = false;
-                self.walk_started = now;
-                self.started_reported = false;
-                self.state = ControllerState::Walking;
+                self.mode = Mode::Walking {
+                    since: now,
+                    unreported: Some(Start::FromStanding),
+                };
                 Ok(())
             }
             (
@@ -767,62 +885,49 @@ impl Controller {
         }
     }
 
-    /// Switches the waiting replacement in at `now` \[s\] if its time has come.
+    /// Switches the waiting replacement in at `now` \[s\] if its time has come; its first tick
+    /// reports that (`Replaced`, `Started`). A replacement waits only while walking: the tick
+    /// that ends the walk drops it ([`Controller::walking_desired`]).
     fn switch(&mut self, now: f64) {
         let Some(at) = self.pending else {
             return;
         };
-        if self.state != ControllerState::Walking {
-            self.pending = None;
-            self.push_event(PlanEvent::Dropped {
-                plan_id: self.next.plan_id,
-            });
-        } else if now >= at {
-            self.pending = None;
-            std::mem::swap(&mut self.walk, &mut self.next);
-            self.push_event(PlanEvent::Replaced {
-                plan_id: self.next.plan_id,
-            });
-            self.started_reported = false;
+        if let Mode::Walking { since, .. } = self.mode {
+            if now >= at {
+                self.pending = None;
+                std::mem::swap(&mut self.walk, &mut self.next);
+                self.mode = Mode::Walking {
+                    since,
+                    unreported: Some(Start::Replacing {
+                        replaced: self.next.plan_id,
+                    }),
+                };
+            }
         }
     }
 
-    /// The desired state while standing at controller time `now` \[s\].
+    /// The rest before any plan: on the configured initial stance.
+    fn initial_rest(&self) -> TrajectorySample {
+        initial_rest(&self.config)
+    }
+
+    /// The desired state while waiting for an estimate or standing at controller time `now`
+    /// \[s\].
     fn standing_desired(&self, now: f64) -> TrajectorySample {
-        if self.standing_on_tail {
-            let mut s = self.walk.sample(now);
-            s.time = 0.0;
-            s
-        } else {
-            self.standing
+        match self.mode {
+            Mode::Standing { on_tail: true, .. } => {
+                let mut s = self.walk.sample(now);
+                s.time = 0.0;
+                s
+            }
+            Mode::Standing { rest, .. } => rest,
+            _ => self.initial_rest(),
         }
-    }
-
-    /// Next plan event, oldest first.
-    pub fn poll_event(&mut self) -> Option<PlanEvent> {
-        if self.event_len == 0 {
-            return None;
-        }
-        let event = self.events[self.event_head].take();
-        self.event_head = (self.event_head + 1) % EVENT_CAPACITY;
-        self.event_len -= 1;
-        event
-    }
-
-    fn push_event(&mut self, event: PlanEvent) {
-        if self.event_len == EVENT_CAPACITY {
-            // Drop the oldest.
-            self.event_head = (self.event_head + 1) % EVENT_CAPACITY;
-            self.event_len -= 1;
-            self.dropped_events += 1;
-        }
-        let slot = (self.event_head + self.event_len) % EVENT_CAPACITY;
-        self.events[slot] = Some(event);
-        self.event_len += 1;
     }
 
     /// One control tick at controller time `now` \[s\] with the latest estimate, if a new one
-    /// arrived (otherwise the previous one is used). Allocation-free.
+    /// arrived (otherwise the previous one is used). Allocation-free. The setpoint carries
+    /// the plan events of the tick ([`Setpoint::events`]).
     ///
     /// 1. The desired state (walking: the walk at `now`, a waiting replacement switched in
     ///    first if its time has come; standing: the
@@ -837,11 +942,15 @@ impl Controller {
     ///    ([`GuardAction`]).
     pub fn tick(&mut self, now: f64, estimate: Option<&ComEstimate>) -> &Setpoint {
         if !now.is_finite() {
+            self.setpoint.events = TickEvents::NONE;
             return &self.setpoint;
         }
         self.switch(now);
-        let mut desired = match self.state {
-            ControllerState::Walking => self.walking_desired(now),
+        let mut events = TickEvents::NONE;
+        let mut desired = match self.mode {
+            Mode::Walking { since, unreported } => {
+                self.walking_desired(now, since, unreported, &mut events)
+            }
             _ => self.standing_desired(now),
         };
         self.walk.edges.model(&mut desired.phase);
@@ -879,10 +988,15 @@ impl Controller {
         let Some(estimate) = self.estimate else {
             self.setpoint.time = now;
             self.setpoint.state = ControllerState::WaitingForEstimate;
+            // Nothing can happen to a plan before the first estimate (none is taken).
+            self.setpoint.events = events;
             return &self.setpoint;
         };
-        if self.state == ControllerState::WaitingForEstimate {
-            self.state = ControllerState::Standing;
+        if let Mode::WaitingForEstimate = self.mode {
+            self.mode = Mode::Standing {
+                rest: self.initial_rest(),
+                on_tail: false,
+            };
         }
 
         let estimate_age = now - estimate.time;
@@ -907,7 +1021,7 @@ impl Controller {
         );
         let mut setpoint = Setpoint {
             time: now,
-            state: self.state,
+            state: self.state(),
             plan_id: self.walk.plan_id,
             desired,
             command,
@@ -917,6 +1031,7 @@ impl Controller {
             estimate_stale,
             feedback: self.blend.mode(),
             guard: GuardAction::Passed,
+            events,
         };
         self.complete(&mut setpoint, &com_position);
         if let Err(violation) = self.check_output(&setpoint, &support) {
@@ -933,27 +1048,45 @@ impl Controller {
         &self.setpoint
     }
 
-    /// The desired state while walking at `now` \[s\] (`time`: since the walk began);
-    /// reports the start and, past the end, turns to standing at the plan's final rest (the
-    /// desired CoM on its tail).
-    fn walking_desired(&mut self, now: f64) -> TrajectorySample {
-        if !self.started_reported {
-            self.started_reported = true;
-            self.push_event(PlanEvent::Started {
-                plan_id: self.walk.plan_id,
-            });
+    /// The desired state while walking at `now` \[s\] (`time`: since the walk began, at
+    /// `since`). On the walk's first tick (`unreported`) reports its start (after the
+    /// `Replaced` of the walk it replaced); past the end, turns to standing at the plan's
+    /// final rest (the desired CoM on its tail), reports `Finished` and drops a replacement
+    /// still waiting to join the walk (`Dropped`).
+    fn walking_desired(
+        &mut self,
+        now: f64,
+        since: f64,
+        unreported: Option<Start>,
+        events: &mut TickEvents,
+    ) -> TrajectorySample {
+        let plan_id = self.walk.plan_id;
+        if let Some(start) = unreported {
+            if let Start::Replacing { replaced } = start {
+                events.push(PlanEvent::Replaced { plan_id: replaced });
+            }
+            events.push(PlanEvent::Started { plan_id });
+            self.mode = Mode::Walking {
+                since,
+                unreported: None,
+            };
         }
         let mut sample = self.walk.sample(now);
-        sample.time = now - self.walk_started;
+        sample.time = now - since;
         if now > self.walk.end_time() {
-            self.standing = self.walk.trajectory.sample(f64::INFINITY);
-            self.standing.time = 0.0;
-            self.standing.footstep_index += self.walk.base;
-            self.standing_on_tail = true;
-            self.state = ControllerState::Standing;
-            self.push_event(PlanEvent::Finished {
-                plan_id: self.walk.plan_id,
-            });
+            let mut rest = self.walk.trajectory.sample(f64::INFINITY);
+            rest.time = 0.0;
+            rest.footstep_index += self.walk.base;
+            self.mode = Mode::Standing {
+                rest,
+                on_tail: true,
+            };
+            events.push(PlanEvent::Finished { plan_id });
+            if self.pending.take().is_some() {
+                events.push(PlanEvent::Dropped {
+                    plan_id: self.next.plan_id,
+                });
+            }
         }
         sample
     }
@@ -1047,6 +1180,7 @@ impl Controller {
             setpoint.state,
             setpoint.estimate_age,
             setpoint.estimate_stale,
+            setpoint.events,
         );
         *setpoint = self.last_safe.unwrap_or(self.setpoint);
         (
@@ -1054,6 +1188,7 @@ impl Controller {
             setpoint.state,
             setpoint.estimate_age,
             setpoint.estimate_stale,
+            setpoint.events,
         ) = fresh;
         setpoint.guard = GuardAction::Held;
     }
@@ -1526,6 +1661,15 @@ impl PlanBuilder {
     }
 }
 
+/// The rest before any plan: on the configured initial stance.
+fn initial_rest(config: &ControllerConfig) -> TrajectorySample {
+    standing_sample(
+        &config.initial_left_foot,
+        &config.initial_right_foot,
+        config.vrp_height,
+    )
+}
+
 /// Standing at rest over the midpoint of two soles: ξ = x = midpoint + (0, 0, Δz_vrp), both
 /// feet flat.
 fn standing_sample(left: &FootPose, right: &FootPose, vrp_height: f64) -> TrajectorySample {
@@ -1643,5 +1787,64 @@ mod tests {
                 ..
             }))
         ));
+    }
+
+    #[test]
+    fn tick_events_keep_their_order_up_to_the_capacity() {
+        let mut events = TickEvents::NONE;
+        assert!(events.is_empty());
+        assert_eq!(events.len(), 0);
+        assert_eq!(format!("{events:?}"), "[]");
+        let all = [
+            PlanEvent::Replaced { plan_id: 1 },
+            PlanEvent::Started { plan_id: 2 },
+            PlanEvent::Finished { plan_id: 2 },
+        ];
+        assert_eq!(all.len(), TickEvents::CAPACITY);
+        for (n, e) in all.iter().enumerate() {
+            events.push(*e);
+            assert_eq!(events.len(), n + 1);
+        }
+        assert!(!events.is_empty());
+        assert_eq!(events.iter().collect::<Vec<_>>(), all);
+        assert_eq!(TickEvents::default(), TickEvents::NONE);
+    }
+
+    /// The rest estimate of the default configuration at `time`.
+    fn at_rest(time: f64) -> ComEstimate {
+        ComEstimate {
+            time,
+            com_position: Vec3::new(0.0, 0.0, 0.8),
+            com_velocity: Vec3::zeros(),
+        }
+    }
+
+    #[test]
+    fn a_replacement_still_waiting_when_its_walk_ends_is_dropped_with_the_finished() {
+        // Unreachable through `accept` (a replacement's switch time lies before the end of
+        // the walk it joins, so it is switched in first); the state is set by hand.
+        let mut c = Controller::new(ControllerConfig::default()).unwrap();
+        c.tick(0.0, Some(&at_rest(0.0)));
+        let plan = Plan::from_yaml_str(include_str!("../../config/plans/walk.yaml")).unwrap();
+        c.submit_plan(&plan, 1, 0.0).unwrap();
+        let sp = *c.tick(1e-3, Some(&at_rest(1e-3)));
+        assert_eq!(
+            sp.events.iter().collect::<Vec<_>>(),
+            [PlanEvent::Started { plan_id: 1 }]
+        );
+        c.next.plan_id = 2;
+        c.pending = Some(f64::INFINITY);
+        let end = c.walk.end_time();
+        let sp = *c.tick(end + 1e-3, None);
+        assert_eq!(
+            sp.events.iter().collect::<Vec<_>>(),
+            [
+                PlanEvent::Finished { plan_id: 1 },
+                PlanEvent::Dropped { plan_id: 2 }
+            ]
+        );
+        assert_eq!(c.state(), ControllerState::Standing);
+        assert_eq!(c.pending, None, "nothing left to switch in later");
+        assert!(c.tick(end + 2e-3, None).events.is_empty());
     }
 }

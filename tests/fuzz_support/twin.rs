@@ -168,8 +168,8 @@ impl Twins {
     }
 
     /// The subject, which refused something (`why`), is indistinguishable from the twin: same
-    /// state, same standing reference, no plan event, and on the next tick the same setpoint,
-    /// field for field.
+    /// state, same standing reference, and on the next tick the same plan events (none from
+    /// the refusal) and the same setpoint, field for field.
     pub fn assert_unchanged(&mut self, why: &dyn std::fmt::Display) {
         assert_eq!(
             self.subject.state(),
@@ -181,12 +181,11 @@ impl Twins {
             self.twin.plan_reference(),
             "refused ({why}) but the plan reference changed"
         );
-        assert_eq!(
-            self.subject.poll_event(),
-            None,
-            "refused ({why}) but an event"
-        );
         let (s, t) = self.tick_fresh();
+        assert_eq!(
+            s.events, t.events,
+            "refused ({why}) but the next tick's events differ from the twin's"
+        );
         assert_eq!(
             format!("{s:?}"),
             format!("{t:?}"),
@@ -201,17 +200,27 @@ impl Twins {
         assert_eq!(self.subject.state(), ControllerState::Walking);
         assert_eq!(self.subject.walk().plan_id(), plan_id);
         check_walked(plan, self.subject.walk().plan(), &self.config);
+        let mut events = Vec::new();
         for k in 0..WALK_TICKS {
             let (s, _) = self.tick_fresh();
             assert_finite(&s, "walking");
             assert_eq!(s.plan_id, plan_id);
             if k == 0 {
                 assert_eq!(
-                    self.subject.poll_event(),
-                    Some(PlanEvent::Started { plan_id })
+                    s.events.iter().next(),
+                    Some(PlanEvent::Started { plan_id }),
+                    "the first tick reports the start"
                 );
             }
+            events.extend(s.events.iter());
         }
+        // Nothing else, but the end of a walk shorter than these ticks.
+        let started = PlanEvent::Started { plan_id };
+        let finished = PlanEvent::Finished { plan_id };
+        assert!(
+            events == [started] || events == [started, finished],
+            "{events:?}"
+        );
     }
 
     /// Offers `plan` (id `plan_id`) with [`Controller::submit_plan`] at [`Twins::now`] and

@@ -103,8 +103,6 @@ pub struct Snapshot {
     pub solver: DistributorStats,
     /// Ticks the distributor refused.
     pub distribution_errors: u64,
-    /// Plan events the controller's queue dropped.
-    pub dropped_events: u64,
     /// Setpoints produced.
     pub published_ticks: u64,
     /// Estimates taken from the ring.
@@ -296,7 +294,6 @@ pub fn run_threads(
             faults: snapshot.faults,
             solver: snapshot.solver,
             distribution_errors: snapshot.distribution_errors,
-            dropped_events: snapshot.dropped_events,
             stale_ticks: snapshot.stale_ticks,
             final_state: snapshot.state,
         })
@@ -323,7 +320,6 @@ impl Snapshot {
             ),
             solver: *controller.distributor().stats(),
             distribution_errors: controller.distribution_errors(),
-            dropped_events: controller.dropped_events(),
             published_ticks: 0,
             estimates_used: 0,
             drops: HandoffDrops::default(),
@@ -401,7 +397,7 @@ fn control_loop(
             let _ = rings.spent.push(plan);
         }
         let setpoint = *controller.tick(now, estimate.as_ref());
-        while let Some(event) = controller.poll_event() {
+        for event in setpoint.events.iter() {
             let event = match event {
                 PlanEvent::Started { plan_id } => LoopEvent::Started { plan_id, stamp },
                 PlanEvent::Finished { plan_id } => LoopEvent::Finished { plan_id, stamp },

@@ -210,8 +210,6 @@ pub struct NodeReport {
     pub solver: DistributorStats,
     /// Ticks whose contact request the distributor refused.
     pub distribution_errors: u64,
-    /// Plan events lost because the controller's queue overflowed.
-    pub dropped_events: u64,
     /// Ticks that ran on an estimate older than `max_estimate_age`.
     pub stale_ticks: u64,
     /// Controller state at exit.
