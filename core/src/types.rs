@@ -57,6 +57,19 @@ pub enum Side {
 }
 
 impl Side {
+    /// Both sides in the order of [`Feet`]: left, then right.
+    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
+
+    /// The position of the side in that order: 0 for the left foot, 1 for the right (the
+    /// order of per-foot blocks in stacked vectors, e.g. the variables w = (w_L, w_R) of the
+    /// double-support QP).
+    pub fn index(self) -> usize {
+        match self {
+            Side::Left => 0,
+            Side::Right => 1,
+        }
+    }
+
     /// The other foot.
     pub fn opposite(self) -> Side {
         match self {
@@ -71,6 +84,152 @@ impl Side {
             Side::Left => "left",
             Side::Right => "right",
         }
+    }
+}
+
+/// One value per foot, indexed by [`Side`]: `feet[Side::Left]` is `feet.left`.
+///
+/// A container only: the physical quantity of `T`, its units and frame are those stated where
+/// a `Feet` is used (e.g. [`crate::contact::Distribution::feet`]: the wrench on each foot about
+/// its sole centre \[N, N·m\], world axes). Every method that visits both feet (iteration,
+/// [`Feet::from_fn`], [`Feet::map`]) visits the left foot first, then the right.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Feet<T> {
+    /// The left foot's value.
+    pub left: T,
+    /// The right foot's value.
+    pub right: T,
+}
+
+impl<T> Feet<T> {
+    /// The pair (`left`, `right`).
+    pub const fn new(left: T, right: T) -> Feet<T> {
+        Feet { left, right }
+    }
+
+    /// The value `f(side)` for each foot; `f` is called for the left foot first.
+    pub fn from_fn(mut f: impl FnMut(Side) -> T) -> Feet<T> {
+        let left = f(Side::Left);
+        let right = f(Side::Right);
+        Feet { left, right }
+    }
+
+    /// `f` applied to each foot's value (left first).
+    pub fn map<U>(self, mut f: impl FnMut(T) -> U) -> Feet<U> {
+        let left = f(self.left);
+        let right = f(self.right);
+        Feet { left, right }
+    }
+
+    /// `f(side, value)` for each foot (left first): [`Feet::map`] when the result depends on
+    /// the side.
+    pub fn map_with_side<U>(self, mut f: impl FnMut(Side, T) -> U) -> Feet<U> {
+        let left = f(Side::Left, self.left);
+        let right = f(Side::Right, self.right);
+        Feet { left, right }
+    }
+
+    /// The pairs (left value, other's left value) and (right value, other's right value).
+    pub fn zip<U>(self, other: Feet<U>) -> Feet<(T, U)> {
+        Feet {
+            left: (self.left, other.left),
+            right: (self.right, other.right),
+        }
+    }
+
+    /// References to both values.
+    pub fn as_ref(&self) -> Feet<&T> {
+        Feet {
+            left: &self.left,
+            right: &self.right,
+        }
+    }
+
+    /// Mutable references to both values.
+    pub fn as_mut(&mut self) -> Feet<&mut T> {
+        Feet {
+            left: &mut self.left,
+            right: &mut self.right,
+        }
+    }
+
+    /// (side, value) for the left foot, then for the right.
+    pub fn iter(&self) -> std::array::IntoIter<(Side, &T), 2> {
+        [(Side::Left, &self.left), (Side::Right, &self.right)].into_iter()
+    }
+
+    /// (side, mutable value) for the left foot, then for the right.
+    pub fn iter_mut(&mut self) -> std::array::IntoIter<(Side, &mut T), 2> {
+        [(Side::Left, &mut self.left), (Side::Right, &mut self.right)].into_iter()
+    }
+
+    /// The values as the array `[left, right]` (the order of [`Side::index`]).
+    pub fn into_array(self) -> [T; 2] {
+        [self.left, self.right]
+    }
+}
+
+impl<T: Clone> Feet<T> {
+    /// The same value for both feet.
+    pub fn splat(value: T) -> Feet<T> {
+        Feet {
+            left: value.clone(),
+            right: value,
+        }
+    }
+}
+
+impl<T> std::ops::Index<Side> for Feet<T> {
+    type Output = T;
+
+    fn index(&self, side: Side) -> &T {
+        match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+        }
+    }
+}
+
+impl<T> std::ops::IndexMut<Side> for Feet<T> {
+    fn index_mut(&mut self, side: Side) -> &mut T {
+        match side {
+            Side::Left => &mut self.left,
+            Side::Right => &mut self.right,
+        }
+    }
+}
+
+impl<T> From<[T; 2]> for Feet<T> {
+    /// `[left, right]` → [`Feet`].
+    fn from([left, right]: [T; 2]) -> Feet<T> {
+        Feet { left, right }
+    }
+}
+
+impl<T> From<Feet<T>> for [T; 2] {
+    /// [`Feet`] → `[left, right]`.
+    fn from(feet: Feet<T>) -> [T; 2] {
+        feet.into_array()
+    }
+}
+
+impl<T> IntoIterator for Feet<T> {
+    type Item = (Side, T);
+    type IntoIter = std::array::IntoIter<(Side, T), 2>;
+
+    /// (side, value) for the left foot, then for the right.
+    fn into_iter(self) -> Self::IntoIter {
+        [(Side::Left, self.left), (Side::Right, self.right)].into_iter()
+    }
+}
+
+impl<'a, T> IntoIterator for &'a Feet<T> {
+    type Item = (Side, &'a T);
+    type IntoIter = std::array::IntoIter<(Side, &'a T), 2>;
+
+    /// (side, value) for the left foot, then for the right.
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
     }
 }
 
@@ -219,6 +378,11 @@ pub struct TrajectorySample {
 }
 
 impl TrajectorySample {
+    /// Where each foot stands: [`Self::left_foot`] and [`Self::right_foot`].
+    pub fn feet(&self) -> Feet<FootPose> {
+        Feet::new(self.left_foot, self.right_foot)
+    }
+
     /// Pose of one foot.
     pub fn foot(&self, side: Side) -> &FootPose {
         match side {
@@ -345,5 +509,70 @@ mod tests {
         assert!((p.forward() - Vec3::new(0.0, 1.0, 0.0)).norm() < 1e-12);
         assert!((p.leftward() - Vec3::new(-1.0, 0.0, 0.0)).norm() < 1e-12);
         assert_eq!(Side::Left.opposite(), Side::Right);
+    }
+
+    #[test]
+    fn feet_index_by_side_and_visit_left_first() {
+        let mut feet = Feet::new(1.5, -2.0);
+        assert_eq!(feet[Side::Left], 1.5);
+        assert_eq!(feet[Side::Right], -2.0);
+        feet[Side::Right] = 3.0;
+        assert_eq!(feet.right, 3.0);
+        *feet.as_mut().left += 1.0;
+        assert_eq!(
+            feet,
+            Feet {
+                left: 2.5,
+                right: 3.0
+            }
+        );
+        // Order of visits: left, then right, for every method that visits both.
+        let mut order = Vec::new();
+        let built = Feet::from_fn(|side| {
+            order.push(side);
+            side.index()
+        });
+        assert_eq!(built, Feet::new(0, 1));
+        assert_eq!(order, Side::BOTH);
+        let visited: Vec<_> = feet.iter().map(|(side, v)| (side, *v)).collect();
+        assert_eq!(visited, [(Side::Left, 2.5), (Side::Right, 3.0)]);
+        let owned: Vec<_> = feet.into_iter().collect();
+        assert_eq!(owned, visited);
+        let mut calls = Vec::new();
+        let doubled = feet.map(|v| {
+            calls.push(v);
+            2.0 * v
+        });
+        assert_eq!(doubled, Feet::new(5.0, 6.0));
+        assert_eq!(calls, [2.5, 3.0]);
+        for (side, v) in feet.iter_mut() {
+            *v = side.index() as f64;
+        }
+        assert_eq!(feet, Feet::new(0.0, 1.0));
+        for (side, index) in &built {
+            assert_eq!(Side::BOTH[*index], side);
+        }
+    }
+
+    #[test]
+    fn feet_constructors_and_conversions_agree() {
+        assert_eq!(Feet::splat(7u8), Feet::new(7, 7));
+        assert_eq!(Feet::<u8>::default(), Feet::new(0, 0));
+        assert_eq!(Feet::from(["l", "r"]), Feet::new("l", "r"));
+        assert_eq!(<[&str; 2]>::from(Feet::new("l", "r")), ["l", "r"]);
+        assert_eq!(Feet::new(1, 2).into_array(), [1, 2]);
+        assert_eq!(
+            Feet::new(1, 2).zip(Feet::new('a', 'b')),
+            Feet::new((1, 'a'), (2, 'b'))
+        );
+        assert_eq!(
+            Feet::new(10, 20).map_with_side(|side, v| (side, v + 1)),
+            Feet::new((Side::Left, 11), (Side::Right, 21))
+        );
+        assert_eq!(Feet::new(1, 2).as_ref(), Feet::new(&1, &2));
+        for side in Side::BOTH {
+            assert_eq!(Feet::from_fn(|s| s)[side], side);
+            assert_eq!(Side::BOTH[side.index()], side);
+        }
     }
 }
