@@ -32,7 +32,7 @@ use dcm_walking::core::plan::{EndingMode, Footstep, Plan, PlanLimits, StartMode,
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::core::plant::{splitmix64, ComPlant, PlantParams, Push};
 use dcm_walking::core::tracking::{TrackingLaw, TrackingParams};
-use dcm_walking::core::{FootContact, FootPose, Side, SupportPhase, Vec3};
+use dcm_walking::core::{Feet, FootContact, FootPose, Side, SupportPhase, Vec3};
 
 /// The demo walk of the node (10 footholds, continuous double support).
 const WALK_YAML: &str = include_str!("../config/plans/walk.yaml");
@@ -268,8 +268,7 @@ fn request_for(
         com_position: *com,
         ecmp: c.ecmp,
         phase: desired.phase,
-        left_foot: desired.left_foot,
-        right_foot: desired.right_foot,
+        feet: desired.feet(),
     }
 }
 
@@ -434,11 +433,13 @@ fn single_support_requests(inside: bool) -> Vec<ContactRequest> {
                     right: FootContact::Swing,
                     transfer: None,
                 },
-                left_foot: foot,
-                right_foot: FootPose {
-                    position: foot.position + foot.leftward() * -0.2,
-                    yaw: foot.yaw,
-                },
+                feet: Feet::new(
+                    foot,
+                    FootPose {
+                        position: foot.position + foot.leftward() * -0.2,
+                        yaw: foot.yaw,
+                    },
+                ),
             }
         })
         .collect()

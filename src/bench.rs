@@ -869,8 +869,7 @@ fn tick_walk(footsteps: usize, allocations: Option<fn() -> u64>) -> Result<WalkF
                 },
                 ecmp: sp.command.ecmp,
                 phase: d.phase,
-                left_foot: d.left_foot,
-                right_foot: d.right_foot,
+                feet: d.feet(),
             };
             let t1 = Instant::now();
             let replayed = replay.distribute(black_box(&request));

@@ -377,7 +377,7 @@ pub fn simulate(plan: &Plan, options: &SimulationOptions) -> Result<Simulation, 
         let applied_force = match options.applied_force {
             AppliedForce::Commanded => sp.contact_wrench.force,
             AppliedForce::Contacts => {
-                sp.distribution.left.world.force + sp.distribution.right.world.force
+                sp.distribution.feet.left.world.force + sp.distribution.feet.right.world.force
             }
         };
         let mut desired = sp.desired;

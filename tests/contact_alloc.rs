@@ -9,7 +9,7 @@ use alloc_support::{bare_solve_allocations, counted};
 use dcm_walking::core::contact::{
     ContactDistributor, ContactRequest, DistributionMethod, DistributionParams, FootGeometry,
 };
-use dcm_walking::core::{FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3};
+use dcm_walking::core::{Feet, FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3};
 
 fn request(phase: SupportPhase, ecmp: Vec3) -> ContactRequest {
     let com = Vec3::new(ecmp.x + 0.02, ecmp.y * 0.5, 0.85);
@@ -18,14 +18,16 @@ fn request(phase: SupportPhase, ecmp: Vec3) -> ContactRequest {
         com_position: com,
         ecmp,
         phase,
-        left_foot: FootPose {
-            position: Vec3::new(0.0, 0.1, 0.0),
-            yaw: 0.0,
-        },
-        right_foot: FootPose {
-            position: Vec3::new(0.2, -0.1, 0.0),
-            yaw: 0.1,
-        },
+        feet: Feet::new(
+            FootPose {
+                position: Vec3::new(0.0, 0.1, 0.0),
+                yaw: 0.0,
+            },
+            FootPose {
+                position: Vec3::new(0.2, -0.1, 0.0),
+                yaw: 0.1,
+            },
+        ),
     }
 }
 

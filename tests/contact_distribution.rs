@@ -7,7 +7,7 @@ use dcm_walking::core::contact::{
     DistributionMethod, DistributionParams, FootGeometry, FootWrenchResult,
 };
 use dcm_walking::core::{
-    FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench, GRAVITY,
+    Feet, FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench, GRAVITY,
 };
 use proptest::prelude::*;
 
@@ -52,16 +52,17 @@ fn request(
         com_position: com,
         ecmp,
         phase,
-        left_foot: left,
-        right_foot: right,
+        feet: Feet::new(left, right),
     }
 }
 
 /// Realised wrench about the CoM, world axes.
 fn realised(d: &Distribution, req: &ContactRequest) -> Wrench {
     let mut w = Wrench::zero();
-    for (foot, pose) in [(&d.left, &req.left_foot), (&d.right, &req.right_foot)] {
-        let m = foot.world.moved_to(&pose.position, &req.com_position);
+    for (side, foot) in &d.feet {
+        let m = foot
+            .world
+            .moved_to(&req.feet[side].position, &req.com_position);
         w.force += m.force;
         w.torque += m.torque;
     }
@@ -117,28 +118,9 @@ fn assert_feet_in_cones(dist: &ContactDistributor, req: &ContactRequest, d: &Dis
         let (x, y) = sole_cop(foot);
         assert!(x.abs() <= 0.5 * LENGTH + 1e-9 && y.abs() <= 0.5 * WIDTH + 1e-9);
         // The world CoP agrees with the sole-frame one.
-        let p = req.foot(side);
+        let p = &req.feet[side];
         let expect = p.position + p.forward() * x + p.leftward() * y;
         assert!((foot.cop - expect).norm() < 1e-9);
-        assert_eq!(
-            foot.cop,
-            match side {
-                Side::Left => d.cop_left,
-                Side::Right => d.cop_right,
-            }
-        );
-    }
-}
-
-trait FootOf {
-    fn foot(&self, side: Side) -> &FootPose;
-}
-impl FootOf for ContactRequest {
-    fn foot(&self, side: Side) -> &FootPose {
-        match side {
-            Side::Left => &self.left_foot,
-            Side::Right => &self.right_foot,
-        }
     }
 }
 
@@ -195,8 +177,8 @@ proptest! {
         assert_feasible_result(&dist, &req, &d);
         // Each loaded foot at or above the minimum normal force.
         let f_min = dist.params().min_normal_force;
-        prop_assert!(d.left.normal_force >= f_min - 1e-6);
-        prop_assert!(d.right.normal_force >= f_min - 1e-6);
+        prop_assert!(d.feet.left.normal_force >= f_min - 1e-6);
+        prop_assert!(d.feet.right.normal_force >= f_min - 1e-6);
         prop_assert_eq!(dist.stats().solver_failures, 0);
     }
 
@@ -226,7 +208,7 @@ proptest! {
         prop_assert_eq!(d.method, DistributionMethod::SingleSupportDirect);
         assert_feasible_result(&dist, &req, &d);
         // The CoP is the eCMP.
-        let cop = if left_support { d.cop_left } else { d.cop_right };
+        let cop = d.feet[if left_support { Side::Left } else { Side::Right }].cop;
         prop_assert!((cop - ecmp).norm() < 1e-9);
         prop_assert_eq!(dist.stats().solver_calls, 0);
         prop_assert_eq!(dist.stats().single_support_direct, 1);
@@ -258,11 +240,11 @@ fn single_support_ecmp_outside_the_sole_saturates_on_the_edge() {
     let d = dist.distribute(&req).unwrap();
     assert_eq!(d.method, DistributionMethod::SingleSupportProjected);
     assert!(d.saturated);
-    let (x, y) = sole_cop(&d.left);
+    let (x, y) = sole_cop(&d.feet.left);
     assert!((x - 0.5 * LENGTH).abs() < 1e-12, "CoP x {x}");
     assert!(y.abs() < 1e-12);
     // The normal force is kept, the residual is the missing moment about the CoM.
-    assert!((d.left.normal_force - req.contact_force.z).abs() < 1e-9);
+    assert!((d.feet.left.normal_force - req.contact_force.z).abs() < 1e-9);
     let r = realised(&d, &req);
     assert!((d.residual.force - (req.contact_force - r.force)).norm() < 1e-9);
     assert!((d.residual.torque + r.torque).norm() < 1e-9);
@@ -281,7 +263,7 @@ fn double_support_ecmp_outside_the_polygon_saturates_on_the_front_edges() {
     let d = dist.distribute(&req).unwrap();
     assert!(matches!(d.method, DistributionMethod::Qp { .. }));
     assert!(d.saturated);
-    for foot in [&d.left, &d.right] {
+    for (_, foot) in &d.feet {
         let (x, _) = sole_cop(foot);
         assert!((x - 0.5 * LENGTH).abs() < 1e-6, "CoP x {x}");
     }
@@ -309,8 +291,8 @@ fn too_much_tangential_force_saturates_in_both_phases() {
         let req = request(com, ecmp, ph, left, right);
         let d = dist.distribute(&req).unwrap();
         assert!(d.saturated);
-        let fx = d.left.world.force.x + d.right.world.force.x;
-        let fz = d.left.normal_force + d.right.normal_force;
+        let fx = d.feet.left.world.force.x + d.feet.right.world.force.x;
+        let fz = d.feet.left.normal_force + d.feet.right.normal_force;
         assert!((fx - mu * fz).abs() < 1e-6 * fz, "fx {fx} fz {fz}");
         assert!(d.residual.force.x > 1.0);
         assert_feet_in_cones(&dist, &req, &d);
@@ -371,7 +353,7 @@ fn double_support_window_at_1khz_transfers_the_load_smoothly() {
     for i in 0..=n {
         let p = i as f64 / n as f64;
         let (_, d) = transfer_tick(&mut dist, (&left, &right), p, p, 0.03);
-        let split = (d.left.normal_force, d.right.normal_force);
+        let split = (d.feet.left.normal_force, d.feet.right.normal_force);
         if let Some((l, r)) = prev {
             max_jump = max_jump.max((split.0 - l).abs()).max((split.1 - r).abs());
         }
@@ -412,16 +394,16 @@ fn double_support_window_ends_at_the_minimum_force_regression_guard() {
     let (_, first) = transfer_tick(&mut dist, (&left, &right), 0.0, 0.0, 0.03);
     let (_, last) = transfer_tick(&mut dist, (&left, &right), 1.0, 1.0, 0.03);
     assert!(
-        (first.right.normal_force - f_min).abs() < 5e-2,
+        (first.feet.right.normal_force - f_min).abs() < 5e-2,
         "start leading {}",
-        first.right.normal_force
+        first.feet.right.normal_force
     );
     assert!(
-        (last.left.normal_force - f_min).abs() < 5e-2,
+        (last.feet.left.normal_force - f_min).abs() < 5e-2,
         "end trailing {}",
-        last.left.normal_force
+        last.feet.left.normal_force
     );
-    assert!((last.right.normal_force - (fz - f_min)).abs() < 5e-2);
+    assert!((last.feet.right.normal_force - (fz - f_min)).abs() < 5e-2);
 }
 
 #[test]
@@ -448,8 +430,8 @@ fn forced_solver_failure_uses_the_fallback() {
     );
     assert_feasible_result(&dist, &req, &d);
     let fz = req.contact_force.z;
-    assert!((d.left.normal_force - 0.7 * fz).abs() < 1e-9);
-    assert!((d.right.normal_force - 0.3 * fz).abs() < 1e-9);
+    assert!((d.feet.left.normal_force - 0.7 * fz).abs() < 1e-9);
+    assert!((d.feet.right.normal_force - 0.3 * fz).abs() < 1e-9);
     // eCMP outside the polygon: the fallback saturates and reports it.
     let far = standing_request(
         com,
@@ -587,16 +569,16 @@ fn lightly_loaded_foot_keeps_its_cop_near_the_centre_at_touchdown_regression_gua
     let f_min = dist.params().min_normal_force;
     for (progress, lambda) in [(0.0, 0.15), (0.02, 0.1), (0.0, 0.05)] {
         let (req, d) = transfer_tick(&mut dist, (&left, &right), progress, lambda, 0.02);
-        let (x, y) = sole_cop(&d.right);
+        let (x, y) = sole_cop(&d.feet.right);
         // Within 5 mm of the centre of the 22 × 12 cm sole (a constant torque weight put it in
         // the corner, (0.11, −0.06) m, in the first case).
         assert!(
             x.hypot(y) < 0.005,
             "light foot CoP ({x}, {y}) m, f_z {}",
-            d.right.normal_force
+            d.feet.right.normal_force
         );
         // The light foot carries about its target, the loaded one the rest.
-        assert!(d.right.normal_force < f_min + 0.1 * req.contact_force.z);
+        assert!(d.feet.right.normal_force < f_min + 0.1 * req.contact_force.z);
     }
 }
 
@@ -664,7 +646,7 @@ fn a_transfer_starting_at_the_standing_share_continues_the_standing_split_regres
     let fz = MASS * GRAVITY;
     let expected = 10.0 + 0.25 * (fz - 20.0);
     let moment_free = 0.25 * fz;
-    let f = stand.right.normal_force;
+    let f = stand.feet.right.normal_force;
     assert!(
         (moment_free - 1e-6..=expected + 1e-6).contains(&f),
         "{f} N outside [{moment_free}, {expected}] N"

@@ -32,7 +32,7 @@ use dcm_walking::core::contact::{
 use dcm_walking::core::controller::ControllerState;
 use dcm_walking::core::plan::{Plan, SupportMode};
 use dcm_walking::core::{
-    FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench, GRAVITY,
+    Feet, FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench, GRAVITY,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -167,8 +167,7 @@ fn random_feasible_request(rng: &mut Rng) -> ContactRequest {
         com_position: com,
         ecmp,
         phase,
-        left_foot,
-        right_foot,
+        feet: Feet::new(left_foot, right_foot),
     }
 }
 
@@ -177,12 +176,12 @@ fn random_feasible_request(rng: &mut Rng) -> ContactRequest {
 /// other foot's far edge).
 fn random_infeasible_request(rng: &mut Rng) -> ContactRequest {
     let mut req = random_feasible_request(rng);
-    let mid = 0.5 * (req.left_foot.position + req.right_foot.position);
+    let mid = 0.5 * (req.feet.left.position + req.feet.right.position);
     let height = req.com_position.z - req.ecmp.z;
     match rng.below(3) {
         0 => {
             // Beyond the front of both feet.
-            let ahead = req.left_foot.forward() * (0.5 * LENGTH + rng.uniform(0.03, 0.3));
+            let ahead = req.feet.left.forward() * (0.5 * LENGTH + rng.uniform(0.03, 0.3));
             req.ecmp = mid + ahead;
             req.com_position = req.ecmp + Vec3::new(0.0, 0.0, height);
         }
@@ -201,7 +200,7 @@ fn random_infeasible_request(rng: &mut Rng) -> ContactRequest {
         _ => {
             // 3–15 N in all, each foot must carry f_min = 10 N.
             req.contact_force = Vec3::new(0.0, 0.0, rng.uniform(3.0, 15.0));
-            req.ecmp = req.left_foot.position;
+            req.ecmp = req.feet.left.position;
             req.com_position = req.ecmp + Vec3::new(0.0, 0.0, height);
             return req;
         }
@@ -224,7 +223,7 @@ fn difference(a: [&Wrench; 2], b: [&Wrench; 2]) -> (f64, f64) {
 }
 
 fn feet_of(d: &Distribution) -> [&Wrench; 2] {
-    [&d.left.world, &d.right.world]
+    [&d.feet.left.world, &d.feet.right.world]
 }
 
 /// The normal-force targets t_k (P12)–(P14) of a double-support request, (left, right).
@@ -241,8 +240,8 @@ fn targets(params: &DistributionParams, req: &ContactRequest) -> [f64; 2] {
         None => {
             let a = ratio_share(
                 &req.ecmp,
-                &contact_centre(&req.left_foot, req.phase.left),
-                &contact_centre(&req.right_foot, req.phase.right),
+                &contact_centre(&req.feet.left, req.phase.left),
+                &contact_centre(&req.feet.right, req.phase.right),
             );
             [1.0 - a, a]
         }
@@ -280,8 +279,8 @@ fn reference(dist: &ContactDistributor, req: &ContactRequest) -> Option<([Wrench
     let params = dist.params();
     let t = targets(params, req);
     let feet = [
-        (req.left_foot, req.phase.left, Side::Left),
-        (req.right_foot, req.phase.right, Side::Right),
+        (req.feet.left, req.phase.left, Side::Left),
+        (req.feet.right, req.phase.right, Side::Right),
     ];
     let mut h = [0.0; NV];
     let mut q = [0.0; NV];
@@ -506,10 +505,8 @@ fn cost(params: &DistributionParams, req: &ContactRequest, d: &Distribution) -> 
     let sigma = &d.residual;
     let mut cost = params.slack_weight * (sigma.force.norm_squared() + sigma.torque.norm_squared())
         + params.slack_l1_weight * (sigma.force.abs().sum() + sigma.torque.abs().sum());
-    for (k, (foot, contact)) in [(&d.left, req.phase.left), (&d.right, req.phase.right)]
-        .into_iter()
-        .enumerate()
-    {
+    for (k, (side, foot)) in d.feet.iter().enumerate() {
+        let contact = req.phase.contact(side);
         let w = foot.sole.moved_to(
             &Vec3::zeros(),
             &Vec3::new(contact_offset(contact), 0.0, 0.0),
@@ -571,8 +568,8 @@ fn check_tick(
     );
     assert_eq!(d.saturated, r.saturated, "{:?} {req:?}", d.method);
     assert_eq!(
-        (d.left.active, d.right.active),
-        (r.left.active, r.right.active)
+        (d.feet.left.active, d.feet.right.active),
+        (r.feet.left.active, r.feet.right.active)
     );
     tally.saturated += u64::from(d.saturated);
     match d.method {
@@ -759,8 +756,7 @@ fn walk_and_compare(plan: &Plan) -> Tally {
                     com_position: estimate.com_position,
                     ecmp: sp.command.ecmp,
                     phase,
-                    left_foot: sp.desired.left_foot,
-                    right_foot: sp.desired.right_foot,
+                    feet: sp.desired.feet(),
                 };
                 let r = production.distribute(&req).unwrap();
                 check_tick(

@@ -862,7 +862,12 @@ fn hand_over(w: &Walk) -> HandOver {
         }
         h.residual_force = h.residual_force.max(d.residual.force.norm());
         h.residual_torque = h.residual_torque.max(d.residual.torque.norm());
-        let loaded = |sp: &Setpoint| (sp.distribution.left.active, sp.distribution.right.active);
+        let loaded = |sp: &Setpoint| {
+            (
+                sp.distribution.feet.left.active,
+                sp.distribution.feet.right.active,
+            )
+        };
         let switch = loaded(a) != loaded(b);
         for side in [Side::Left, Side::Right] {
             let change = (b.distribution.foot(side).normal_force

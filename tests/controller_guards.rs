@@ -26,7 +26,7 @@ use dcm_walking::core::guard::{
 };
 use dcm_walking::core::plan::{Plan, SupportMode};
 use dcm_walking::core::plant::{PlantParams, PlantState};
-use dcm_walking::core::{FootContact, Side, Vec3, GRAVITY};
+use dcm_walking::core::{Feet, FootContact, Side, Vec3, GRAVITY};
 use proptest::prelude::*;
 use proptest::test_runner::Config as ProptestConfig;
 
@@ -52,10 +52,8 @@ fn support(c: &Controller, sp: &Setpoint) -> SupportPolygon {
     let d = &sp.desired;
     SupportPolygon::of_contacts(
         &d.phase,
-        &d.left_foot,
-        &d.right_foot,
-        &config.foot,
-        &config.foot,
+        &d.feet(),
+        &Feet::splat(config.foot),
         &d.com_position,
         d.vrp.z - config.vrp_height,
     )
@@ -81,7 +79,7 @@ fn output_check(c: &Controller, sp: &Setpoint) -> Result<(), OutputViolation> {
             contact_force: &sp.contact_wrench.force,
             distribution: &sp.distribution,
             phase: &d.phase,
-            feet: [&d.left_foot, &d.right_foot],
+            feet: Feet::new(&d.left_foot, &d.right_foot),
             support: &polygon,
         },
         c.distributor(),
@@ -111,20 +109,18 @@ fn non_finite_field(sp: &Setpoint) -> Option<String> {
         ("command.contact_force", c.contact_force),
         ("contact_wrench.force", sp.contact_wrench.force),
         ("contact_wrench.torque", sp.contact_wrench.torque),
-        ("left.world.force", w.left.world.force),
-        ("left.world.torque", w.left.world.torque),
-        ("left.sole.force", w.left.sole.force),
-        ("left.sole.torque", w.left.sole.torque),
-        ("left.cop", w.left.cop),
-        ("right.world.force", w.right.world.force),
-        ("right.world.torque", w.right.world.torque),
-        ("right.sole.force", w.right.sole.force),
-        ("right.sole.torque", w.right.sole.torque),
-        ("right.cop", w.right.cop),
+        ("left.world.force", w.feet.left.world.force),
+        ("left.world.torque", w.feet.left.world.torque),
+        ("left.sole.force", w.feet.left.sole.force),
+        ("left.sole.torque", w.feet.left.sole.torque),
+        ("left.cop", w.feet.left.cop),
+        ("right.world.force", w.feet.right.world.force),
+        ("right.world.torque", w.feet.right.world.torque),
+        ("right.sole.force", w.feet.right.sole.force),
+        ("right.sole.torque", w.feet.right.sole.torque),
+        ("right.cop", w.feet.right.cop),
         ("residual.force", w.residual.force),
         ("residual.torque", w.residual.torque),
-        ("cop_left", w.cop_left),
-        ("cop_right", w.cop_right),
     ];
     for (name, v) in vectors {
         if !v.iter().all(|x| x.is_finite()) {
@@ -134,8 +130,8 @@ fn non_finite_field(sp: &Setpoint) -> Option<String> {
     let scalars = [
         ("time", sp.time),
         ("estimate_age", sp.estimate_age),
-        ("left.normal_force", w.left.normal_force),
-        ("right.normal_force", w.right.normal_force),
+        ("left.normal_force", w.feet.left.normal_force),
+        ("right.normal_force", w.feet.right.normal_force),
         ("desired.left_foot.yaw", d.left_foot.yaw),
         ("desired.right_foot.yaw", d.right_foot.yaw),
     ];
@@ -921,7 +917,8 @@ fn an_accepted_estimate_that_pushes_the_ecmp_out_of_the_support_is_clamped_onto_
                 assert!((sp.command.dcm - e.com_position).norm() < 1e-15);
                 // What was published passes the guard, and the feet realise it.
                 assert_eq!(output_check(&c, &sp), Ok(()), "case {i}");
-                let realised = sp.distribution.left.world.force + sp.distribution.right.world.force;
+                let realised =
+                    sp.distribution.feet.left.world.force + sp.distribution.feet.right.world.force;
                 assert!((realised - force).norm() < 1e-6, "case {i}: {realised:?}");
             }
             None => {

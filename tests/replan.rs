@@ -27,7 +27,7 @@ use dcm_walking::core::plan::{
     EndingMode, Footstep, Plan, PlanError, StanceForm, StartMode, SupportMode,
 };
 use dcm_walking::core::plant::splitmix64;
-use dcm_walking::core::{FootContact, Side, TrajectorySample, Vec3};
+use dcm_walking::core::{Feet, FootContact, Side, TrajectorySample, Vec3};
 
 /// Uniform in [lo, hi).
 fn uniform(rng: &mut u64, lo: f64, hi: f64) -> f64 {
@@ -130,10 +130,8 @@ fn support_margin(c: &Controller, s: &Setpoint) -> f64 {
     let ecmp = d.vrp - Vec3::new(0.0, 0.0, config.vrp_height);
     let polygon = SupportPolygon::of_contacts(
         &d.phase,
-        &d.left_foot,
-        &d.right_foot,
-        &config.foot,
-        &config.foot,
+        &d.feet(),
+        &Feet::splat(config.foot),
         &d.com_position,
         ecmp.z,
     )

@@ -243,7 +243,7 @@ fn the_markers_of_a_demo_walk_render_as_a_picture() {
     let (preview, s) = walk_to(2.85, |s| {
         s.desired.phase.transfer.is_some_and(|t| t.progress >= 0.4)
     });
-    assert!(s.distribution.left.active && s.distribution.right.active);
+    assert!(s.distribution.feet.left.active && s.distribution.feet.right.active);
     let config = NodeConfig::default();
     let array = markers::markers(
         &s,

@@ -69,7 +69,8 @@ use super::planner::{StartState, Trajectory};
 use super::robot::RobotModel;
 use super::tracking::{TrackingCommand, TrackingError, TrackingLaw, TrackingParams};
 use super::types::{
-    heading_difference, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3, Wrench,
+    heading_difference, Feet, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3,
+    Wrench,
 };
 
 /// Configuration of the controller, validated by [`Controller::new`].
@@ -848,10 +849,8 @@ impl Controller {
         let ground = desired.vrp.z - self.config.vrp_height;
         let support = SupportPolygon::of_contacts(
             &desired.phase,
-            &desired.left_foot,
-            &desired.right_foot,
-            &self.config.foot,
-            &self.config.foot,
+            &desired.feet(),
+            &Feet::splat(self.config.foot),
             &desired.com_position,
             ground,
         )
@@ -967,8 +966,7 @@ impl Controller {
             com_position: *com_position,
             ecmp: setpoint.command.ecmp,
             phase: d.phase,
-            left_foot: d.left_foot,
-            right_foot: d.right_foot,
+            feet: d.feet(),
         };
         // Should the distributor refuse the request (non-finite values), nothing is sent to
         // the feet, the refusal is counted, and the output guard then rejects the setpoint.
@@ -1006,7 +1004,7 @@ impl Controller {
                 contact_force: &setpoint.contact_wrench.force,
                 distribution: &setpoint.distribution,
                 phase: &d.phase,
-                feet: [&d.left_foot, &d.right_foot],
+                feet: Feet::new(&d.left_foot, &d.right_foot),
                 support,
             },
             &self.distributor,

@@ -21,7 +21,7 @@
 
 use crate::check::{non_negative, positive, InvalidValue};
 use crate::contact::{ContactDistributor, Distribution, FootWrenchResult, SupportPolygon};
-use crate::types::{FootContact, FootPose, Side, SupportPhase, Vec3};
+use crate::types::{Feet, FootContact, FootPose, Side, SupportPhase, Vec3};
 
 /// Bounds an inbound CoM estimate must meet to be used. Distances \[m\] in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -315,8 +315,8 @@ pub struct OutputCheck<'a> {
     pub distribution: &'a Distribution,
     /// Contact state of the desired phase.
     pub phase: &'a SupportPhase,
-    /// Sole poses.
-    pub feet: [&'a FootPose; 2],
+    /// Sole pose of each foot: sole centre \[m\] and yaw \[rad\], world frame.
+    pub feet: Feet<&'a FootPose>,
     /// Support polygon of the desired phase (horizontal).
     pub support: &'a SupportPolygon,
 }
@@ -347,11 +347,11 @@ impl OutputLimits {
             ("vrp", out.vrp),
             ("ecmp", out.ecmp),
             ("contact_force", out.contact_force),
-            ("left.force", &d.left.world.force),
-            ("left.torque", &d.left.world.torque),
-            ("right.force", &d.right.world.force),
-            ("right.torque", &d.right.world.torque),
-            ("cops", &(d.left.cop + d.right.cop)),
+            ("left.force", &d.feet.left.world.force),
+            ("left.torque", &d.feet.left.world.torque),
+            ("right.force", &d.feet.right.world.force),
+            ("right.torque", &d.feet.right.world.torque),
+            ("cops", &(d.feet.left.cop + d.feet.right.cop)),
         ];
         for (field, v) in vectors {
             if !v.iter().all(|c| c.is_finite()) {
@@ -365,11 +365,9 @@ impl OutputLimits {
                 margin: self.vrp_margin,
             });
         }
-        for (side, contact, foot, pose) in [
-            (Side::Left, out.phase.left, &d.left, out.feet[0]),
-            (Side::Right, out.phase.right, &d.right, out.feet[1]),
-        ] {
-            self.check_foot(side, contact, foot, pose, distributor)?;
+        for (side, foot) in &d.feet {
+            let contact = out.phase.contact(side);
+            self.check_foot(side, contact, foot, out.feet[side], distributor)?;
         }
         Ok(())
     }

@@ -27,7 +27,7 @@ use ros2_client::QosProfile;
 use crate::core::contact::{FootGeometry, SupportPolygon};
 use crate::core::plan::{Plan, PlanError};
 use crate::core::planner::Trajectory;
-use crate::core::types::{FootPose, Side, SupportPhase, TrajectorySample, Vec3, GRAVITY};
+use crate::core::types::{Feet, FootPose, Side, SupportPhase, TrajectorySample, Vec3, GRAVITY};
 use crate::plot::{plot_walk, ExecutedSample, PlotError, WalkPlot};
 
 use super::context::{
@@ -504,14 +504,7 @@ fn evaluate(
         let vrp = s.commanded_vrp.to_vec3();
         let ecmp = s.ecmp.to_vec3();
         let com = ecmp + s.contact_force.to_vec3() * b2_over_m;
-        let margin = support_margin(
-            &phase,
-            &planned.left_foot,
-            &planned.right_foot,
-            &foot,
-            &com,
-            &vrp,
-        );
+        let margin = support_margin(&phase, &planned.feet(), &foot, &com, &vrp);
         let loaded: Vec<f64> = [&s.left, &s.right]
             .into_iter()
             .filter(|w| foot_is_loaded(w))
@@ -584,16 +577,15 @@ fn evaluate(
 /// formed.
 fn support_margin(
     phase: &SupportPhase,
-    left: &FootPose,
-    right: &FootPose,
+    feet: &Feet<FootPose>,
     foot: &FootGeometry,
     com: &Vec3,
     vrp: &Vec3,
 ) -> f64 {
     // Flat ground under both soles: the VHP at the lower sole's height leaves the points
     // where they are (seed 1.2).
-    let ground = left.position.z.min(right.position.z);
-    match SupportPolygon::of_contacts(phase, left, right, foot, foot, com, ground) {
+    let ground = feet.left.position.z.min(feet.right.position.z);
+    match SupportPolygon::of_contacts(phase, feet, &Feet::splat(*foot), com, ground) {
         Ok(polygon) => polygon.signed_distance(vrp),
         Err(_) => f64::NEG_INFINITY,
     }

@@ -37,7 +37,7 @@ use std::collections::VecDeque;
 use crate::core::contact::{FootGeometry, SupportPolygon};
 use crate::core::controller::{ControllerState, PreparedPlan, Setpoint};
 use crate::core::planner::Trajectory;
-use crate::core::types::{FootPose, Side, TrajectorySample, Vec3};
+use crate::core::types::{Feet, FootPose, Side, TrajectorySample, Vec3};
 
 use super::msg::{
     ColorRGBA, Duration, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time, Vector3,
@@ -395,10 +395,8 @@ fn support_polygon(desired: &TrajectorySample, foot: &FootGeometry, vrp_height: 
     let ground = desired.vrp.z - vrp_height;
     let polygon = SupportPolygon::of_contacts(
         &desired.phase,
-        &desired.left_foot,
-        &desired.right_foot,
-        foot,
-        foot,
+        &desired.feet(),
+        &Feet::splat(*foot),
         &desired.com_position,
         ground,
     )

@@ -29,7 +29,7 @@ pub fn standing_com(config: &ControllerConfig) -> Vec3 {
 /// per-foot forces of its distribution (zero on unloaded feet).
 pub fn realised_force(setpoint: &Setpoint) -> Vec3 {
     let d = &setpoint.distribution;
-    d.left.world.force + d.right.world.force
+    d.feet.left.world.force + d.feet.right.world.force
 }
 
 /// Controller and plant in a loop; tick `k` runs at controller time k·DT.

@@ -81,12 +81,12 @@ pub fn assert_finite(s: &Setpoint, what: &str) {
         ("command.vrp", s.command.vrp),
         ("command.ecmp", s.command.ecmp),
         ("contact_wrench.force", s.contact_wrench.force),
-        ("left.force", d.left.world.force),
-        ("left.torque", d.left.world.torque),
-        ("right.force", d.right.world.force),
-        ("right.torque", d.right.world.torque),
-        ("left.cop", d.left.cop),
-        ("right.cop", d.right.cop),
+        ("left.force", d.feet.left.world.force),
+        ("left.torque", d.feet.left.world.torque),
+        ("right.force", d.feet.right.world.force),
+        ("right.torque", d.feet.right.world.torque),
+        ("left.cop", d.feet.left.cop),
+        ("right.cop", d.feet.right.cop),
     ];
     for (field, v) in vectors {
         assert!(

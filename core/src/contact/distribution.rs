@@ -24,7 +24,7 @@ use super::{
     center_of_pressure, ContactError, ContactRegion, ContactWrenchCone, FootGeometry, Pyramid,
 };
 use crate::check::{finite, finite_vec, in_range, non_negative, positive};
-use crate::types::{FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench};
+use crate::types::{Feet, FootContact, FootPose, LoadTransfer, Side, SupportPhase, Vec3, Wrench};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
@@ -111,10 +111,8 @@ pub struct ContactRequest {
     pub ecmp: Vec3,
     /// Which feet are loaded (and how), and the load-transfer progress in double support.
     pub phase: SupportPhase,
-    /// Left sole pose (world).
-    pub left_foot: FootPose,
-    /// Right sole pose (world).
-    pub right_foot: FootPose,
+    /// Sole pose of each foot: sole centre \[m\] and yaw \[rad\], world frame.
+    pub feet: Feet<FootPose>,
 }
 
 /// The wrench given to one foot.
@@ -178,29 +176,22 @@ impl DistributionMethod {
 /// One tick's result.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Distribution {
-    /// Left foot.
-    pub left: FootWrenchResult,
-    /// Right foot.
-    pub right: FootWrenchResult,
+    /// The wrench of each foot [N, N·m] about its sole centre (world axes and sole frame),
+    /// with its centre of pressure \[m\], world frame ([`FootWrenchResult`]); a foot that is
+    /// not loaded has the zero wrench and its sole centre as CoP.
+    pub feet: Feet<FootWrenchResult>,
     /// Requested minus realised wrench [N, N·m] about the CoM, world axes.
     pub residual: Wrench,
     /// True when the residual exceeds [`DistributionParams::saturation_tolerance`].
     pub saturated: bool,
     /// How the result was obtained.
     pub method: DistributionMethod,
-    /// Left CoP \[m\], world (= `left.cop`).
-    pub cop_left: Vec3,
-    /// Right CoP \[m\], world (= `right.cop`).
-    pub cop_right: Vec3,
 }
 
 impl Distribution {
-    /// The result of one foot.
+    /// The result of one foot (`&self.feet[side]`).
     pub fn foot(&self, side: Side) -> &FootWrenchResult {
-        match side {
-            Side::Left => &self.left,
-            Side::Right => &self.right,
-        }
+        &self.feet[side]
     }
 }
 
@@ -426,8 +417,8 @@ const NC: usize = 52;
 const V_SP: usize = 12;
 /// Variable index of σ⁻'s first component.
 const V_SM: usize = 18;
-/// Row index of the first of the 16 cone rows of the left and of the right foot.
-const C_CONE: [usize; 2] = [6, 22];
+/// Row index of the first of the 16 cone rows of each foot.
+const C_CONE: Feet<usize> = Feet::new(6, 22);
 /// Row index of the left foot's minimum-normal-force row (the right foot's is the next).
 const C_MIN: usize = 38;
 /// Row index of the first of the 12 rows σ⁺ ≥ 0, σ⁻ ≥ 0.
@@ -439,7 +430,7 @@ const N_EQ: usize = 6;
 fn a_pattern(row: usize, col: usize) -> bool {
     match row {
         r if r < N_EQ => col < 12 || col == V_SP + r || col == V_SM + r,
-        r if r < C_CONE[1] => col < 6,
+        r if r < C_CONE.right => col < 6,
         r if r < C_MIN => (6..12).contains(&col),
         r if r == C_MIN => col == 2,
         r if r == C_MIN + 1 => col == 8,
@@ -499,13 +490,14 @@ impl QpData {
     fn fill(
         &mut self,
         params: &DistributionParams,
-        feet: &[LoadedFoot; 2],
+        feet: &Feet<LoadedFoot>,
         c: &Vec3,
         force: &Vec3,
-        targets: &[f64; 2],
+        targets: &Feet<f64>,
     ) {
-        for (k, foot) in feet.iter().enumerate() {
-            let col0 = 6 * k;
+        for (side, foot) in feet {
+            // The foot's wrench variables: w_L at 0..6, w_R at 6..12.
+            let col0 = 6 * side.index();
             // G_k: columns are the images of the sole-frame unit wrenches.
             for j in 0..3 {
                 let mut e = Vec3::zeros();
@@ -521,14 +513,17 @@ impl QpData {
             }
             let rows = foot.cone.rows();
             for (i, row) in rows.iter().enumerate() {
-                self.a_dense[C_CONE[k] + i][col0..col0 + 6].copy_from_slice(row);
+                self.a_dense[C_CONE[side] + i][col0..col0 + 6].copy_from_slice(row);
             }
-            self.q[col0 + 2] = -2.0 * params.transfer_weight * targets[k];
+            self.q[col0 + 2] = -2.0 * params.transfer_weight * targets[side];
         }
-        let torque_weights = targets.map(|t| {
-            let n = t.max(params.min_normal_force).max(NORMAL_FORCE_FLOOR);
-            params.cop_weight / (n * n)
-        });
+        // Indexed by variable block below: [left, right].
+        let torque_weights = targets
+            .map(|t| {
+                let n = t.max(params.min_normal_force).max(NORMAL_FORCE_FLOOR);
+                params.cop_weight / (n * n)
+            })
+            .into_array();
         for (v, (row, col)) in self.p_values.iter_mut().zip(p_pattern()) {
             *v = 2.0
                 * match (row, col) {
@@ -600,9 +595,9 @@ impl QpData {
 /// `solve()`.
 pub struct ContactDistributor {
     params: DistributionParams,
-    geometry: [FootGeometry; 2],
-    /// Cones per foot (left, right) and contact (flat, heel, toe).
-    cones: [[ContactWrenchCone; 3]; 2],
+    geometry: Feet<FootGeometry>,
+    /// Cones per foot and contact (flat, heel, toe).
+    cones: Feet<[ContactWrenchCone; 3]>,
     qp: QpData,
     solver: DefaultSolver<f64>,
     stats: DistributorStats,
@@ -629,9 +624,11 @@ impl ContactDistributor {
         params.validate()?;
         left.validate()?;
         right.validate()?;
-        let geometry = [left, right];
-        let mut cones = [[ContactWrenchCone::new(0.0, 1.0, 1.0, Pyramid::Inscribed)?; 3]; 2];
-        for (side_cones, g) in cones.iter_mut().zip(&geometry) {
+        let geometry = Feet::new(left, right);
+        let mut cones =
+            Feet::splat([ContactWrenchCone::new(0.0, 1.0, 1.0, Pyramid::Inscribed)?; 3]);
+        for (side, side_cones) in cones.iter_mut() {
+            let g = &geometry[side];
             for (cone, contact) in
                 side_cones
                     .iter_mut()
@@ -650,33 +647,29 @@ impl ContactDistributor {
             position: Vec3::new(0.0, y, 0.0),
             yaw: 0.0,
         };
-        let feet = [
+        let feet = Feet::from_fn(|side| {
+            let y = match side {
+                Side::Left => 0.1,
+                Side::Right => -0.1,
+            };
             Self::loaded(
-                &geometry,
-                &cones,
-                Side::Left,
-                &nominal(0.1),
+                &geometry[side],
+                &cones[side],
+                &nominal(y),
                 FootContact::Flat,
-            ),
-            Self::loaded(
-                &geometry,
-                &cones,
-                Side::Right,
-                &nominal(-0.1),
-                FootContact::Flat,
-            ),
-        ];
-        let (Some(fl), Some(fr)) = (feet[0], feet[1]) else {
+            )
+        });
+        let (Some(fl), Some(fr)) = (feet.left, feet.right) else {
             return Err(ContactError::SolverSetup("nominal feet".into()));
         };
         let mut qp = QpData::new();
         qp.fill_constant_rows();
         qp.fill(
             &params,
-            &[fl, fr],
+            &Feet::new(fl, fr),
             &Vec3::new(0.0, 0.0, 0.8),
             &Vec3::new(0.0, 0.0, 500.0),
-            &[250.0, 250.0],
+            &Feet::splat(250.0),
         );
         let settings = DefaultSettings {
             max_iter: params.max_iter,
@@ -727,10 +720,7 @@ impl ContactDistributor {
 
     /// Sole rectangle of one foot.
     pub fn geometry(&self, side: Side) -> &FootGeometry {
-        match side {
-            Side::Left => &self.geometry[0],
-            Side::Right => &self.geometry[1],
-        }
+        &self.geometry[side]
     }
 
     /// Counters since construction.
@@ -746,27 +736,20 @@ impl ContactDistributor {
     /// The contact wrench cone of one foot in a contact state (`None` for swing), sole frame
     /// about the contact centre (the sole centre when flat, the edge centre for heel / toe).
     pub fn cone(&self, side: Side, contact: FootContact) -> Option<&ContactWrenchCone> {
-        let s = match side {
-            Side::Left => 0,
-            Side::Right => 1,
-        };
-        contact_index(contact).and_then(|i| self.cones.get(s).and_then(|c| c.get(i)))
+        contact_index(contact).and_then(|i| self.cones[side].get(i))
     }
 
+    /// One foot in a contact state, with its sole and its cones (flat, heel, toe); `None`
+    /// for a swing foot.
     fn loaded(
-        geometry: &[FootGeometry; 2],
-        cones: &[[ContactWrenchCone; 3]; 2],
-        side: Side,
+        geometry: &FootGeometry,
+        cones: &[ContactWrenchCone; 3],
         pose: &FootPose,
         contact: FootContact,
     ) -> Option<LoadedFoot> {
-        let s = match side {
-            Side::Left => 0,
-            Side::Right => 1,
-        };
         let i = contact_index(contact)?;
-        let region = geometry.get(s)?.contact_region(contact)?;
-        let cone = *cones.get(s)?.get(i)?;
+        let region = geometry.contact_region(contact)?;
+        let cone = *cones.get(i)?;
         Some(LoadedFoot {
             pose: *pose,
             yaw: Yaw::new(pose.yaw),
@@ -780,10 +763,10 @@ impl ContactDistributor {
         finite_vec("contact_force", &request.contact_force)?;
         finite_vec("com_position", &request.com_position)?;
         finite_vec("ecmp", &request.ecmp)?;
-        finite_vec("left_foot.position", &request.left_foot.position)?;
-        finite_vec("right_foot.position", &request.right_foot.position)?;
-        finite("left_foot.yaw", request.left_foot.yaw)?;
-        finite("right_foot.yaw", request.right_foot.yaw)?;
+        finite_vec("feet.left.position", &request.feet.left.position)?;
+        finite_vec("feet.right.position", &request.feet.right.position)?;
+        finite("feet.left.yaw", request.feet.left.yaw)?;
+        finite("feet.right.yaw", request.feet.right.yaw)?;
         if let Some(t) = request.phase.transfer {
             for (name, value) in [
                 ("phase.transfer.progress", t.progress),
@@ -806,30 +789,22 @@ impl ContactDistributor {
             force: request.contact_force,
             torque: Vec3::zeros(),
         };
-        let left = Self::loaded(
-            &self.geometry,
-            &self.cones,
-            Side::Left,
-            &request.left_foot,
-            request.phase.left,
-        );
-        let right = Self::loaded(
-            &self.geometry,
-            &self.cones,
-            Side::Right,
-            &request.right_foot,
-            request.phase.right,
-        );
-        let inactive = |pose: &FootPose| FootWrenchResult {
-            cop: pose.position,
-            ..FootWrenchResult::default()
-        };
+        let loaded = Feet::from_fn(|side| {
+            Self::loaded(
+                &self.geometry[side],
+                &self.cones[side],
+                &request.feet[side],
+                request.phase.contact(side),
+            )
+        });
         let mut out = Distribution {
-            left: inactive(&request.left_foot),
-            right: inactive(&request.right_foot),
+            feet: request.feet.map(|pose| FootWrenchResult {
+                cop: pose.position,
+                ..FootWrenchResult::default()
+            }),
             ..Distribution::default()
         };
-        let realised = match (left, right) {
+        let realised = match (loaded.left, loaded.right) {
             (None, None) => {
                 out.method = DistributionMethod::None;
                 Wrench::zero()
@@ -844,31 +819,28 @@ impl ContactDistributor {
                     self.stats.single_support_projected += 1;
                     out.method = DistributionMethod::SingleSupportProjected;
                 }
-                let r = foot.result(&w);
-                if left.is_some() {
-                    out.left = r;
+                let side = if loaded.left.is_some() {
+                    Side::Left
                 } else {
-                    out.right = r;
-                }
+                    Side::Right
+                };
+                out.feet[side] = foot.result(&w);
                 foot.contact_to_com(&w, &c)
             }
             (Some(fl), Some(fr)) => {
-                let feet = [fl, fr];
+                let feet = Feet::new(fl, fr);
                 let (ws, method) = self.double_support(&feet, request);
                 out.method = method;
-                out.left = fl.result(&ws[0]);
-                out.right = fr.result(&ws[1]);
+                out.feet = feet.zip(ws).map(|(foot, w)| foot.result(&w));
                 add(
-                    &fl.contact_to_com(&ws[0], &c),
-                    &fr.contact_to_com(&ws[1], &c),
+                    &fl.contact_to_com(&ws.left, &c),
+                    &fr.contact_to_com(&ws.right, &c),
                 )
             }
         };
         out.residual = sub(&requested, &realised);
         let tol = self.params.saturation_tolerance;
         out.saturated = out.residual.force.norm() > tol || out.residual.torque.norm() > tol;
-        out.cop_left = out.left.cop;
-        out.cop_right = out.right.cop;
         self.last = out;
         Ok(out)
     }
@@ -886,31 +858,28 @@ impl ContactDistributor {
 
     /// eCMP ratio split: the share of the right foot α ∈ [0, 1] (projection of the eCMP on the
     /// segment between the contact centres) and the projected point.
-    fn ratio_split(feet: &[LoadedFoot; 2], ecmp: &Vec3) -> (f64, Vec3) {
-        let (rl, rr) = (feet[0].reference, feet[1].reference);
+    fn ratio_split(feet: &Feet<LoadedFoot>, ecmp: &Vec3) -> (f64, Vec3) {
+        let (rl, rr) = (feet.left.reference, feet.right.reference);
         let alpha = ratio_share(ecmp, &rl, &rr);
         (alpha, rl + (rr - rl) * alpha)
     }
 
     fn double_support(
         &mut self,
-        feet: &[LoadedFoot; 2],
+        feet: &Feet<LoadedFoot>,
         request: &ContactRequest,
-    ) -> ([Wrench; 2], DistributionMethod) {
+    ) -> (Feet<Wrench>, DistributionMethod) {
         let c = request.com_position;
         let force = request.contact_force;
-        // Normal-force shares (left, right).
+        // Normal-force shares: the trailing foot `from` gets 1 − s, the leading foot s.
         let shares = match request.phase.transfer {
             Some(t) => {
                 let s = transfer_share(&t);
-                match t.from {
-                    Side::Left => [1.0 - s, s],
-                    Side::Right => [s, 1.0 - s],
-                }
+                Feet::from_fn(|side| if side == t.from { 1.0 - s } else { s })
             }
             None => {
                 let (alpha, _) = Self::ratio_split(feet, &request.ecmp);
-                [1.0 - alpha, alpha]
+                Feet::new(1.0 - alpha, alpha)
             }
         };
         let f_min = self.params.min_normal_force;
@@ -975,17 +944,16 @@ impl ContactDistributor {
     /// The foot wrenches of a QP solution `x` (its first 12 entries: w_L, w_R), each saturated
     /// into its cone: this removes tolerance violations (≈1e-9 from the interior point, rounding
     /// from the fast path); the residual is computed from the result, so nothing is hidden.
-    fn cone_wrenches(feet: &[LoadedFoot; 2], x: &[f64]) -> [Wrench; 2] {
-        let mut ws = [Wrench::zero(); 2];
-        for (k, w) in ws.iter_mut().enumerate() {
+    fn cone_wrenches(feet: &Feet<LoadedFoot>, x: &[f64]) -> Feet<Wrench> {
+        feet.map_with_side(|side, foot| {
+            let k = side.index();
             let v = x.get(6 * k..6 * k + 6).unwrap_or(&[0.0; 6]);
             let raw = Wrench {
                 force: Vec3::new(v[0], v[1], v[2]),
                 torque: Vec3::new(v[3], v[4], v[5]),
             };
-            *w = feet[k].cone.saturate(&raw);
-        }
-        ws
+            foot.cone.saturate(&raw)
+        })
     }
 
     /// The fast path's problem read from the filled clarabel data (the same numbers): P's
@@ -1020,13 +988,12 @@ impl ContactDistributor {
     /// contact centres, each share applied at its contact centre shifted by the eCMP's offset
     /// from the segment (so the two add up to the force through the eCMP), then saturated into
     /// each cone. The minimum normal force is not enforced here.
-    fn fallback(feet: &[LoadedFoot; 2], request: &ContactRequest) -> [Wrench; 2] {
+    fn fallback(feet: &Feet<LoadedFoot>, request: &ContactRequest) -> Feet<Wrench> {
         let c = request.com_position;
         let (alpha, on_segment) = Self::ratio_split(feet, &request.ecmp);
         let offset = request.ecmp - on_segment;
-        let shares = [1.0 - alpha, alpha];
-        let mut ws = [Wrench::zero(); 2];
-        for ((w, foot), share) in ws.iter_mut().zip(feet).zip(shares) {
+        let shares = Feet::new(1.0 - alpha, alpha);
+        feet.zip(shares).map(|(foot, share)| {
             let f = request.contact_force * share;
             let point = foot.reference + offset;
             // The share as a wrench about the CoM, then into the foot frame.
@@ -1034,8 +1001,7 @@ impl ContactDistributor {
                 force: f,
                 torque: (point - c).cross(&f),
             };
-            *w = foot.cone.saturate(&foot.com_to_contact(&about_com, &c));
-        }
-        ws
+            foot.cone.saturate(&foot.com_to_contact(&about_com, &c))
+        })
     }
 }

@@ -2,7 +2,7 @@
 
 use super::{ContactError, FootGeometry};
 use crate::check::{finite, finite_vec};
-use crate::types::{FootPose, SupportPhase, Vec3};
+use crate::types::{Feet, FootPose, SupportPhase, Vec3};
 
 /// Capacity of a [`SupportPolygon`]: two flat feet give at most 8 hull vertices.
 pub const MAX_POLYGON_VERTICES: usize = 8;
@@ -190,20 +190,20 @@ impl SupportPolygon {
     }
 
     /// Support polygon of the loaded feet of `phase` (Flat: 4 corners, Heel / Toe: 2 edge
-    /// points, Swing: none), projected on the VHP z = `vhp_height` \[m\] through the CoM
-    /// (see [`SupportPolygon::on_vhp`]). With no loaded foot the polygon is empty.
-    #[allow(clippy::too_many_arguments)]
+    /// points, Swing: none), the soles at `feet` (sole centre \[m\] and yaw \[rad\], world
+    /// frame) with the rectangles `geometry`, projected on the VHP z = `vhp_height` \[m\]
+    /// through the CoM at `com_position` \[m\], world frame (see [`SupportPolygon::on_vhp`]).
+    /// With no loaded foot the polygon is empty.
     pub fn of_contacts(
         phase: &SupportPhase,
-        left_foot: &FootPose,
-        right_foot: &FootPose,
-        left_geometry: &FootGeometry,
-        right_geometry: &FootGeometry,
+        feet: &Feet<FootPose>,
+        geometry: &Feet<FootGeometry>,
         com_position: &Vec3,
         vhp_height: f64,
     ) -> Result<SupportPolygon, ContactError> {
-        let l = left_geometry.contact_points(left_foot, phase.left);
-        let r = right_geometry.contact_points(right_foot, phase.right);
+        let points =
+            Feet::from_fn(|side| geometry[side].contact_points(&feet[side], phase.contact(side)));
+        let (l, r) = (&points.left, &points.right);
         let mut all = [Vec3::zeros(); MAX_POLYGON_VERTICES];
         let n = l.len() + r.len();
         for (slot, p) in all.iter_mut().zip(l.as_slice().iter().chain(r.as_slice())) {
@@ -394,21 +394,23 @@ mod tests {
     #[test]
     fn double_support_polygon_of_two_flat_feet() {
         let g = FootGeometry::new(0.2, 0.1).unwrap();
-        let left = FootPose {
-            position: Vec3::new(0.0, 0.1, 0.0),
-            yaw: 0.0,
-        };
-        let right = FootPose {
-            position: Vec3::new(0.0, -0.1, 0.0),
-            yaw: 0.0,
-        };
+        let feet = Feet::new(
+            FootPose {
+                position: Vec3::new(0.0, 0.1, 0.0),
+                yaw: 0.0,
+            },
+            FootPose {
+                position: Vec3::new(0.0, -0.1, 0.0),
+                yaw: 0.0,
+            },
+        );
         let phase = SupportPhase {
             left: FootContact::Flat,
             right: FootContact::Flat,
             transfer: None,
         };
         let com = Vec3::new(0.0, 0.0, 0.8);
-        let poly = SupportPolygon::of_contacts(&phase, &left, &right, &g, &g, &com, 0.0).unwrap();
+        let poly = SupportPolygon::of_contacts(&phase, &feet, &Feet::splat(g), &com, 0.0).unwrap();
         // Hull of both soles: the rectangle [−0.1, 0.1] × [−0.15, 0.15].
         assert_eq!(poly.len(), 4);
         assert!((poly.signed_distance(&v(0.0, 0.0)) - 0.1).abs() < 1e-12);
@@ -419,7 +421,7 @@ mod tests {
             right: FootContact::Swing,
             transfer: None,
         };
-        let poly = SupportPolygon::of_contacts(&heel, &left, &right, &g, &g, &com, 0.0).unwrap();
+        let poly = SupportPolygon::of_contacts(&heel, &feet, &Feet::splat(g), &com, 0.0).unwrap();
         assert_eq!(poly.len(), 2);
         assert!((poly.vertex(0).unwrap().x + 0.1).abs() < 1e-12);
     }

@@ -31,7 +31,7 @@ use super::{ControllerError, EdgeContacts};
 use crate::contact::{FootGeometry, SupportPolygon};
 use crate::plan::{Footstep, Plan, PlanError, PlanLimits, StanceForm};
 use crate::planner::{SegmentKind, SegmentPhase, StartState, Trajectory};
-use crate::types::{SupportPhase, TrajectorySample, Vec3};
+use crate::types::{Feet, SupportPhase, TrajectorySample, Vec3};
 
 /// How far inside the support polygon \[m\] the blended VRP must stay (unless the plan itself
 /// comes closer to the edge, e.g. heel and toe points on the sole edge).
@@ -425,10 +425,8 @@ fn support_margin(
         let ground = planned_ecmp.z;
         let Ok(polygon) = SupportPolygon::of_contacts(
             &s.phase,
-            &s.left_foot,
-            &s.right_foot,
-            foot,
-            foot,
+            &s.feet(),
+            &Feet::splat(*foot),
             &s.com_position,
             ground,
         ) else {

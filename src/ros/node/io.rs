@@ -593,8 +593,8 @@ fn setpoint_msg(s: &Setpoint, world_frame: &str, stamp: Time) -> msg::Setpoint {
         measured_dcm: s.command.dcm.into(),
         dcm_error: s.command.dcm_error.into(),
         contact_force: s.contact_wrench.force.into(),
-        left: foot_wrench(d.phase.left, &s.distribution.left, &d.left_foot),
-        right: foot_wrench(d.phase.right, &s.distribution.right, &d.right_foot),
+        left: foot_wrench(d.phase.left, &s.distribution.feet.left, &d.left_foot),
+        right: foot_wrench(d.phase.right, &s.distribution.feet.right, &d.right_foot),
         in_transfer: transfer.is_some(),
         transfer_from: transfer.map_or(side_to_u8(Side::Left), |t| side_to_u8(t.from)),
         transfer_progress: transfer.map_or(0.0, |t| t.progress),
@@ -622,9 +622,9 @@ fn publish_auxiliary(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
     out.dcm.publish(point(stamp, frame, &s.desired.dcm));
     out.vrp.publish(point(stamp, frame, &s.command.vrp));
     out.left
-        .publish(wrench(stamp, frame, &s.distribution.left.world));
+        .publish(wrench(stamp, frame, &s.distribution.feet.left.world));
     out.right
-        .publish(wrench(stamp, frame, &s.distribution.right.world));
+        .publish(wrench(stamp, frame, &s.distribution.feet.right.world));
 }
 
 #[cfg(test)]
