@@ -41,13 +41,28 @@ pub fn from_str<T: DeserializeOwned>(text: &str) -> Result<T, YamlError> {
                 message = format!("{message} (found `{token}`)");
             }
         }
+        // The path names keys as written, which may hold line breaks (a key spanning lines
+        // in a flow mapping): escaped, so the message stays on one line.
         match path.filter(|p| p != ".") {
             Some(p) => YamlError {
-                message: format!("{p}: {message}"),
+                message: format!("{}: {message}", escape_controls(&p)),
             },
             _ => YamlError { message },
         }
     })
+}
+
+/// `text` with every control character (line breaks, tabs, ...) written as its escape.
+fn escape_controls(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 fn one_line(text: &str) -> String {
@@ -111,6 +126,15 @@ mod tests {
         let unknown = from_str::<S>("a: 1\nc: 2").unwrap_err();
         assert!(unknown.message.contains('c'), "{unknown}");
         assert!(!unknown.message.contains('\n'));
+        // A key spanning lines (found by fuzzing: fuzz/regressions/plan_yaml/multi_line_key.yaml).
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Outer {
+            s: S,
+        }
+        let spanning = from_str::<Outer>("s: {a: 1, b\n\n  c: 2}").unwrap_err();
+        assert!(!spanning.message.contains('\n'), "{spanning:?}");
         assert!(from_str::<S>("a: 1\na: 2").is_err(), "duplicate key");
         assert!(from_str::<S>("a: [").is_err());
         assert!(from_str::<bool>("on").is_err(), "YAML 1.1 boolean");

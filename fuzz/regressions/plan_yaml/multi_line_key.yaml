@@ -1,0 +1,10 @@
+support: double
+start: rest
+ending: between_feet
+vrp_height: 0.8
+initial_com: [0.0, 0.0, 0.8]
+footsteps:
+  - {s55555#pp(o	tpp(o	t'd 555555555555555555555555 yaw: 0.0, duration:.
+ }6 0 - {side: right, position: [0.0, - .1,.1, 0.0], yaw: 0.0, duration:.
+ }6 0 - {side: right, position: [0.0, - .1, 0.0], yaw: 0.0, duration: 0.6}
+  - {side: left,  position: [1.5,  0.1, 0.0], yaw: 0.0, duration: 0.6}0X
