@@ -135,16 +135,16 @@ fn huge_plans_bursts_and_stuck_subscribers_do_not_delay_a_tick() {
     let report = running.stop();
     // The loop's own figures: no tick took long, whatever arrived.
     assert!(
-        report.timing.max_work <= MAX_TICK_WORK,
+        report.timing.total().max_work <= MAX_TICK_WORK,
         "a tick took {:.3} ms\n{report}",
-        report.timing.max_work * 1e3
+        report.timing.total().max_work * 1e3
     );
     assert_eq!(report.handoff_drops.setpoints, 0, "{report}");
     println!(
         "disturbances over {:.1} s: longest tick {:.0} µs, lateness p99 {:.0} µs, largest setpoint gap {:.1} ms",
         start.elapsed().as_secs_f64(),
-        report.timing.max_work * 1e6,
-        report.timing.lateness_quantile(0.99) * 1e6,
+        report.timing.total().max_work * 1e6,
+        report.timing.total().lateness_quantile(0.99) * 1e6,
         largest_gap * 1e3
     );
 }

@@ -3,7 +3,7 @@
 //!
 //! * [`LoopStats`] — ticks, overruns, missed deadlines and the distribution of the tick start
 //!   lateness (a fixed histogram: 1 µs bins up to 1 ms, 10 µs bins up to 10 ms), from which
-//!   percentiles are read without allocating; since the loop started and, in [`LoopWindow`],
+//!   percentiles are read without allocating ([`TickStats`]); since the loop started and
 //!   since the last [`LoopStats::start_window`] (the node starts one per `/diagnostics`
 //!   message, so each message says what the last second was like, not only the whole run).
 //!   Recording and starting a window neither allocate nor take longer than a copy of the
@@ -29,58 +29,34 @@ const COARSE_LIMIT_US: usize = 10_000;
 const COARSE_BIN_US: usize = 10;
 const BINS: usize = FINE_LIMIT_US + (COARSE_LIMIT_US - FINE_LIMIT_US) / COARSE_BIN_US + 1;
 
-/// Timing statistics of a fixed-rate loop, since it started and over the current window.
-/// Recording does not allocate.
-#[derive(Clone, Debug)]
+/// Timing statistics of a fixed-rate loop: since it started ([`LoopStats::total`]) and over
+/// the current window ([`LoopStats::window`]). Recording does not allocate.
+#[derive(Clone, Debug, Default)]
 pub struct LoopStats {
+    total: TickStats,
+    window: TickStats,
+}
+
+/// Timing statistics of a run of ticks: the loop's since it started, or one window of it
+/// (the ticks recorded since the last [`LoopStats::start_window`]).
+#[derive(Clone, Debug)]
+pub struct TickStats {
     /// Ticks run.
     pub ticks: u64,
     /// Ticks that began after the next tick's deadline.
     pub overruns: u64,
     /// Deadlines skipped because of overruns.
     pub missed_deadlines: u64,
-    /// Largest tick start lateness \[s\].
+    /// Largest tick start lateness \[s\] (exact, not binned).
     pub max_lateness: f64,
     /// Largest time one tick's work took \[s\].
     pub max_work: f64,
     histogram: [u32; BINS],
-    window: LoopWindow,
 }
 
-impl Default for LoopStats {
+impl Default for TickStats {
     fn default() -> Self {
-        LoopStats {
-            ticks: 0,
-            overruns: 0,
-            missed_deadlines: 0,
-            max_lateness: 0.0,
-            max_work: 0.0,
-            histogram: [0; BINS],
-            window: LoopWindow::default(),
-        }
-    }
-}
-
-/// The same statistics over one window: the ticks recorded since the last
-/// [`LoopStats::start_window`] (or since the start).
-#[derive(Clone, Debug)]
-pub struct LoopWindow {
-    /// Ticks run in the window.
-    pub ticks: u64,
-    /// Ticks of the window that began after the next tick's deadline.
-    pub overruns: u64,
-    /// Deadlines skipped in the window.
-    pub missed_deadlines: u64,
-    /// Largest tick start lateness in the window \[s\] (exact, not binned).
-    pub max_lateness: f64,
-    /// Largest time one tick's work took in the window \[s\].
-    pub max_work: f64,
-    histogram: [u32; BINS],
-}
-
-impl Default for LoopWindow {
-    fn default() -> Self {
-        LoopWindow {
+        TickStats {
             ticks: 0,
             overruns: 0,
             missed_deadlines: 0,
@@ -98,7 +74,7 @@ pub struct WindowSummary {
     /// Ticks in the window.
     pub ticks: u64,
     /// Median tick start lateness \[s\] (upper edge of its histogram bin, see
-    /// [`LoopStats::lateness_quantile`]).
+    /// [`TickStats::lateness_quantile`]).
     pub lateness_p50: f64,
     /// 99th percentile of the tick start lateness \[s\] (the same resolution).
     pub lateness_p99: f64,
@@ -151,7 +127,7 @@ fn quantile(histogram: &[u32; BINS], max: f64, q: f64) -> f64 {
     max
 }
 
-impl LoopWindow {
+impl TickStats {
     fn record(&mut self, lateness: f64, skipped: u64, work: f64, bin: usize) {
         self.ticks += 1;
         if skipped > 0 {
@@ -165,13 +141,14 @@ impl LoopWindow {
         }
     }
 
-    /// The `q`-quantile (0 ≤ q ≤ 1) of the window's start lateness \[s\], as
-    /// [`LoopStats::lateness_quantile`] over the window's ticks only. 0 for an empty window.
+    /// The `q`-quantile (0 ≤ q ≤ 1) of the start lateness of these ticks \[s\]: the upper
+    /// edge of its bin (1 µs resolution below 1 ms, 10 µs below 10 ms), at most
+    /// `max_lateness`. 0 when there is no tick.
     pub fn lateness_quantile(&self, q: f64) -> f64 {
         quantile(&self.histogram, self.max_lateness, q)
     }
 
-    /// p50, p99 and maximum of the start lateness, misses and overruns of the window.
+    /// p50, p99 and maximum of the start lateness, misses and overruns of these ticks.
     pub fn summary(&self) -> WindowSummary {
         WindowSummary {
             ticks: self.ticks,
@@ -190,29 +167,18 @@ impl LoopStats {
     /// deadlines had to be skipped, and whose work took `work` \[s\]: in the totals and in the
     /// current window.
     pub fn record(&mut self, lateness: f64, skipped: u64, work: f64) {
-        self.ticks += 1;
-        if skipped > 0 {
-            self.overruns += 1;
-            self.missed_deadlines += skipped;
-        }
-        self.max_lateness = self.max_lateness.max(lateness);
-        self.max_work = self.max_work.max(work);
         let i = bin(lateness);
-        if let Some(count) = self.histogram.get_mut(i) {
-            *count = count.saturating_add(1);
-        }
+        self.total.record(lateness, skipped, work, i);
         self.window.record(lateness, skipped, work, i);
     }
 
-    /// The `q`-quantile (0 ≤ q ≤ 1) of the start lateness since the start \[s\]: the upper
-    /// edge of its bin (1 µs resolution below 1 ms, 10 µs below 10 ms), at most
-    /// `max_lateness`. 0 before any tick.
-    pub fn lateness_quantile(&self, q: f64) -> f64 {
-        quantile(&self.histogram, self.max_lateness, q)
+    /// Every tick since the loop started.
+    pub fn total(&self) -> &TickStats {
+        &self.total
     }
 
     /// The current window: the ticks since the last [`LoopStats::start_window`].
-    pub fn window(&self) -> &LoopWindow {
+    pub fn window(&self) -> &TickStats {
         &self.window
     }
 
@@ -380,19 +346,26 @@ mod tests {
     #[test]
     fn quantiles_come_from_the_histogram() {
         let mut s = LoopStats::default();
-        assert_eq!(s.lateness_quantile(0.5), 0.0);
+        assert_eq!(s.total().lateness_quantile(0.5), 0.0);
         // 98 ticks 10.5 µs late, one 500.5 µs, one 2.0005 ms (a skipped deadline).
         for _ in 0..98 {
             s.record(10.5e-6, 0, 1e-6);
         }
         s.record(500.5e-6, 0, 1e-6);
         s.record(2.0005e-3, 1, 1e-6);
-        assert_eq!((s.ticks, s.overruns, s.missed_deadlines), (100, 1, 1));
-        assert!((s.lateness_quantile(0.5) - 11e-6).abs() < 1e-12);
-        assert!((s.lateness_quantile(0.99) - 501e-6).abs() < 1e-12);
+        assert_eq!(
+            (
+                s.total().ticks,
+                s.total().overruns,
+                s.total().missed_deadlines
+            ),
+            (100, 1, 1)
+        );
+        assert!((s.total().lateness_quantile(0.5) - 11e-6).abs() < 1e-12);
+        assert!((s.total().lateness_quantile(0.99) - 501e-6).abs() < 1e-12);
         // The last bin holds 2.0005 ms: its 10 µs bin [2000, 2010) µs, capped at the max.
-        assert!((s.lateness_quantile(1.0) - 2.0005e-3).abs() < 1e-12);
-        assert_eq!(s.max_lateness, 2.0005e-3);
+        assert!((s.total().lateness_quantile(1.0) - 2.0005e-3).abs() < 1e-12);
+        assert_eq!(s.total().max_lateness, 2.0005e-3);
     }
 
     #[test]
@@ -435,8 +408,15 @@ mod tests {
         assert!((w.lateness_p99 - 301e-6).abs() < 1e-12, "{w:?}");
         assert_eq!((w.lateness_max, w.max_work), (1.5004e-3, 7e-6));
         // The totals still hold every tick.
-        assert_eq!((s.ticks, s.missed_deadlines, s.overruns), (1010, 21, 11));
-        assert_eq!(s.max_lateness, 3.2e-3);
+        assert_eq!(
+            (
+                s.total().ticks,
+                s.total().missed_deadlines,
+                s.total().overruns
+            ),
+            (1010, 21, 11)
+        );
+        assert_eq!(s.total().max_lateness, 3.2e-3);
         // A fresh record of only the window's ticks gives the same quantiles.
         let mut alone = LoopStats::default();
         for k in 0..989 {
@@ -449,7 +429,7 @@ mod tests {
         for q in [0.0, 0.25, 0.5, 0.9, 0.99, 0.999, 1.0] {
             assert_eq!(
                 s.window().lateness_quantile(q),
-                alone.lateness_quantile(q),
+                alone.total().lateness_quantile(q),
                 "q {q}"
             );
         }
@@ -459,7 +439,7 @@ mod tests {
         let w = s.window().summary();
         assert_eq!((w.ticks, w.missed_deadlines), (1, 0));
         assert!((w.lateness_p99 - 12.5e-6).abs() < 1e-12, "{w:?}");
-        assert_eq!(s.ticks, 1011);
+        assert_eq!(s.total().ticks, 1011);
     }
 
     #[test]

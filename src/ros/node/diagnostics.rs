@@ -3,7 +3,7 @@
 //!
 //! Tick timing comes twice: since the node started (`ticks`, `overruns`, `missed_deadlines`,
 //! `lateness_p99_us`, `max_lateness_ms`, `max_tick_us`) and over the window since the previous
-//! message, about one second ([`crate::core::health::LoopWindow`]): `window_ticks`,
+//! message, about one second ([`crate::core::health::LoopStats::window`]): `window_ticks`,
 //! `window_lateness_p50_us`, `window_lateness_p99_us` and `window_lateness_max_us` (the tick
 //! start-time jitter \[µs\]: p50 and p99 to 1 µs below 1 ms and 10 µs below 10 ms, the
 //! maximum exact), `window_missed_deadlines`, `window_overruns` and `window_max_tick_us` (the
@@ -40,7 +40,7 @@ pub fn diagnostics(
     state: &mut DiagnosticsState,
 ) -> DiagnosticArray {
     let now = HealthCounters {
-        overruns: s.timing.overruns,
+        overruns: s.timing.total().overruns,
         lost_sends: lost_sends + s.drops.setpoints + s.drops.events,
         solver_fallbacks: s.solver.fallbacks,
         stale_ticks: s.stale_ticks,
@@ -60,8 +60,8 @@ pub fn diagnostics(
         key: key.to_owned(),
         value,
     };
-    let t = &s.timing;
-    let w = t.window().summary();
+    let t = s.timing.total();
+    let w = s.timing.window().summary();
     let mut values = vec![
         kv(
             "state",

@@ -218,7 +218,7 @@ pub struct NodeReport {
 
 impl fmt::Display for NodeReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let t = &self.timing;
+        let t = self.timing.total();
         writeln!(
             f,
             "ticks {} (published {}), overruns {}, missed deadlines {}, lateness p50 {:.0} µs p99 {:.0} µs max {:.3} ms, longest tick {:.0} µs",
