@@ -754,15 +754,6 @@ fn plan_duration(plan: &Plan) -> f64 {
     plan.footsteps.iter().map(|f| f.duration).sum()
 }
 
-fn estimate_of(plant: &ComPlant) -> ComEstimate {
-    let m = plant.measurement();
-    ComEstimate {
-        time: m.time,
-        com_position: m.com_position,
-        com_velocity: m.com_velocity,
-    }
-}
-
 fn is_double_support(method: DistributionMethod) -> bool {
     matches!(
         method,
@@ -777,7 +768,7 @@ fn is_double_support(method: DistributionMethod) -> bool {
 fn start_walk(config: ControllerConfig, plan: &Plan) -> Result<(Controller, ComPlant)> {
     let mut ctl = Controller::new(config)?;
     let plant = ComPlant::new(PlantParams::ideal(MASS), Vec3::new(0.0, 0.0, VRP_HEIGHT))?;
-    ctl.tick(0.0, Some(&estimate_of(&plant)));
+    ctl.tick(0.0, Some(&ComEstimate::from(plant.measurement())));
     ctl.submit_plan(plan, 1, 0.0)?;
     Ok((ctl, plant))
 }
@@ -818,7 +809,7 @@ fn tick_walk(footsteps: usize, allocations: Option<fn() -> u64>) -> Result<WalkF
         let (mut ctl, mut plant) = start_walk(config.clone(), &plan)?;
         for _ in 0..((plan_duration(&plan) + 0.5) / DT) as usize {
             let now = plant.time();
-            let sp = *ctl.tick(now, Some(&estimate_of(&plant)));
+            let sp = *ctl.tick(now, Some(&ComEstimate::from(plant.measurement())));
             if step_plant(&mut plant, now, &sp)? {
                 break;
             }
@@ -838,7 +829,7 @@ fn tick_walk(footsteps: usize, allocations: Option<fn() -> u64>) -> Result<WalkF
     let mut finished = false;
     for _ in 0..max_ticks {
         let now = plant.time();
-        let estimate = estimate_of(&plant);
+        let estimate = ComEstimate::from(plant.measurement());
         let a0 = count();
         let t0 = Instant::now();
         let sp_ref = ctl.tick(black_box(now), Some(black_box(&estimate)));
@@ -944,7 +935,7 @@ fn clarabel_walk(
     let mut counted = AllocationCount::default();
     for _ in 0..max_ticks {
         let now = plant.time();
-        let estimate = estimate_of(&plant);
+        let estimate = ComEstimate::from(plant.measurement());
         let a0 = count();
         let t0 = Instant::now();
         let sp_ref = ctl.tick(black_box(now), Some(black_box(&estimate)));

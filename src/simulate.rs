@@ -289,16 +289,6 @@ pub fn widened_limits(analysis: &GainAnalysis, options: &SimulationOptions) -> E
     }
 }
 
-/// The estimate the controller gets from the plant's measurement.
-fn estimate_of(plant: &ComPlant) -> ComEstimate {
-    let m = plant.measurement();
-    ComEstimate {
-        time: m.time,
-        com_position: m.com_position,
-        com_velocity: m.com_velocity,
-    }
-}
-
 /// The stance foothold of `side` among the plan's first two footsteps (the first of them if
 /// neither is that side; the controller then refuses the plan, naming the rule).
 fn stance_foot(plan: &Plan, side: Side) -> Option<FootPose> {
@@ -357,7 +347,7 @@ pub fn simulate(plan: &Plan, options: &SimulationOptions) -> Result<Simulation, 
     let mut plant = ComPlant::new(plant_params, start)?;
 
     // The first estimate turns the controller to standing; the plan starts at t = 0.
-    controller.tick(0.0, Some(&estimate_of(&plant)));
+    controller.tick(0.0, Some(&ComEstimate::from(plant.measurement())));
     controller.submit_plan(plan, 1, 0.0)?;
 
     let mut samples = Vec::with_capacity(ticks + 1);
@@ -366,7 +356,7 @@ pub fn simulate(plan: &Plan, options: &SimulationOptions) -> Result<Simulation, 
         let t = plant.time();
         let truth = plant.true_state();
         let rejected_before = controller.estimate_rejections().total();
-        let sp = *controller.tick(t, Some(&estimate_of(&plant)));
+        let sp = *controller.tick(t, Some(&ComEstimate::from(plant.measurement())));
         let estimate_rejected = controller.estimate_rejections().total() > rejected_before;
         if finished_at.is_none()
             && sp

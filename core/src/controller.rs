@@ -202,6 +202,17 @@ pub struct ComEstimate {
     pub com_velocity: Vec3,
 }
 
+/// A simulated plant's measurement as an estimate (plant clock = controller clock).
+impl From<crate::plant::ComMeasurement> for ComEstimate {
+    fn from(m: crate::plant::ComMeasurement) -> ComEstimate {
+        ComEstimate {
+            time: m.time,
+            com_position: m.com_position,
+            com_velocity: m.com_velocity,
+        }
+    }
+}
+
 /// Something that happened to a plan, for the plan-status topic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlanEvent {

@@ -65,12 +65,7 @@ impl Loop {
 
     /// The plant's current measurement as a controller estimate.
     pub fn estimate(&self) -> ComEstimate {
-        let m = self.plant.measurement();
-        ComEstimate {
-            time: m.time,
-            com_position: m.com_position,
-            com_velocity: m.com_velocity,
-        }
+        ComEstimate::from(self.plant.measurement())
     }
 
     /// Applies the contact force the feet realise (the sum of the distributed per-foot forces,
