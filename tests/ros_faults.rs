@@ -310,6 +310,57 @@ fn wait_status(client: &PlanClient, plan_id: u32, wanted: u8, deadline: Instant)
     );
 }
 
+/// Waits for plan `plan_id` to start, finish and the node to stand after it (its setpoints
+/// from index `from` of `setpoints`); returns the index of the first standing setpoint.
+fn walk_to_standing(
+    client: &PlanClient,
+    plan_id: u32,
+    setpoints: &TopicLog<Setpoint>,
+    from: usize,
+) -> usize {
+    wait_status(
+        client,
+        plan_id,
+        PlanStatus::STARTED,
+        Instant::now() + Duration::from_secs(5),
+    );
+    wait_status(
+        client,
+        plan_id,
+        PlanStatus::FINISHED,
+        Instant::now() + Duration::from_secs(15),
+    );
+    let (i_end, _, _) = setpoints.wait_for(
+        from,
+        "standing after the walk",
+        Duration::from_secs(5),
+        |s| s.plan_id == plan_id && s.state == Setpoint::STATE_STANDING,
+    );
+    i_end
+}
+
+/// Sends plan file `file` as plan `plan_id` with `dcm_walking publish-plan` on domain `domain`,
+/// which must exit cleanly once the plan is accepted.
+fn publish_plan(file: &str, plan_id: u32, domain: u16) {
+    let id = plan_id.to_string();
+    let mut publish = ExeChild::spawn(
+        TOOL,
+        &["publish-plan", file, "--id", &id],
+        &[],
+        domain,
+        &format!("publish_{plan_id}"),
+    );
+    let status = publish.wait_exit(START_TIMEOUT);
+    assert!(status.success(), "{}", publish.output());
+    assert!(
+        publish
+            .stdout()
+            .contains(&format!("plan {plan_id}: accepted")),
+        "{}",
+        publish.output()
+    );
+}
+
 /// (sent, dropped, failed) of `topic` in a node's final report (its stderr after SIGINT).
 fn topic_counts(report: &str, topic: &str) -> [u64; 3] {
     let line = report
@@ -845,24 +896,7 @@ fn node_killed_and_restarted_while_the_estimator_runs() {
     client.send(&plan, plan_id).unwrap();
     let answer = client.wait_answer(plan_id, START_TIMEOUT).unwrap();
     assert_eq!(answer.status, PlanStatus::ACCEPTED, "{answer:?}");
-    wait_status(
-        &client,
-        plan_id,
-        PlanStatus::STARTED,
-        Instant::now() + Duration::from_secs(5),
-    );
-    wait_status(
-        &client,
-        plan_id,
-        PlanStatus::FINISHED,
-        Instant::now() + Duration::from_secs(15),
-    );
-    let (i_end, _, _) = setpoints.wait_for(
-        i_new,
-        "standing after the walk",
-        Duration::from_secs(5),
-        |s| s.plan_id == plan_id && s.state == Setpoint::STATE_STANDING,
-    );
+    let i_end = walk_to_standing(&client, plan_id, &setpoints, i_new);
     let walk: Vec<Setpoint> = setpoints
         .since(i_new)
         .into_iter()
@@ -985,24 +1019,7 @@ fn plan_client_vanishing_mid_walk() {
             PlanStatus::ACCEPTED,
             Instant::now() + START_TIMEOUT,
         );
-        wait_status(
-            &watcher,
-            plan_id,
-            PlanStatus::STARTED,
-            Instant::now() + Duration::from_secs(5),
-        );
-        wait_status(
-            &watcher,
-            plan_id,
-            PlanStatus::FINISHED,
-            Instant::now() + Duration::from_secs(15),
-        );
-        let (i_end, _, _) = setpoints.wait_for(
-            from,
-            "standing after the walk",
-            Duration::from_secs(5),
-            |s| s.plan_id == plan_id && s.state == Setpoint::STATE_STANDING,
-        );
+        let i_end = walk_to_standing(&watcher, plan_id, &setpoints, from);
         let after: Vec<Setpoint> = setpoints
             .since(from)
             .into_iter()
@@ -1036,22 +1053,7 @@ fn plan_client_vanishing_mid_walk() {
     };
 
     // (a) `dcm_walking publish-plan` exits (cleanly) right after ACCEPTED.
-    let (gap_a, error_a, open_a) = walk(903, 0.0, &mut || {
-        let mut publish = ExeChild::spawn(
-            TOOL,
-            &["publish-plan", file_args[0], "--id", "903"],
-            &[],
-            d,
-            "publish_903",
-        );
-        let status = publish.wait_exit(START_TIMEOUT);
-        assert!(status.success(), "{}", publish.output());
-        assert!(
-            publish.stdout().contains("plan 903: accepted"),
-            "{}",
-            publish.output()
-        );
-    });
+    let (gap_a, error_a, open_a) = walk(903, 0.0, &mut || publish_plan(file_args[0], 903, d));
 
     // (b) A client killed (SIGKILL) right after ACCEPTED: its participant, with a reliable
     // reader of /dcm/plan_status, stays matched to the node until its lease runs out.
@@ -1097,22 +1099,7 @@ fn plan_client_vanishing_mid_walk() {
         assert!(answer.reason.contains("stands"), "{}", answer.reason);
     }
     drop(newcomer);
-    let (gap_c, error_c, open_c) = walk(905, 0.4, &mut || {
-        let mut publish = ExeChild::spawn(
-            TOOL,
-            &["publish-plan", file_args[2], "--id", "905"],
-            &[],
-            d,
-            "publish_905",
-        );
-        let status = publish.wait_exit(START_TIMEOUT);
-        assert!(status.success(), "{}", publish.output());
-        assert!(
-            publish.stdout().contains("plan 905: accepted"),
-            "{}",
-            publish.output()
-        );
-    });
+    let (gap_c, error_c, open_c) = walk(905, 0.4, &mut || publish_plan(file_args[2], 905, d));
     drop(watcher);
     let report = node.interrupt();
     assert!(
