@@ -25,6 +25,7 @@ dcm_walking:
     max_estimate_age: 0.05                   # a CoM estimate older than this makes the tick stale (fault mode) [s]
     loop_priority: 0                         # 0: normal scheduler; 1-99: SCHED_FIFO priority of the loop thread
     lock_memory: false                       # lock the process's memory at start (mlockall: no page faults in the loop)
+    estimate_lead: 0.0002                    # each tick starts this long after the newest CoM estimate arrived (the loop locks its phase onto the estimates; less than one period); 0: free phase [s]
     use_sim_time: false                      # accepted for launch files; the node runs on the system clock
 mock_estimator:
   ros__parameters:

@@ -132,6 +132,15 @@ pub enum EndpointError {
         /// The library's error, printed.
         message: String,
     },
+    /// The poll the receiving thread waits on its subscriptions with could not be made or
+    /// a subscription could not be registered with it.
+    #[error("cannot wait on {topic}: {source}")]
+    Wait {
+        /// The topic name.
+        topic: String,
+        /// The system's error.
+        source: std::io::Error,
+    },
 }
 
 /// Parses an absolute topic name such as `/dcm/vrp`. Relative names are refused, because

@@ -133,6 +133,88 @@ impl FixedRate {
     pub fn stats(&self) -> RateStats {
         self.stats
     }
+
+    /// Moves every later deadline by `nanos` \[ns\] (later when positive): the phase
+    /// correction of a [`PhaseLock`]. The period is unchanged.
+    pub fn shift(&mut self, nanos: i64) {
+        let by = Duration::from_nanos(nanos.unsigned_abs());
+        self.start = if nanos >= 0 {
+            self.start + by
+        } else {
+            self.start.checked_sub(by).unwrap_or(self.start)
+        };
+    }
+}
+
+/// A [`PhaseLock`] lead that is not shorter than the loop period (or not finite).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "estimate_lead {lead} s is invalid: expected 0 (off) or less than the loop period {period} s"
+)]
+pub struct PhaseLockError {
+    /// The lead asked for \[s\].
+    pub lead: f64,
+    /// The loop period \[s\].
+    pub period: f64,
+}
+
+/// Locks the loop's phase onto the arrivals of the CoM estimates, so each tick starts `lead`
+/// after the newest estimate was received: the estimate every tick uses is then
+/// `lead` + transport old, whatever the phase of the estimator's own clock (without it the
+/// age is anywhere in one loop period, set by when the two processes started).
+///
+/// After each tick that used a newly received estimate, the phase error
+/// e = wrap(deadline − received − lead) into [−T/2, T/2) (T the period) moves the later
+/// deadlines by −[`PHASE_LOCK_GAIN`]·e, at most [`PHASE_LOCK_MAX_STEP`]·T per tick: a
+/// first-order loop that settles in some 50 ticks from the worst phase and passes a fraction
+/// `PHASE_LOCK_GAIN` of the arrival jitter into the tick times. The rate stays T on average;
+/// a tick may be up to 1 % longer or shorter while the lock moves. An estimator at an integer
+/// fraction of the loop rate locks the same way (one tick in n follows each estimate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhaseLock {
+    period: i64,
+    lead: i64,
+    max_step: i64,
+}
+
+/// Fraction of the phase error corrected per tick.
+pub const PHASE_LOCK_GAIN: f64 = 0.1;
+
+/// Largest correction per tick, as a fraction of the period.
+pub const PHASE_LOCK_MAX_STEP: f64 = 0.01;
+
+impl PhaseLock {
+    /// The lock for a loop of `period` \[s\] at `lead` \[s\] after the estimates;
+    /// `None` when `lead` is 0 (the loop keeps the phase it started with). Errors unless
+    /// 0 ≤ lead < period.
+    pub fn new(period: f64, lead: f64) -> Result<Option<PhaseLock>, PhaseLockError> {
+        if !(lead.is_finite() && period.is_finite() && lead >= 0.0 && lead < period) {
+            return Err(PhaseLockError { lead, period });
+        }
+        if lead == 0.0 {
+            return Ok(None);
+        }
+        let period = (period * 1e9).round() as i64;
+        Ok(Some(PhaseLock {
+            period,
+            lead: (lead * 1e9).round() as i64,
+            max_step: ((period as f64 * PHASE_LOCK_MAX_STEP).round() as i64).max(1),
+        }))
+    }
+
+    /// The shift \[ns\] of the later deadlines ([`FixedRate::shift`]) after a tick due at
+    /// `deadline` that used an estimate received at `received`.
+    pub fn correction(&self, deadline: Instant, received: Instant) -> i64 {
+        let ahead = match deadline.checked_duration_since(received) {
+            Some(d) => i64::try_from(d.as_nanos()).unwrap_or(i64::MAX),
+            None => -i64::try_from((received - deadline).as_nanos()).unwrap_or(i64::MAX),
+        };
+        let half = self.period / 2;
+        let error =
+            (ahead.saturating_sub(self.lead).saturating_add(half)).rem_euclid(self.period) - half;
+        let step = (-(error as f64) * PHASE_LOCK_GAIN).round() as i64;
+        step.clamp(-self.max_step, self.max_step)
+    }
 }
 
 /// Why [`set_realtime_priority`] left the thread's scheduling as it was.
@@ -273,6 +355,77 @@ mod tests {
         assert_eq!((r.stats().overruns, r.stats().missed_ticks), (2, 6));
         // And then it is back on its grid.
         assert_eq!(r.next_due(t0 + ms(20)), (11, t0 + ms(22)));
+    }
+
+    #[test]
+    fn phase_lock_checks_its_lead_and_corrects_towards_it() {
+        assert_eq!(PhaseLock::new(1e-3, 0.0), Ok(None));
+        for lead in [-1e-6, 1e-3, 2e-3] {
+            assert_eq!(
+                PhaseLock::new(1e-3, lead),
+                Err(PhaseLockError { lead, period: 1e-3 })
+            );
+        }
+        assert!(PhaseLock::new(1e-3, f64::NAN).is_err());
+        let lock = PhaseLock::new(1e-3, 200e-6).unwrap().unwrap();
+        let t = Instant::now() + Duration::from_secs(1);
+        let us = Duration::from_micros;
+        // Received exactly `lead` before the deadline: locked.
+        assert_eq!(lock.correction(t, t - us(200)), 0);
+        // 300 µs before: 100 µs too early, so the next ticks come 10 µs earlier.
+        assert_eq!(lock.correction(t, t - us(300)), -10_000);
+        // 150 µs before: 50 µs too late, 5 µs later.
+        assert_eq!(lock.correction(t, t - us(150)), 5_000);
+        // Large errors are limited to 1 % of the period, in the shorter direction: 900 µs
+        // before is 300 µs short of the lead that the next estimate (100 µs after) gives.
+        assert_eq!(lock.correction(t, t - us(600)), -10_000);
+        assert_eq!(lock.correction(t, t - us(900)), 10_000);
+        // Received after the deadline (while the tick was late): later ticks.
+        assert_eq!(lock.correction(t, t + us(20)), 10_000);
+    }
+
+    #[test]
+    fn phase_lock_settles_on_a_jittery_estimate_stream_of_another_phase() {
+        // Estimates received every 1 ms at 0.73 ms into the loop's grid, ±30 µs of jitter;
+        // each tick uses the newest one received before it starts.
+        let period = 1_000_000i64;
+        let lock = PhaseLock::new(1e-3, 200e-6).unwrap().unwrap();
+        let t0 = Instant::now();
+        let mut rate = FixedRate::starting_at(1000.0, t0).unwrap();
+        let mut seed = 12345u64;
+        let mut jitter = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) % 60_001) as i64 - 30_000
+        };
+        let arrivals: Vec<Instant> = (0..3000)
+            .map(|k| t0 + Duration::from_nanos((730_000 + k * period + jitter()) as u64))
+            .collect();
+        let mut leads = Vec::new();
+        let mut newest = 0;
+        for _ in 0..2900 {
+            let (_, deadline) = rate.next_due(rate.deadline(rate.next_index));
+            let Some(last) = arrivals[newest..].iter().rposition(|&a| a <= deadline) else {
+                continue;
+            };
+            newest += last;
+            let received = arrivals[newest];
+            leads.push(deadline.duration_since(received).as_nanos() as i64);
+            rate.shift(lock.correction(deadline, received));
+        }
+        // Settled after 100 ticks: the lead within the jitter of its target.
+        let settled = &leads[100..];
+        let mean = settled.iter().sum::<i64>() / settled.len() as i64;
+        assert!((mean - 200_000).abs() < 5_000, "mean lead {mean} ns");
+        assert!(
+            settled.iter().all(|&l| (l - 200_000).abs() < 50_000),
+            "leads {:?}",
+            &settled[..20]
+        );
+        // The rate is kept: 2900 ticks span 2900 periods within the corrections' bound.
+        let span = rate.deadline(rate.next_index).duration_since(t0).as_nanos() as i64;
+        assert!((span - 2900 * period).abs() < 1_000_000, "{span}");
     }
 
     #[test]

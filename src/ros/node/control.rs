@@ -12,16 +12,16 @@ use rtrb::{Consumer, Producer, RingBuffer};
 
 use crate::core::contact::DistributorStats;
 use crate::core::controller::{
-    ComEstimate, Controller, ControllerError, ControllerState, PlanBuilder, PlanEvent,
-    PlanReference, PreparedPlan, Setpoint, Tuning,
+    Controller, ControllerError, ControllerState, PlanBuilder, PlanEvent, PlanReference,
+    PreparedPlan, Setpoint, Tuning,
 };
 use crate::core::guard::{EstimateRejections, FeedbackMode, OutputViolation};
 use crate::core::health::LoopStats;
 use crate::ros::msg::Time;
-use crate::ros::rate::{set_realtime_priority, set_timer_slack, FixedRate};
+use crate::ros::rate::{set_realtime_priority, set_timer_slack, FixedRate, PhaseLock};
 use crate::ros::rosout::RosoutHandle;
 
-use super::io::{self, inbound, outbound, Endpoints, InboundRings, OutboundRings};
+use super::io::{self, inbound, outbound, Endpoints, InboundRings, OutboundRings, Received};
 use super::{HandoffDrops, NodeConfig, NodeError, NodeReport};
 
 /// A plan event for the status topic, produced by the loop.
@@ -130,7 +130,7 @@ const PREVIEW_RING: usize = PLAN_RING + 4;
 
 /// The loop thread's ends of the rings.
 struct LoopRings {
-    estimates: Consumer<ComEstimate>,
+    estimates: Consumer<Received>,
     plans: Consumer<Box<PreparedPlan>>,
     spent: Producer<Box<PreparedPlan>>,
     reference: Producer<Result<PlanReference, ControllerError>>,
@@ -169,10 +169,11 @@ pub fn run_threads(
     config: &NodeConfig,
     controller: Controller,
     builder: PlanBuilder,
-    endpoints: &Endpoints,
+    endpoints: &mut Endpoints,
     services: NodeServices,
     shutdown: &AtomicBool,
 ) -> Result<NodeReport, NodeError> {
+    let (inputs, out) = endpoints.split();
     let (est_tx, est_rx) = RingBuffer::new(ESTIMATE_RING);
     let (plan_tx, plan_rx) = RingBuffer::new(PLAN_RING);
     let (spent_tx, spent_rx) = RingBuffer::new(SPENT_RING);
@@ -223,7 +224,7 @@ pub fn run_threads(
         let out = spawn("dcm_walking_out")
             .spawn_scoped(scope, || {
                 let _rosout = services.outbound_log.map(RosoutHandle::attach);
-                outbound(endpoints, config, outbound_rings, &loop_done)
+                outbound(out, config, outbound_rings, &loop_done)
             })
             .map_err(|source| NodeError::ThreadSpawn {
                 name: "dcm_walking_out",
@@ -233,14 +234,7 @@ pub fn run_threads(
         let input = spawn("dcm_walking_in")
             .spawn_scoped(scope, || {
                 let _rosout = services.inbound_log.map(RosoutHandle::attach);
-                inbound(
-                    endpoints,
-                    config,
-                    builder,
-                    inbound_rings,
-                    start,
-                    &inbound_done,
-                )
+                inbound(inputs, config, builder, inbound_rings, start, &inbound_done)
             })
             .map_err(|source| NodeError::ThreadSpawn {
                 name: "dcm_walking_in",
@@ -357,6 +351,10 @@ fn control_loop(
         ));
         return (controller, snapshot);
     };
+    // Checked by `NodeConfig::from_parameters`; a lead it refused would leave the phase free.
+    let lock = PhaseLock::new(rate.period().as_secs_f64(), config.estimate_lead)
+        .ok()
+        .flatten();
     let mut timing = LoopStats::default();
     let mut drops = HandoffDrops::default();
     let mut published_ticks = 0u64;
@@ -376,11 +374,12 @@ fn control_loop(
             let _ = controller.retune(&tuning);
         }
 
-        let mut estimate = None;
-        while let Ok(e) = rings.estimates.pop() {
-            estimate = Some(e);
+        let mut received = None;
+        while let Ok(r) = rings.estimates.pop() {
+            received = Some(r);
             estimates_used += 1;
         }
+        let estimate = received.map(|r| r.estimate);
         if let Ok(mut plan) = rings.plans.pop() {
             let plan_id = plan.plan_id();
             let event = match controller.accept(&mut plan, now) {
@@ -438,6 +437,9 @@ fn control_loop(
             }
         }
         publisher.unpark();
+        if let (Some(lock), Some(r)) = (&lock, &received) {
+            rate.shift(lock.correction(tick.deadline, r.at));
+        }
         let work = began.elapsed().as_secs_f64();
         timing.record(tick.lateness.as_secs_f64(), tick.skipped, work);
     }

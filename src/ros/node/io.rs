@@ -30,15 +30,26 @@ use crate::ros::qos::{
 };
 
 /// The node's subscriptions and publishers.
+#[derive(Debug)]
 pub struct Endpoints {
-    plans: Subscription<FootstepPlan>,
-    estimates: Subscription<ComState>,
+    inputs: Inputs,
     out: Outputs,
 }
 
+/// The node's subscriptions, registered with the poll the receiving thread waits on.
+pub struct Inputs {
+    plans: Subscription<FootstepPlan>,
+    estimates: Subscription<ComState>,
+    poll: mio::Poll,
+}
+
+/// The poll tokens of the two subscriptions.
+const PLANS: mio::Token = mio::Token(0);
+const ESTIMATES: mio::Token = mio::Token(1);
+
 /// The node's publishers.
 #[derive(Debug)]
-struct Outputs {
+pub struct Outputs {
     com: CountingPublisher<PointStamped>,
     dcm: CountingPublisher<PointStamped>,
     vrp: CountingPublisher<PointStamped>,
@@ -51,10 +62,10 @@ struct Outputs {
     markers: CountingPublisher<MarkerArray>,
 }
 
-impl std::fmt::Debug for Endpoints {
+impl std::fmt::Debug for Inputs {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Endpoints")
-            .field("out", &self.out)
+        f.debug_struct("Inputs")
+            .field("poll", &self.poll)
             .finish_non_exhaustive()
     }
 }
@@ -62,9 +73,26 @@ impl std::fmt::Debug for Endpoints {
 impl Endpoints {
     /// Creates every endpoint of the node on `node`.
     pub fn create(node: &mut Node, t: &NodeTopics) -> Result<Endpoints, EndpointError> {
+        let wait = |topic: &str| {
+            let topic = topic.to_owned();
+            move |source| EndpointError::Wait { topic, source }
+        };
+        let mut plans = create_subscription(node, &t.footstep_plan, reliable_subscription_qos())?;
+        let mut estimates =
+            create_subscription(node, &t.com_state, latest_only_subscription_qos())?;
+        let poll = mio::Poll::new().map_err(wait(&t.footstep_plan))?;
+        poll.registry()
+            .register(&mut plans, PLANS, mio::Interest::READABLE)
+            .map_err(wait(&t.footstep_plan))?;
+        poll.registry()
+            .register(&mut estimates, ESTIMATES, mio::Interest::READABLE)
+            .map_err(wait(&t.com_state))?;
         Ok(Endpoints {
-            plans: create_subscription(node, &t.footstep_plan, reliable_subscription_qos())?,
-            estimates: create_subscription(node, &t.com_state, latest_only_subscription_qos())?,
+            inputs: Inputs {
+                plans,
+                estimates,
+                poll,
+            },
             out: Outputs {
                 com: create_publisher(node, &t.com, stream_publisher_qos())?,
                 dcm: create_publisher(node, &t.dcm, stream_publisher_qos())?,
@@ -78,6 +106,12 @@ impl Endpoints {
                 markers: create_publisher(node, &t.markers, stream_publisher_qos())?,
             },
         })
+    }
+
+    /// The subscriptions, for the receiving thread, and the publishers, for the publishing
+    /// thread.
+    pub fn split(&mut self) -> (&mut Inputs, &Outputs) {
+        (&mut self.inputs, &self.out)
     }
 }
 
@@ -140,8 +174,8 @@ enum PlanRejection {
 /// The ends of the rings the receiving thread uses.
 #[derive(Debug)]
 pub struct InboundRings {
-    /// Estimates to the loop.
-    pub estimates: Producer<ComEstimate>,
+    /// Estimates to the loop, with when they were received.
+    pub estimates: Producer<Received>,
     /// Prepared plans to the loop.
     pub plans: Producer<Box<PreparedPlan>>,
     /// Plans coming back from the loop (accepted: holding the replaced trajectory).
@@ -155,6 +189,16 @@ pub struct InboundRings {
     pub previews: Producer<Box<PlanPreview>>,
     /// Stance tolerances (position \[m\], yaw \[rad\]) set through the parameter services.
     pub stance_tolerances: Consumer<(f64, f64)>,
+}
+
+/// A CoM estimate and when the receiving thread had it (monotonic clock), for the loop's
+/// [`PhaseLock`](crate::ros::rate::PhaseLock).
+#[derive(Clone, Copy, Debug)]
+pub struct Received {
+    /// The estimate.
+    pub estimate: ComEstimate,
+    /// When it was received and converted.
+    pub at: Instant,
 }
 
 /// What the receiving thread counted.
@@ -183,40 +227,32 @@ pub fn system_seconds() -> f64 {
 /// when no message arrives in between.
 const INBOUND_IDLE: Duration = Duration::from_millis(20);
 
-/// The receiving thread: waits for estimates and plans (no polling), converts and checks them,
-/// prepares plans for the loop's current stance, hands everything to the loop. `start` is the
-/// controller clock's origin. Returns its counts when `shutdown` is set.
+/// The receiving thread: waits for estimates and plans on one poll (no polling loop: woken
+/// by the DDS thread when a sample arrives, and every [`INBOUND_IDLE`] to look at the rings
+/// from the loop and at `shutdown`), converts and checks them, prepares plans for the loop's
+/// current stance, hands everything to the loop. `start` is the controller clock's origin.
+/// Returns its counts when `shutdown` is set.
 pub fn inbound(
-    endpoints: &Endpoints,
+    inputs: &mut Inputs,
     config: &NodeConfig,
     mut builder: PlanBuilder,
     mut rings: InboundRings,
     start: Instant,
     shutdown: &AtomicBool,
 ) -> InboundCounts {
-    enum Arrival {
-        Estimate(Result<(ComState, ros2_client::MessageInfo), ros2_client::ReadError>),
-        Plan(Result<(FootstepPlan, ros2_client::MessageInfo), ros2_client::ReadError>),
-        Idle,
-    }
     let mut counts = InboundCounts::default();
     let mut reference: Result<PlanReference, ControllerError> = Err(ControllerError::NoEstimate);
     let lead = replan_lead(config.rate);
-    // One periodic timer for the thread's life, not one per wait: a timer made and dropped
-    // around every estimate is inserted into and removed from async-io's reactor each time,
-    // and every insertion wakes the reactor's thread (1.2 wake-ups per tick at 1 kHz, some
-    // 30 µs of CPU each on this VM: README, "Why the misses").
-    let mut idle = smol::Timer::interval(INBOUND_IDLE);
+    let mut events = mio::Events::with_capacity(2);
     while !shutdown.load(Ordering::Relaxed) {
-        let arrival = smol::block_on(async {
-            let estimate = async { Arrival::Estimate(endpoints.estimates.async_take().await) };
-            let plan = async { Arrival::Plan(endpoints.plans.async_take().await) };
-            let idle = async {
-                (&mut idle).await;
-                Arrival::Idle
-            };
-            smol::future::or(estimate, smol::future::or(plan, idle)).await
-        });
+        // Both subscriptions are drained after every wake, whichever token woke it (and after
+        // a timeout too): a sample is never left behind by a lost or merged edge.
+        if let Err(e) = inputs.poll.poll(&mut events, Some(INBOUND_IDLE)) {
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                log::error!("receiving thread: poll failed: {e}");
+                std::thread::sleep(INBOUND_IDLE);
+            }
+        }
         while let Ok(spent) = rings.spent.pop() {
             builder.recycle(*spent);
         }
@@ -228,73 +264,94 @@ pub fn inbound(
         while let Ok(r) = rings.reference.pop() {
             reference = r;
         }
-        match arrival {
-            Arrival::Idle => {}
-            Arrival::Estimate(Ok((state, _))) => {
-                let clock_offset = system_seconds() - start.elapsed().as_secs_f64();
-                match estimate_from_msg(&state, &config.world_frame, clock_offset) {
-                    Some(e) => {
-                        if rings.estimates.push(e).is_ok() {
-                            counts.estimates += 1;
-                        } else {
-                            counts.estimates_dropped += 1;
+        // A take that fails has consumed its sample (RustDDS advances the read pointer on
+        // errors), so each loop ends.
+        loop {
+            match inputs.estimates.take() {
+                Ok(None) => break,
+                Ok(Some((state, _))) => {
+                    let clock_offset = system_seconds() - start.elapsed().as_secs_f64();
+                    match estimate_from_msg(&state, &config.world_frame, clock_offset) {
+                        Some(estimate) => {
+                            let received = Received {
+                                estimate,
+                                at: Instant::now(),
+                            };
+                            if rings.estimates.push(received).is_ok() {
+                                counts.estimates += 1;
+                            } else {
+                                counts.estimates_dropped += 1;
+                            }
                         }
+                        None => counts.estimates_undecodable += 1,
                     }
-                    None => counts.estimates_undecodable += 1,
                 }
-            }
-            Arrival::Estimate(Err(e)) => {
-                counts.estimates_undecodable += 1;
-                if counts.estimates_undecodable.is_power_of_two() {
-                    log::warn!(
-                        "undecodable ComState ({} so far): {e}",
-                        counts.estimates_undecodable
-                    );
-                }
-            }
-            Arrival::Plan(taken) => {
-                let (plan_id, result) = match taken {
-                    Ok((message, _)) => {
-                        let switch = start.elapsed().as_secs_f64() + lead;
-                        let prepared = prepare(&mut builder, &message, config, &reference, switch);
-                        (message.plan_id, prepared)
-                    }
-                    // No plan id can be read from an undecodable message: answer for id 0.
-                    Err(e) => (0, Err(PlanRejection::Undecodable(e))),
-                };
-                let result = result.inspect(|prepared| {
-                    // Ahead of the plan, so the publishing thread has it when the loop accepts.
-                    let preview = Box::new(PlanPreview::of_prepared(prepared));
-                    if rings.previews.push(preview).is_err() {
-                        log::warn!("plan {plan_id}: no markers preview (hand-off full)");
-                    }
-                });
-                let result = result.and_then(|prepared| {
-                    rings
-                        .plans
-                        .push(prepared)
-                        .map_err(|rtrb::PushError::Full(p)| {
-                            builder.recycle(*p);
-                            counts.plans_dropped += 1;
-                            PlanRejection::Backlog(rings.plans.buffer().capacity())
-                        })
-                });
-                if let Err(rejection) = result {
-                    counts.plans_rejected += 1;
-                    log::warn!("plan {plan_id} rejected: {rejection}");
-                    let answer = InboundAnswer {
-                        plan_id,
-                        reason: rejection.to_string(),
-                        stamp: Time::from_secs_f64(system_seconds()),
-                    };
-                    if rings.answers.push(answer).is_err() {
-                        log::warn!("plan {plan_id}: answer lost (status hand-off full)");
+                Err(e) => {
+                    counts.estimates_undecodable += 1;
+                    if counts.estimates_undecodable.is_power_of_two() {
+                        log::warn!(
+                            "undecodable ComState ({} so far): {e}",
+                            counts.estimates_undecodable
+                        );
                     }
                 }
             }
         }
+        loop {
+            let (plan_id, result) = match inputs.plans.take() {
+                Ok(None) => break,
+                Ok(Some((message, _))) => {
+                    let switch = start.elapsed().as_secs_f64() + lead;
+                    let prepared = prepare(&mut builder, &message, config, &reference, switch);
+                    (message.plan_id, prepared)
+                }
+                // No plan id can be read from an undecodable message: answer for id 0.
+                Err(e) => (0, Err(PlanRejection::Undecodable(e))),
+            };
+            hand_over(&mut builder, &mut rings, &mut counts, plan_id, result);
+        }
     }
     counts
+}
+
+/// Hands a prepared plan to the loop (its preview to the publishing thread first), or answers
+/// its rejection `REJECTED` through the publishing thread.
+fn hand_over(
+    builder: &mut PlanBuilder,
+    rings: &mut InboundRings,
+    counts: &mut InboundCounts,
+    plan_id: u32,
+    result: Result<Box<PreparedPlan>, PlanRejection>,
+) {
+    let result = result.inspect(|prepared| {
+        // Ahead of the plan, so the publishing thread has it when the loop accepts.
+        let preview = Box::new(PlanPreview::of_prepared(prepared));
+        if rings.previews.push(preview).is_err() {
+            log::warn!("plan {plan_id}: no markers preview (hand-off full)");
+        }
+    });
+    let result = result.and_then(|prepared| {
+        rings
+            .plans
+            .push(prepared)
+            .map_err(|rtrb::PushError::Full(p)| {
+                builder.recycle(*p);
+                counts.plans_dropped += 1;
+                PlanRejection::Backlog(rings.plans.buffer().capacity())
+            })
+    });
+    if let Err(rejection) = result {
+        counts.plans_rejected += 1;
+        log::warn!("plan {plan_id} rejected: {rejection}");
+        let answer = InboundAnswer {
+            plan_id,
+            reason: rejection.to_string(),
+            stamp: Time::from_secs_f64(system_seconds()),
+        };
+        if rings.answers.push(answer).is_err() {
+            log::warn!("plan {plan_id}: answer lost (status hand-off full)");
+        }
+    }
 }
 
 /// How far ahead \[s\] of its preparation a replacement is switched in: the time the hand-off
@@ -370,12 +427,11 @@ pub struct OutboundRings {
 /// drained. Returns the publishers' counts and the plans it answered `ACCEPTED` and
 /// `REJECTED`.
 pub fn outbound(
-    endpoints: &Endpoints,
+    out: &Outputs,
     config: &NodeConfig,
     mut rings: OutboundRings,
     loop_done: &AtomicBool,
 ) -> (Vec<TopicStats>, u64, u64) {
-    let out = &endpoints.out;
     let frame = config.world_frame.as_str();
     let mut accepted = 0;
     let mut rejected = 0;

@@ -104,7 +104,7 @@ use super::param_server::{
     serve_with_spinner, ParamHandler, ParamServer, ParamServerError, ParamStore,
 };
 use super::qos::{create_subscription, reliable_subscription_qos, EndpointError, PublishStats};
-use super::rate::{FixedRate, RateError};
+use super::rate::{FixedRate, PhaseLockError, RateError};
 use super::rosout::{logger_name, RosoutHandle};
 
 pub use params::{
@@ -124,6 +124,9 @@ pub enum NodeError {
     /// The loop rate is invalid.
     #[error(transparent)]
     Rate(#[from] RateError),
+    /// `estimate_lead` is not shorter than the loop period.
+    #[error(transparent)]
+    PhaseLock(#[from] PhaseLockError),
     /// The DDS participant or node could not be created.
     #[error(transparent)]
     Context(#[from] ContextError),
@@ -439,7 +442,7 @@ pub fn run(
     };
     let controller = Controller::new(config.controller.clone())?;
     let builder = PlanBuilder::new(&config.controller)?;
-    let endpoints = io::Endpoints::create(&mut node, &config.topics)?;
+    let mut endpoints = io::Endpoints::create(&mut node, &config.topics)?;
     let spinner = node
         .spinner()
         .map_err(|e| NodeError::Spinner(e.to_string()))?;
@@ -476,8 +479,14 @@ pub fn run(
                 name: "dcm_walking_params",
                 source,
             })?;
-        let report =
-            control::run_threads(&config, controller, builder, &endpoints, services, shutdown);
+        let report = control::run_threads(
+            &config,
+            controller,
+            builder,
+            &mut endpoints,
+            services,
+            shutdown,
+        );
         stop_services.store(true, Ordering::Relaxed);
         let joined = service.join();
         let report = report?;

@@ -7,7 +7,7 @@ use crate::core::types::{FootPose, Vec3};
 use super::NodeError;
 use crate::ros::args::{ParamValue, Parameters, RosArgs};
 use crate::ros::param_decl::{self, Checked, DefaultValue, Length, ParamDecl, ParamKind, Range};
-use crate::ros::rate::RATE_RANGE_HZ;
+use crate::ros::rate::{PhaseLock, RATE_RANGE_HZ};
 use crate::ros::topics;
 
 /// Where robot_state_publisher publishes the URDF.
@@ -119,6 +119,10 @@ pub struct NodeConfig {
     /// Lock the process's memory (`mlockall`) at start, so no page of the loop is ever
     /// swapped out or faulted in late (a warning is logged when the system refuses).
     pub lock_memory: bool,
+    /// How long \[s\] after the newest CoM estimate was received each tick starts: the
+    /// loop locks its phase onto the estimates ([`PhaseLock`]); 0 leaves the phase free.
+    /// Less than one period.
+    pub estimate_lead: f64,
     /// Where the robot's description came from, or that `run` waits for it on
     /// `/robot_description`.
     pub robot: RobotSource,
@@ -139,6 +143,7 @@ impl Default for NodeConfig {
             topics: NodeTopics::default(),
             loop_priority: 0,
             lock_memory: false,
+            estimate_lead: DEFAULT_ESTIMATE_LEAD_S,
             robot: RobotSource::None,
             parameters: param_decl::check_all(NODE_PARAMETERS, &Parameters::default())
                 .expect("the declared defaults pass their own checks"),
@@ -147,6 +152,10 @@ impl Default for NodeConfig {
 }
 
 const PI: f64 = std::f64::consts::PI;
+
+/// Default [`NodeConfig::estimate_lead`] \[s\]: the receiving thread's wake-up and the
+/// transport's jitter (p99 − p50 some 30 µs on loopback) with room to spare.
+pub const DEFAULT_ESTIMATE_LEAD_S: f64 = 200e-6;
 
 /// Default rate of the per-value topics \[Hz\] (parameter `auxiliary_rate`): enough for RViz,
 /// plots and a person watching; a whole-body controller reads `/dcm/setpoint`, which goes out
@@ -415,6 +424,17 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         read_only: true,
     },
     ParamDecl {
+        name: "estimate_lead",
+        kind: ParamKind::Double,
+        unit: "s",
+        default: DefaultValue::Double(DEFAULT_ESTIMATE_LEAD_S),
+        range: Range::Double { min: 0.0, max: 1.0 },
+        length: Length::Any,
+        description: "each tick starts this long after the newest CoM estimate arrived (the loop \
+                      locks its phase onto the estimates; less than one period); 0: free phase",
+        read_only: true,
+    },
+    ParamDecl {
         name: "use_sim_time",
         kind: ParamKind::Bool,
         unit: "",
@@ -557,9 +577,11 @@ impl NodeConfig {
             world_frame: checked.string("world_frame").to_owned(),
             loop_priority: u8::try_from(checked.i64("loop_priority")).unwrap_or(0),
             lock_memory: checked.bool("lock_memory"),
+            estimate_lead: checked.f64("estimate_lead"),
             robot,
             ..NodeConfig::default()
         };
+        PhaseLock::new(1.0 / config.rate, config.estimate_lead)?;
         config.controller = controller_config(&checked, model.as_ref())?;
         config.parameters = checked;
         Ok(config)
@@ -879,6 +901,31 @@ mod tests {
         p.set("auxiliary_rate", ParamValue::Double(-1.0));
         assert!(matches!(
             NodeConfig::from_parameters(&p),
+            Err(NodeError::Args(ArgsError::ParamRange { .. }))
+        ));
+    }
+
+    #[test]
+    fn the_estimate_lead_is_shorter_than_the_period_or_off() {
+        let config = |rate: f64, lead: f64| {
+            let mut p = Parameters::default();
+            p.set("rate", ParamValue::Double(rate));
+            p.set("estimate_lead", ParamValue::Double(lead));
+            NodeConfig::from_parameters(&p)
+        };
+        let d = NodeConfig::from_parameters(&Parameters::default()).unwrap();
+        assert_eq!(d.estimate_lead, 200e-6);
+        assert_eq!(config(1000.0, 0.0).unwrap().estimate_lead, 0.0);
+        assert_eq!(config(250.0, 0.003).unwrap().estimate_lead, 0.003);
+        match config(2000.0, 0.0005) {
+            Err(NodeError::PhaseLock(e)) => {
+                assert_eq!((e.lead, e.period), (0.0005, 0.0005));
+                assert!(e.to_string().contains("estimate_lead 0.0005 s"), "{e}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            config(1000.0, -1e-4),
             Err(NodeError::Args(ArgsError::ParamRange { .. }))
         ));
     }
