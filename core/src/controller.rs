@@ -1512,7 +1512,9 @@ impl PlanBuilder {
         }
         into.edges = self.edge_contacts(&into.plan)?;
         into.start = StartState::from_sample(rest);
-        into.trajectory.rebuild(&into.plan, Some(&into.start))?;
+        // Validated above (by `prepare_from`, or after the stance was prepended).
+        into.trajectory
+            .rebuild_checked(&into.plan, Some(&into.start))?;
         into.origin = 0.0;
         into.base = 0;
         into.blend = Blend::com_only(0.0, Vec3::zeros());

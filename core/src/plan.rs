@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::check::{self, InvalidValue};
-use super::types::{heading_difference, FootPose, Side, Vec3};
+use super::types::{turn_between, FootPose, Side, Vec3};
 
 /// Which support model the DCM plan uses (docs/theory.md §2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -616,6 +616,11 @@ impl Plan {
             )
             .map_err(PlanError::field(Some(i)))?;
         }
+        // Each footstep's heading once: (sin, cos) of its yaw.
+        let mut from = self
+            .footsteps
+            .first()
+            .map_or((0.0, 1.0), |f| f.yaw.sin_cos());
         for (i, pair) in self.footsteps.windows(2).enumerate() {
             if let [a, b] = pair {
                 let d = b.position - a.position;
@@ -634,7 +639,9 @@ impl Plan {
                         limit: limits.max_step_height,
                     });
                 }
-                let turn = heading_difference(a.yaw, b.yaw);
+                let to = b.yaw.sin_cos();
+                let turn = turn_between(from, to);
+                from = to;
                 if turn.abs() > limits.max_step_turn {
                     return Err(PlanError::TurnTooLarge {
                         footstep: i + 1,

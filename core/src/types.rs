@@ -20,8 +20,12 @@ pub fn gravity_vector() -> Vec3 {
 /// quaternion) for any finite yaw. `wrap_angle(to − from)` is not: beyond about 10⁷ rad the
 /// difference of two yaws loses the fraction of a turn. NaN when either is not finite.
 pub fn heading_difference(from: f64, to: f64) -> f64 {
-    let (sa, ca) = from.sin_cos();
-    let (sb, cb) = to.sin_cos();
+    turn_between(from.sin_cos(), to.sin_cos())
+}
+
+/// [`heading_difference`] from the (sin, cos) of the two yaws, for callers that reuse them
+/// (a plan's validation computes each footstep's once, not once per neighbour).
+pub fn turn_between((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> f64 {
     let turn = (sb * ca - cb * sa).atan2(cb * ca + sb * sa);
     // atan2 gives [−π, π]; the half-open interval of wrap_angle.
     if turn == -std::f64::consts::PI {

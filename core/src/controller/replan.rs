@@ -320,7 +320,7 @@ fn join_keeping(
     let own = footsteps.len();
     plan.validate(ctx.limits)
         .map_err(|e| ControllerError::Plan(renumbered(e, own)))?;
-    into.trajectory.rebuild(plan, Some(&start))?;
+    into.trajectory.rebuild_checked(plan, Some(&start))?;
     let omega = into.trajectory.omega();
     let t_new = switch - origin;
     let eq = into.trajectory.sample(t_new);

@@ -97,13 +97,36 @@ pub(crate) struct Point {
 /// Coefficients [c₀, c₁, c₂, c₃] of the cubic Hermite polynomial (2.15) over [0, T] with
 /// ξ(0) = `p0`, ξ̇(0) = `v0`, ξ(T) = `p1`, ξ̇(T) = `v1`. `T` must be > 0.
 pub(crate) fn hermite(p0: Vec3, v0: Vec3, p1: Vec3, v1: Vec3, duration: f64) -> [Vec3; 4] {
-    let t = duration;
-    let t2 = t * t;
-    let t3 = t2 * t;
-    // (2.15): rows of P times [ξ_ini; ξ̇_ini; ξ_end; ξ̇_end].
-    let c3 = p0 * (2.0 / t3) + v0 * (1.0 / t2) - p1 * (2.0 / t3) + v1 * (1.0 / t2);
-    let c2 = p0 * (-3.0 / t2) + v0 * (-2.0 / t) + p1 * (3.0 / t2) - v1 * (1.0 / t);
-    [p0, v0, c2, c3]
+    Hermite::new(duration).coefficients(p0, v0, p1, v1)
+}
+
+/// The rows of P in (2.15) for one duration T, for the cubics of equal length (every DS
+/// window of a plan): the divisions once, not once per cubic.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Hermite {
+    /// 2/T³, 1/T², −3/T², −2/T, 3/T², 1/T.
+    k: [f64; 6],
+}
+
+impl Hermite {
+    /// The basis over [0, `duration`]; `duration` must be > 0.
+    pub(crate) fn new(duration: f64) -> Hermite {
+        let t = duration;
+        let t2 = t * t;
+        let t3 = t2 * t;
+        Hermite {
+            k: [2.0 / t3, 1.0 / t2, -3.0 / t2, -2.0 / t, 3.0 / t2, 1.0 / t],
+        }
+    }
+
+    /// [`hermite`] of these boundary values.
+    pub(crate) fn coefficients(&self, p0: Vec3, v0: Vec3, p1: Vec3, v1: Vec3) -> [Vec3; 4] {
+        let [a, b, c, d, e, f] = self.k;
+        // (2.15): rows of P times [ξ_ini; ξ̇_ini; ξ_end; ξ̇_end].
+        let c3 = p0 * a + v0 * b - p1 * a + v1 * b;
+        let c2 = p0 * c + v0 * d + p1 * e - v1 * f;
+        [p0, v0, c2, c3]
+    }
 }
 
 impl Segment {
@@ -115,20 +138,37 @@ impl Segment {
     /// The desired state at local time `tau` \[s\] (clamped to [0, T]; `Constant` is not clamped
     /// above), given ω [1/s] and the CoM `com0` at τ = 0.
     pub(crate) fn eval(&self, tau: f64, omega: f64, com0: Vec3) -> Point {
-        let length = self.length();
+        let tau = match self.kind {
+            SegmentKind::Exponential | SegmentKind::Cubic => tau.clamp(0.0, self.length()),
+            SegmentKind::Constant => tau.max(0.0),
+        };
+        let growth = match self.kind {
+            SegmentKind::Exponential => (omega * (tau - self.length())).exp(),
+            SegmentKind::Cubic | SegmentKind::Constant => 1.0,
+        };
+        self.eval_with(tau, omega, com0, growth, (-omega * tau).exp())
+    }
+
+    /// The state at the segment's end (τ = T), given `decay` = e^{−ωT}: how the planner
+    /// chains the CoM from segment to segment with the exponentials it already has.
+    pub(crate) fn end(&self, omega: f64, com0: Vec3, decay: f64) -> Point {
+        self.eval_with(self.length(), omega, com0, 1.0, decay)
+    }
+
+    /// [`Segment::eval`] at a clamped `tau`, given `growth` = e^{ω(τ − T)} (used by exponential
+    /// segments only) and `decay` = e^{−ωτ}.
+    fn eval_with(&self, tau: f64, omega: f64, com0: Vec3, growth: f64, decay: f64) -> Point {
         match self.kind {
             SegmentKind::Exponential => {
-                let tau = tau.clamp(0.0, length);
                 let r = self.vrp_end;
                 // (2.12a), (2.12b) with the segment end as anchor.
-                let growth = (omega * (tau - length)).exp();
                 let offset = self.dcm_end - r;
                 let dcm = r + offset * growth;
                 let dcm_velocity = offset * (omega * growth);
                 // Closed form (P3) of (2.9) for ξ = r + c e^{ωτ}, c = ξ(0) − r:
                 // x = r + (c/2) e^{ωτ} + (x0 − r − c/2) e^{−ωτ}, with (c/2) e^{ωτ} = (ξ(τ) − r)/2.
                 let c_half = (self.dcm_start - r) * 0.5;
-                let com = r + (dcm - r) * 0.5 + (com0 - r - c_half) * (-omega * tau).exp();
+                let com = r + (dcm - r) * 0.5 + (com0 - r - c_half) * decay;
                 Point {
                     dcm,
                     dcm_velocity,
@@ -137,7 +177,6 @@ impl Segment {
                 }
             }
             SegmentKind::Cubic => {
-                let tau = tau.clamp(0.0, length);
                 let [c0, c1, c2, c3] = self.cubic;
                 let p = c0 + (c1 + (c2 + c3 * tau) * tau) * tau;
                 let dp = c1 + (c2 * 2.0 + c3 * (3.0 * tau)) * tau;
@@ -148,7 +187,7 @@ impl Segment {
                 // x_p = p − p'/ω + p''/ω² − p'''/ω³.
                 let particular = p - dp * b + ddp * (b * b) - dddp * (b * b * b);
                 let particular0 = c0 - c1 * b + c2 * (2.0 * b * b) - dddp * (b * b * b);
-                let com = particular + (com0 - particular0) * (-omega * tau).exp();
+                let com = particular + (com0 - particular0) * decay;
                 Point {
                     dcm: p,
                     dcm_velocity: dp,
@@ -157,10 +196,9 @@ impl Segment {
                 }
             }
             SegmentKind::Constant => {
-                let tau = tau.max(0.0);
                 let r = self.vrp_end;
                 // (P5): (2.9) with ξ ≡ r, x = r + (x0 − r) e^{−ωτ}.
-                let com = r + (com0 - r) * (-omega * tau).exp();
+                let com = r + (com0 - r) * decay;
                 Point {
                     dcm: r,
                     dcm_velocity: Vec3::zeros(),
