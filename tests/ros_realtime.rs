@@ -15,8 +15,9 @@ use std::time::{Duration, Instant};
 use dcm_walking::core::plan::{Footstep, Plan};
 use dcm_walking::core::types::{Side, Vec3};
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
+use dcm_walking::ros::mock::MockConfig;
 use dcm_walking::ros::msg::{PlanStatus, Setpoint, Time};
-use dcm_walking::ros::node::NodeConfig;
+use dcm_walking::ros::node::{NodeConfig, DEFAULT_ESTIMATE_LEAD_S};
 use dcm_walking::ros::plan_msg::plan_to_msg;
 use dcm_walking::ros::publish::PlanClient;
 use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
@@ -147,4 +148,57 @@ fn huge_plans_bursts_and_stuck_subscribers_do_not_delay_a_tick() {
         report.timing.total().lateness_quantile(0.99) * 1e6,
         largest_gap * 1e3
     );
+}
+
+/// The loop's phase follows the estimator's (`estimate_lead`), even on another clock: with
+/// the mock estimator at 1000.5 Hz against the loop's 1000 Hz, a loop that kept its own
+/// phase would see the age of the estimate it uses sweep a whole period every 2 s (p10 to
+/// p90 some 800 µs); locked, each tick starts `estimate_lead` after an estimate arrived, so
+/// the age stays that plus the transport.
+#[test]
+fn the_loop_phase_follows_an_estimator_on_another_clock() {
+    let _serial = serial_dds_test();
+    let config = NodeConfig {
+        loop_priority: 50,
+        ..NodeConfig::default()
+    };
+    let mock = MockConfig {
+        rate: 1000.5,
+        ..MockConfig::default()
+    };
+    let mut running = Running::start_both(DOMAIN, config, mock);
+    let recorder = SetpointRecorder::new(DOMAIN);
+    recorder.wait_first(Duration::from_secs(10));
+    // Locked within some 50 ticks from any phase; 0.5 s leaves room for the start-up.
+    let _settling = recorder.record_for(Duration::from_millis(500));
+    let mut ages: Vec<f64> = recorder
+        .record_for(Duration::from_secs(2))
+        .iter()
+        .map(|s| s.estimate_age)
+        .collect();
+    running.assert_alive();
+    assert!(ages.len() > 1500, "only {} setpoints in 2 s", ages.len());
+    ages.sort_by(f64::total_cmp);
+    let at = |q: f64| ages[((ages.len() - 1) as f64 * q).round() as usize];
+    let (p10, p50, p90) = (at(0.1), at(0.5), at(0.9));
+    println!(
+        "estimate age over 2 s: p10 {:.0} µs, p50 {:.0} µs, p90 {:.0} µs ({} setpoints)",
+        p10 * 1e6,
+        p50 * 1e6,
+        p90 * 1e6,
+        ages.len()
+    );
+    assert!(
+        p90 - p10 < 300e-6,
+        "the age swept {:.0} µs (p10 {:.0}, p90 {:.0} µs): the phase is not locked",
+        (p90 - p10) * 1e6,
+        p10 * 1e6,
+        p90 * 1e6
+    );
+    assert!(
+        p50 > DEFAULT_ESTIMATE_LEAD_S && p50 < DEFAULT_ESTIMATE_LEAD_S + 600e-6,
+        "estimate age p50 {:.0} µs",
+        p50 * 1e6
+    );
+    running.stop();
 }

@@ -226,6 +226,19 @@ impl Running {
 
     /// Starts the node with `config` and the mock estimator (default) on `domain`.
     pub fn start_with(domain: u16, config: dcm_walking::ros::node::NodeConfig) -> Running {
+        Running::start_both(
+            domain,
+            config,
+            dcm_walking::ros::mock::MockConfig::default(),
+        )
+    }
+
+    /// Starts the node with `config` and the mock estimator with `mock` on `domain`.
+    pub fn start_both(
+        domain: u16,
+        config: dcm_walking::ros::node::NodeConfig,
+        mock: dcm_walking::ros::mock::MockConfig,
+    ) -> Running {
         use dcm_walking::ros::context::DdsConfig;
         let dds = DdsConfig::loopback(domain).unwrap();
         let node_stop = Arc::new(AtomicBool::new(false));
@@ -236,8 +249,7 @@ impl Running {
         });
         let flag = Arc::clone(&mock_stop);
         let mock = std::thread::spawn(move || {
-            dcm_walking::ros::mock::run(&dds, dcm_walking::ros::mock::MockConfig::default(), &flag)
-                .map_err(|e| e.to_string())
+            dcm_walking::ros::mock::run(&dds, mock, &flag).map_err(|e| e.to_string())
         });
         Running {
             node_stop,

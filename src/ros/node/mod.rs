@@ -108,8 +108,8 @@ use super::rate::{FixedRate, PhaseLockError, RateError};
 use super::rosout::{logger_name, RosoutHandle};
 
 pub use params::{
-    parameter_names, NodeConfig, NodeTopics, RobotDescriptionError, RobotSource, DEFAULT_NODE_NAME,
-    NODE_PARAMETERS,
+    parameter_names, NodeConfig, NodeTopics, RobotDescriptionError, RobotSource,
+    DEFAULT_ESTIMATE_LEAD_S, DEFAULT_NODE_NAME, NODE_PARAMETERS,
 };
 
 /// Why the node could not start or stopped.
