@@ -228,7 +228,7 @@ pub fn system_seconds() -> f64 {
 const INBOUND_IDLE: Duration = Duration::from_millis(20);
 
 /// The receiving thread: waits for estimates and plans on one poll (no polling loop: woken
-/// by the DDS thread when a sample arrives, and every [`INBOUND_IDLE`] to look at the rings
+/// by the DDS thread when a sample arrives, and every 20 ms to look at the rings
 /// from the loop and at `shutdown`), converts and checks them, prepares plans for the loop's
 /// current stance, hands everything to the loop. `start` is the controller clock's origin.
 /// Returns its counts when `shutdown` is set.
