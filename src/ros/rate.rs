@@ -169,7 +169,8 @@ pub struct PhaseLockError {
 /// first-order loop that settles in some 50 ticks from the worst phase and passes a fraction
 /// `PHASE_LOCK_GAIN` of the arrival jitter into the tick times. The rate stays T on average;
 /// a tick may be up to 1 % longer or shorter while the lock moves. An estimator at an integer
-/// fraction of the loop rate locks the same way (one tick in n follows each estimate).
+/// fraction of the loop rate locks the same way (one tick in n follows each estimate); at
+/// other rates the corrections pull both ways and the lock only dithers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhaseLock {
     period: i64,
@@ -384,36 +385,46 @@ mod tests {
         assert_eq!(lock.correction(t, t + us(20)), 10_000);
     }
 
+    /// Ticks of a 1 kHz loop under `lock`, each using the newest of `arrivals` received before
+    /// it starts and corrected after it when that one is new (as the node's loop does):
+    /// the lead (deadline − receipt) of every tick with a new estimate \[ns\], and the clock.
+    fn locked_ticks(lock: &PhaseLock, arrivals: &[Instant], ticks: usize) -> (Vec<i64>, FixedRate) {
+        let mut rate = FixedRate::starting_at(1000.0, arrivals[0]).unwrap();
+        let mut leads = Vec::new();
+        let mut used = None;
+        for _ in 0..ticks {
+            let (_, deadline) = rate.next_due(rate.deadline(rate.next_index));
+            let newest = arrivals.iter().rposition(|&a| a <= deadline);
+            if newest.is_some() && newest != used {
+                used = newest;
+                let received = arrivals[newest.unwrap_or(0)];
+                leads.push(deadline.duration_since(received).as_nanos() as i64);
+                rate.shift(lock.correction(deadline, received));
+            }
+        }
+        (leads, rate)
+    }
+
+    /// Receipts every `every` ns from `phase` ns after `t0`, ±30 µs of jitter.
+    fn arrivals(t0: Instant, phase: i64, every: i64, count: i64) -> Vec<Instant> {
+        let mut seed = 12345u64;
+        (0..count)
+            .map(|k| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let jitter = ((seed >> 33) % 60_001) as i64 - 30_000;
+                t0 + Duration::from_nanos((phase + k * every + jitter) as u64)
+            })
+            .collect()
+    }
+
     #[test]
     fn phase_lock_settles_on_a_jittery_estimate_stream_of_another_phase() {
-        // Estimates received every 1 ms at 0.73 ms into the loop's grid, ±30 µs of jitter;
-        // each tick uses the newest one received before it starts.
-        let period = 1_000_000i64;
+        // Estimates every 1 ms at 0.73 ms into the loop's grid.
         let lock = PhaseLock::new(1e-3, 200e-6).unwrap().unwrap();
         let t0 = Instant::now();
-        let mut rate = FixedRate::starting_at(1000.0, t0).unwrap();
-        let mut seed = 12345u64;
-        let mut jitter = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 33) % 60_001) as i64 - 30_000
-        };
-        let arrivals: Vec<Instant> = (0..3000)
-            .map(|k| t0 + Duration::from_nanos((730_000 + k * period + jitter()) as u64))
-            .collect();
-        let mut leads = Vec::new();
-        let mut newest = 0;
-        for _ in 0..2900 {
-            let (_, deadline) = rate.next_due(rate.deadline(rate.next_index));
-            let Some(last) = arrivals[newest..].iter().rposition(|&a| a <= deadline) else {
-                continue;
-            };
-            newest += last;
-            let received = arrivals[newest];
-            leads.push(deadline.duration_since(received).as_nanos() as i64);
-            rate.shift(lock.correction(deadline, received));
-        }
+        let (leads, rate) = locked_ticks(&lock, &arrivals(t0, 730_000, 1_000_000, 3000), 2900);
         // Settled after 100 ticks: the lead within the jitter of its target.
         let settled = &leads[100..];
         let mean = settled.iter().sum::<i64>() / settled.len() as i64;
@@ -425,7 +436,27 @@ mod tests {
         );
         // The rate is kept: 2900 ticks span 2900 periods within the corrections' bound.
         let span = rate.deadline(rate.next_index).duration_since(t0).as_nanos() as i64;
-        assert!((span - 2900 * period).abs() < 1_000_000, "{span}");
+        assert!((span - 2_900_000_000i64).abs() < 1_000_000, "{span}");
+    }
+
+    #[test]
+    fn phase_lock_follows_slower_estimators_and_keeps_the_rate() {
+        let lock = PhaseLock::new(1e-3, 200e-6).unwrap().unwrap();
+        let t0 = Instant::now();
+        // 500 Hz, an integer fraction: every other tick starts 200 µs after an estimate.
+        let (leads, _) = locked_ticks(&lock, &arrivals(t0, 410_000, 2_000_000, 2000), 3900);
+        let settled = &leads[100..];
+        assert!(
+            settled.iter().all(|&l| (l - 200_000).abs() < 50_000),
+            "leads {:?}",
+            &settled[..20]
+        );
+        // 300 Hz, not a fraction: the estimates cannot all be met and the corrections pull
+        // both ways, so the lock only dithers and the loop keeps its rate: 0.28 ms over 3.9 s
+        // measured, against 39 ms if every tick moved the most it may (1 % of a period).
+        let (_, rate) = locked_ticks(&lock, &arrivals(t0, 410_000, 3_333_333, 1200), 3900);
+        let span = rate.deadline(rate.next_index).duration_since(t0).as_nanos() as i64;
+        assert!((span - 3_900_000_000i64).abs() < 3_900_000, "{span}");
     }
 
     #[test]
