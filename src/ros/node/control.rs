@@ -351,10 +351,15 @@ fn control_loop(
         ));
         return (controller, snapshot);
     };
-    // Checked by `NodeConfig::from_parameters`; a lead it refused would leave the phase free.
-    let lock = PhaseLock::new(rate.period().as_secs_f64(), config.estimate_lead)
-        .ok()
-        .flatten();
+    // Checked by `NodeConfig::from_parameters` against 1/rate; the clock's period is that
+    // rounded to whole nanoseconds.
+    let lock = match PhaseLock::new(rate.period().as_secs_f64(), config.estimate_lead) {
+        Ok(lock) => lock,
+        Err(e) => {
+            log::warn!("loop phase left free: {e}");
+            None
+        }
+    };
     let mut timing = LoopStats::default();
     let mut drops = HandoffDrops::default();
     let mut published_ticks = 0u64;
