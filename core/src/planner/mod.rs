@@ -445,9 +445,10 @@ fn check_start_state(start: &StartState, omega: f64) -> Result<(), PlanError> {
     Ok(())
 }
 
-/// Builds the plan (checked by [`Plan::check_structure`]) into the given buffers, in three stages: the skeleton of constant-VRP
-/// phases ([`skeleton`]), their DCM corner points ([`corner_points`], (2.11)), and the DCM
-/// segments with the CoM, the foot poses and the contact states ([`segments_of`]).
+/// Builds the plan (checked by [`Plan::check_structure`]) into the given buffers, in three
+/// stages: the skeleton of constant-VRP phases ([`skeleton`]), their DCM corner points
+/// ([`corner_points`], (2.11)), and the DCM segments with the CoM, the foot poses and the
+/// contact states ([`segments_of`]).
 fn build(
     plan: &Plan,
     start: Option<&StartState>,
@@ -636,9 +637,9 @@ fn corner_points(phases: &mut [VrpPhase], end_point: Vec3, omega: f64) {
     for phase in phases.iter_mut().rev() {
         phase.dcm_end = next_start;
         if phase.point != VrpPoint::Rest {
+            // (2.11)
             phase.decay = (-omega * (phase.t1 - phase.t0)).exp();
             phase.dcm_start = phase.vrp + (phase.dcm_end - phase.vrp) * phase.decay;
-            // (2.11)
         }
         next_start = phase.dcm_start;
     }
