@@ -20,6 +20,8 @@
 
 pub mod args;
 pub mod cdr;
+#[path = "../finite_support/mod.rs"]
+pub mod finite_support;
 pub mod messages;
 pub mod plans;
 pub mod replace;

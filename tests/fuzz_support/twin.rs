@@ -71,28 +71,8 @@ pub fn assert_finite_sample(s: &TrajectorySample, what: &str) {
 /// Every published quantity of a setpoint (what `OutputLimits::check` requires finite) is
 /// finite.
 pub fn assert_finite(s: &Setpoint, what: &str) {
-    let d = &s.distribution;
-    let vectors = [
-        ("desired.com_position", s.desired.com_position),
-        ("desired.com_velocity", s.desired.com_velocity),
-        ("desired.dcm", s.desired.dcm),
-        ("desired.dcm_velocity", s.desired.dcm_velocity),
-        ("desired.vrp", s.desired.vrp),
-        ("command.vrp", s.command.vrp),
-        ("command.ecmp", s.command.ecmp),
-        ("contact_wrench.force", s.contact_wrench.force),
-        ("left.force", d.feet.left.world.force),
-        ("left.torque", d.feet.left.world.torque),
-        ("right.force", d.feet.right.world.force),
-        ("right.torque", d.feet.right.world.torque),
-        ("left.cop", d.feet.left.cop),
-        ("right.cop", d.feet.right.cop),
-    ];
-    for (field, v) in vectors {
-        assert!(
-            v.iter().all(|c| c.is_finite()),
-            "{what}: setpoint {field} = {v:?} is not finite"
-        );
+    if let Some(field) = super::finite_support::non_finite_field(s) {
+        panic!("{what}: setpoint {field} is not finite");
     }
 }
 
