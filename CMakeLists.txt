@@ -20,8 +20,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
 )
 
 # The Rust executables, built in release mode into the build tree by cargo. The Cargo.toml at the
-# top is a workspace: the package `dcm_walking` (src/: the ROS adapter and the executables) and
-# its dependency `dcm_walking_core` (core/: the pure core), which cargo builds along.
+# top is a workspace: the package `dcm_walking` (src/: the ROS adapter and dcm_walking_node), the
+# package `dcm_walking_tools` (tools/: the dcm_walking tool and mock_estimator) and their
+# dependency `dcm_walking_core` (core/: the pure core), which cargo builds along.
 # The target runs on every build (cargo itself decides, incrementally, whether anything changed): a custom
 # command with OUTPUTs and no DEPENDS would never rerun after a Rust source changed. BYPRODUCTS
 # names the binaries for the install rule and for Ninja.
@@ -33,7 +34,7 @@ foreach(_bin IN LISTS _rust_bins)
   list(APPEND _rust_outputs "${_cargo_target_dir}/release/${_bin}")
 endforeach()
 add_custom_target(${PROJECT_NAME}_rust ALL
-  COMMAND "${CARGO_EXECUTABLE}" build --release --locked --package dcm_walking --bins
+  COMMAND "${CARGO_EXECUTABLE}" build --release --locked --package dcm_walking --package dcm_walking_tools --bins
           --manifest-path "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml"
           --target-dir "${_cargo_target_dir}"
   BYPRODUCTS ${_rust_outputs}

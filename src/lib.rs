@@ -7,21 +7,16 @@
 //!   analytic CoM, the DCM tracking law, its robustness analysis, contacts (support polygon,
 //!   ZMP, contact wrench cone, force distribution) and the robot model from URDF. No DDS,
 //!   threads, clocks or files: its own manifest and lints make that a build error.
-//! * [`ros`] — the thin ROS 2 adapter over `ros2-client`: messages, QoS, the fixed-rate loop,
-//!   the node and the mock estimator.
-//! * [`plot`] — PNG plots of planned and executed walks.
-//! * [`bench`](mod@bench) — `dcm_walking bench`: the tick, planning, distribution and node-over-DDS
-//!   figures against their budgets.
-//! * [`fsutil`] — writing output files atomically (temporary file and rename).
-//! * [`simulate`] — `dcm_walking simulate`: the controller in closed loop with the point-mass
-//!   plant, offline, with the disturbances of the robustness analysis (§2.4, §4).
+//! * [`ros`] — the thin ROS 2 adapter over `ros2-client`: messages, DDS context, QoS,
+//!   `--ros-args` and parameters, the fixed-rate loop, and the node itself
+//!   ([`ros::node`], run by the executable `dcm_walking_node`).
+//!
+//! This crate is the node and only the node. The programs around it — the `dcm_walking`
+//! command-line tool (plan, analyze, simulate, demo, publish-plan, bench) and the mock CoM
+//! estimator — are the crate `dcm_walking_tools` (`tools/`), which builds on this one.
 //!
 //! Equation numbers such as "(2.12a)" refer to `docs/theory.md`, which keeps the numbering of
 //! the seed document.
 
 pub use dcm_walking_core as core;
-pub mod bench;
-pub mod fsutil;
-pub mod plot;
 pub mod ros;
-pub mod simulate;

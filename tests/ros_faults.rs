@@ -35,25 +35,33 @@ use std::time::{Duration, Instant};
 use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
-use dcm_walking::ros::demo::DEFAULT_MAX_DCM_ERROR;
 use dcm_walking::ros::msg::{
     ComState, DiagnosticArray, DiagnosticStatus, FootWrench, FootstepPlan, PlanStatus, Point,
     Setpoint, Time, Vector3,
 };
 use dcm_walking::ros::node::NodeConfig;
-use dcm_walking::ros::publish::PlanClient;
 use dcm_walking::ros::qos::{
     create_publisher, create_subscription, latest_only_subscription_qos, one_shot_publisher_qos,
     CountingPublisher, DEFAULT_DEPTH,
 };
 use dcm_walking::ros::topics;
+use dcm_walking_tools::demo::DEFAULT_MAX_DCM_ERROR;
+use dcm_walking_tools::publish::PlanClient;
 use ros_support::{
     deep_best_effort_qos, deep_reliable_qos, join_within, serial_dds_test, ExeChild, TopicLog,
 };
 
 const NODE: &str = env!("CARGO_BIN_EXE_dcm_walking_node");
-const MOCK: &str = env!("CARGO_BIN_EXE_mock_estimator");
-const TOOL: &str = env!("CARGO_BIN_EXE_dcm_walking");
+
+/// The mock estimator's executable (tools crate).
+fn mock_exe() -> &'static str {
+    ros_support::exe_support::tools_exe("mock_estimator")
+}
+
+/// The `dcm_walking` tool's executable (tools crate).
+fn tool_exe() -> &'static str {
+    ros_support::exe_support::tools_exe("dcm_walking")
+}
 
 const DOMAIN_ESTIMATOR_RESTART: u16 = 201;
 const DOMAIN_NODE_RESTART: u16 = 202;
@@ -344,7 +352,7 @@ fn walk_to_standing(
 fn publish_plan(file: &str, plan_id: u32, domain: u16) {
     let id = plan_id.to_string();
     let mut publish = ExeChild::spawn(
-        TOOL,
+        tool_exe(),
         &["publish-plan", file, "--id", &id],
         &[],
         domain,
@@ -441,7 +449,7 @@ fn estimator_killed_and_restarted_mid_walk() {
         "faults_dg",
     );
     let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, "estimator_restart_node");
-    let mut mock = ExeChild::spawn(MOCK, &[], &[], d, "estimator_restart_mock");
+    let mut mock = ExeChild::spawn(mock_exe(), &[], &[], d, "estimator_restart_mock");
     setpoints.wait_for(0, "standing in closed loop", START_TIMEOUT, |s| {
         s.state == Setpoint::STATE_STANDING && s.feedback == Setpoint::FEEDBACK_CLOSED
     });
@@ -504,7 +512,7 @@ fn estimator_killed_and_restarted_mid_walk() {
     let restarted = Instant::now();
     let restarted_wall = Time::now().as_secs_f64();
     let mut mock = ExeChild::spawn(
-        MOCK,
+        mock_exe(),
         &["--ros-args", "-p", &initial_com],
         &[],
         d,
@@ -783,7 +791,7 @@ fn node_killed_and_restarted_while_the_estimator_runs() {
         TopicLog::<Setpoint>::start(d, topics::SETPOINT, deep_reliable_qos(), "faults_sp");
     let states =
         TopicLog::<ComState>::start(d, topics::COM_STATE, deep_best_effort_qos(), "faults_cs");
-    let mut mock = ExeChild::spawn(MOCK, &[], &[], d, "node_restart_mock");
+    let mut mock = ExeChild::spawn(mock_exe(), &[], &[], d, "node_restart_mock");
     let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, "node_restart_node");
     let (i_standing, _, _) = setpoints.wait_for(
         0,
@@ -827,7 +835,7 @@ fn node_killed_and_restarted_while_the_estimator_runs() {
         .map(|(_, s)| s)
         .filter(|s| s.header.stamp.as_secs_f64() <= killed_wall + watch)
         .collect();
-    let rate = dcm_walking::ros::mock::MockConfig::default().rate;
+    let rate = dcm_walking_tools::mock::MockConfig::default().rate;
     for w in alone.windows(2) {
         assert!(
             w[1].header.stamp.as_secs_f64() > w[0].header.stamp.as_secs_f64(),
@@ -996,7 +1004,7 @@ fn plan_client_vanishing_mid_walk() {
     let file_args: Vec<&str> = files.iter().map(|f| f.to_str().unwrap()).collect();
     let setpoints =
         TopicLog::<Setpoint>::start(d, topics::SETPOINT, deep_reliable_qos(), "faults_sp");
-    let mut mock = ExeChild::spawn(MOCK, &[], &[], d, "client_mock");
+    let mut mock = ExeChild::spawn(mock_exe(), &[], &[], d, "client_mock");
     let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, "client_node");
     setpoints.wait_for(0, "standing in closed loop", START_TIMEOUT, |s| {
         s.state == Setpoint::STATE_STANDING && s.feedback == Setpoint::FEEDBACK_CLOSED
@@ -1226,7 +1234,7 @@ fn peers_see_a_stopped_node_leave_at_once() {
     let d = DOMAIN_LEAVE;
     let peer = GraphPeer::new(d);
     let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, "leave_node");
-    let mut mock = ExeChild::spawn(MOCK, &[], &[], d, "leave_mock");
+    let mut mock = ExeChild::spawn(mock_exe(), &[], &[], d, "leave_mock");
     assert!(
         peer.wait_count(GraphPeer::node_subscriptions, 1, START_TIMEOUT)
             .is_some(),
@@ -1350,7 +1358,7 @@ fn a_killed_reliable_subscriber_does_not_stop_the_streams_of_the_others() {
         TopicLog::<Setpoint>::start(d, topics::SETPOINT, deep_reliable_qos(), "faults_sp");
     let states =
         TopicLog::<ComState>::start(d, topics::COM_STATE, deep_best_effort_qos(), "faults_cs");
-    let mut mock = ExeChild::spawn(MOCK, &[], &[], d, "dead_subscriber_mock");
+    let mut mock = ExeChild::spawn(mock_exe(), &[], &[], d, "dead_subscriber_mock");
     let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, "dead_subscriber_node");
     setpoints.wait_for(0, "standing in closed loop", START_TIMEOUT, |s| {
         s.state == Setpoint::STATE_STANDING && s.feedback == Setpoint::FEEDBACK_CLOSED

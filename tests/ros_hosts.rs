@@ -28,9 +28,9 @@ use std::time::{Duration, Instant};
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
 use dcm_walking::ros::msg::{PlanStatus, PointStamped};
 use dcm_walking::ros::node::NodeConfig;
-use dcm_walking::ros::publish::PlanClient;
 use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
+use dcm_walking_tools::publish::PlanClient;
 use ros_support::{crate_path, python, serial_dds_test};
 
 const DOMAIN_TWO_HOSTS: u16 = 171;
@@ -41,12 +41,20 @@ const DOMAIN_STATIC_PEER: u16 = 175;
 const DOMAIN_DEMO: u16 = 176;
 
 const NODE: &str = env!("CARGO_BIN_EXE_dcm_walking_node");
+
+/// The mock estimator's executable (tools crate).
+fn mock_exe() -> &'static str {
+    ros_support::exe_support::tools_exe("mock_estimator")
+}
+
+/// The `dcm_walking` tool's executable (tools crate).
+fn tool_exe() -> &'static str {
+    ros_support::exe_support::tools_exe("dcm_walking")
+}
 /// The node's arguments: `/dcm/vrp` on every tick (`auxiliary_rate` = the default 1 kHz loop
 /// rate instead of its 100 Hz default), so that the stream these tests count runs at the loop
 /// rate.
 const NODE_ARGS: &[&str] = &["--ros-args", "-p", "auxiliary_rate:=1000.0"];
-const MOCK: &str = env!("CARGO_BIN_EXE_mock_estimator");
-const TOOL: &str = env!("CARGO_BIN_EXE_dcm_walking");
 
 /// Longest wait for anything over DDS between hosts (discovery, first samples, answers).
 const TIMEOUT: Duration = Duration::from_secs(15);
@@ -602,7 +610,7 @@ fn walk_plan(hosts: &Hosts, host: usize, domain: u16, plan_id: u32) -> Vec<Strin
         hosts,
         host,
         "publish_plan",
-        TOOL,
+        tool_exe(),
         &[
             "publish-plan",
             plan_file.to_str().unwrap(),
@@ -650,7 +658,7 @@ fn two_hosts_walk_a_plan_to_finished() {
     };
     let d = DOMAIN_TWO_HOSTS;
     let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &[], d);
-    let mut mock = Proc::start(&hosts, 2, "mock", MOCK, &[], &[], d);
+    let mut mock = Proc::start(&hosts, 2, "mock", mock_exe(), &[], &[], d);
     walk_plan(&hosts, 2, d, 71);
     let report = node.stop();
     assert!(report.contains("plans accepted 1, rejected 0"), "{report}");
@@ -669,7 +677,7 @@ fn three_hosts_a_cyclone_subscriber_on_the_third_receives_vrp_at_the_loop_rate()
     let d = DOMAIN_THREE_HOSTS;
     let subnet3 = format!("subnet:{}", Hosts::address(3));
     let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &[], d);
-    let mut mock = Proc::start(&hosts, 2, "mock", MOCK, &[], &[], d);
+    let mut mock = Proc::start(&hosts, 2, "mock", mock_exe(), &[], &[], d);
     let window = 6.0;
     let mut cyclone = Proc::cyclone(
         &hosts,
@@ -720,7 +728,7 @@ fn localhost_range_keeps_the_node_on_its_host() {
     let d = DOMAIN_LOCALHOST;
     let localhost = [("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")];
     let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &localhost, d);
-    let mut mock = Proc::start(&hosts, 1, "mock", MOCK, &[], &localhost, d);
+    let mut mock = Proc::start(&hosts, 1, "mock", mock_exe(), &[], &localhost, d);
     let window = 5.0;
     let subnet3 = format!("subnet:{}", Hosts::address(3));
     let mut remote = Proc::cyclone(
@@ -778,7 +786,7 @@ fn off_range_is_found_by_nobody() {
         &hosts,
         1,
         "mock",
-        MOCK,
+        mock_exe(),
         &["--ros-args", "-p", "rate:=200"],
         &[("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")],
         d,
@@ -846,7 +854,7 @@ fn a_host_without_multicast_is_found_by_a_peer_that_lists_it_as_static_peer() {
     let address3 = Hosts::address(3);
     let peers = [("ROS_STATIC_PEERS", address3.as_str())];
     let mut node = Proc::start(&hosts, 1, "node", NODE, NODE_ARGS, &peers, d);
-    let mut mock = Proc::start(&hosts, 1, "mock", MOCK, &[], &peers, d);
+    let mut mock = Proc::start(&hosts, 1, "mock", mock_exe(), &[], &peers, d);
     let window = 5.0;
     let subnet2 = format!("subnet:{}", Hosts::address(2));
     let peers3 = format!("peers:{address3}:{}", Hosts::address(1));
@@ -919,7 +927,7 @@ fn the_demo_walks_on_localhost_unless_told_otherwise() {
         &hosts,
         1,
         "demo",
-        TOOL,
+        tool_exe(),
         &[
             "demo",
             "--plan",
@@ -952,7 +960,7 @@ fn malformed_discovery_variables_are_refused_at_start() {
         ("ROS_LOCALHOST_ONLY", "yes"),
         ("ROS_STATIC_PEERS", "192.0.2.1;not a host"),
     ] {
-        for (exe, code) in [(NODE, 2), (MOCK, 2)] {
+        for (exe, code) in [(NODE, 2), (mock_exe(), 2)] {
             let out = refused(Command::new(exe), var, value);
             let stderr = String::from_utf8_lossy(&out.stderr);
             assert_eq!(
@@ -963,7 +971,7 @@ fn malformed_discovery_variables_are_refused_at_start() {
             assert_eq!(stderr.lines().count(), 1, "{exe}: {stderr}");
             assert!(stderr.contains(var), "{exe}: {stderr}");
         }
-        let mut tool = Command::new(TOOL);
+        let mut tool = Command::new(tool_exe());
         tool.args([
             "publish-plan",
             crate_path("config/plans/walk.yaml").to_str().unwrap(),

@@ -214,7 +214,7 @@ fn rust_decodes_footstep_plan_from_cyclone_publisher() {
 #[test]
 fn node_accepts_and_walks_a_footstep_plan_from_a_cyclone_publisher() {
     let _serial = serial_dds_test();
-    use dcm_walking::ros::publish::PlanClient;
+    use dcm_walking_tools::publish::PlanClient;
     let dds = DdsConfig::loopback(DOMAIN_NODE_PLAN).unwrap();
     let mut running = Running::start(DOMAIN_NODE_PLAN);
     let recorder = SetpointRecorder::new(DOMAIN_NODE_PLAN);

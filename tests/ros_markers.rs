@@ -20,15 +20,15 @@ use std::time::{Duration, Instant};
 use dcm_walking::core::controller::{ComEstimate, Controller, PlanBuilder, Setpoint};
 use dcm_walking::core::plan::Plan;
 use dcm_walking::ros::context::DdsConfig;
-use dcm_walking::ros::markers::picture::{plot_markers, PICTURE_SIZE};
 use dcm_walking::ros::markers::{self, ns, PlanPreview, FORCE_SCALE, LAYOUT, MARKER_COUNT};
 use dcm_walking::ros::msg::{
     self, ColorRGBA, CompressedImage, Header, Marker, MarkerArray, MeshFile, Point, Pose,
     Quaternion, Time, UVCoordinate, Vector3,
 };
 use dcm_walking::ros::node::NodeConfig;
-use dcm_walking::ros::publish::PlanClient;
 use dcm_walking::ros::topics;
+use dcm_walking_tools::picture::{plot_markers, PICTURE_SIZE};
+use dcm_walking_tools::publish::PlanClient;
 use ros_support::{
     assert_same, cdr_case, crate_path, interop_script, python, serial_dds_test, to_value,
     write_cdr_cases, PythonChild, Running,

@@ -17,12 +17,12 @@ use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis, Stability, Stati
 use dcm_walking::core::types::{Vec3, GRAVITY};
 use dcm_walking::ros::args::{ArgsError, ParamValue, Parameters};
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
-use dcm_walking::ros::mock::{run, MockConfig, MockError, MockReport};
 use dcm_walking::ros::msg::{ComState, Header, Setpoint, Vector3, Wrench, WrenchStamped};
 use dcm_walking::ros::node::{self, NodeConfig, NodeError, NodeReport};
 use dcm_walking::ros::qos::stream_publisher_qos;
 use dcm_walking::ros::qos::{create_publisher, create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
+use dcm_walking_tools::mock::{run, MockConfig, MockError, MockReport};
 use ros2_client::{Context, Node, Subscription};
 use ros_support::{
     assert_refuses_parameter, join_within, serial_dds_test, SetpointRecorder, STOP_TIMEOUT,
@@ -427,7 +427,7 @@ fn binary_refuses_bad_parameters_with_one_line() {
         ("initial_com:=[0, 1]", "initial_com"),
     ] {
         assert_refuses_parameter(
-            env!("CARGO_BIN_EXE_mock_estimator"),
+            ros_support::exe_support::tools_exe("mock_estimator"),
             "mock_estimator",
             param,
             needle,
@@ -440,7 +440,7 @@ fn binary_refuses_bad_parameters_with_one_line() {
 fn binary_publishes_on_the_remapped_topic_and_stops_on_sigint() {
     let _serial = serial_dds_test();
     let observer = Observer::new(DOMAIN_BINARY, "mock_test_observer", "/mock/com");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mock_estimator"))
+    let mut child = Command::new(ros_support::exe_support::tools_exe("mock_estimator"))
         .args([
             "--ros-args",
             "-r",

@@ -4,13 +4,15 @@
 //! (`DCM_WALKING_BLESS=1 cargo test --test ros_params` rewrites both), the shipped parameter
 //! file is what the nodes run with by default, and `--help` prints the table and exits 0.
 
+mod exe_support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use dcm_walking::ros::args::Parameters;
-use dcm_walking::ros::mock::{MockConfig, MOCK_PARAMETERS};
 use dcm_walking::ros::node::{NodeConfig, NODE_PARAMETERS};
 use dcm_walking::ros::param_decl::{self, ParamDecl};
+use dcm_walking_tools::mock::{MockConfig, MOCK_PARAMETERS};
 
 fn crate_path(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
@@ -121,7 +123,7 @@ fn the_params_file_states_the_mock_defaults() {
 fn help_prints_usage_and_every_parameter_and_exits_0() {
     for (exe, decls) in [
         (env!("CARGO_BIN_EXE_dcm_walking_node"), NODE_PARAMETERS),
-        (env!("CARGO_BIN_EXE_mock_estimator"), MOCK_PARAMETERS),
+        (exe_support::tools_exe("mock_estimator"), MOCK_PARAMETERS),
     ] {
         for flag in ["--help", "-h"] {
             let out = Command::new(exe)

@@ -15,13 +15,13 @@ use std::time::{Duration, Instant};
 use dcm_walking::core::plan::{Footstep, Plan};
 use dcm_walking::core::types::{Side, Vec3};
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
-use dcm_walking::ros::mock::MockConfig;
 use dcm_walking::ros::msg::{PlanStatus, Setpoint, Time};
 use dcm_walking::ros::node::{NodeConfig, DEFAULT_ESTIMATE_LEAD_S};
 use dcm_walking::ros::plan_msg::plan_to_msg;
-use dcm_walking::ros::publish::PlanClient;
 use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
+use dcm_walking_tools::mock::MockConfig;
+use dcm_walking_tools::publish::PlanClient;
 use ros_support::{serial_dds_test, Running, SetpointRecorder};
 
 const DOMAIN: u16 = 161;

@@ -20,7 +20,7 @@ use dcm_walking::core::plan::{Footstep, Plan, PlanError, StanceForm};
 use dcm_walking::core::Vec3;
 use dcm_walking::ros::context::DdsConfig;
 use dcm_walking::ros::msg::{FootWrench, PlanStatus, Setpoint};
-use dcm_walking::ros::publish::PlanClient;
+use dcm_walking_tools::publish::PlanClient;
 use ros_support::{serial_dds_test, Running, SetpointRecorder};
 
 const DOMAIN: u16 = 212;

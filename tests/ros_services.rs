@@ -19,13 +19,13 @@ use std::time::{Duration, Instant};
 
 use dcm_walking::core::types::{Vec3, GRAVITY};
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
-use dcm_walking::ros::mock::{MockConfig, MockEndpoints};
 use dcm_walking::ros::msg::{self, Setpoint};
 use dcm_walking::ros::node::{
     robot_description_qos, NodeConfig, NodeReport, RobotDescriptionMsg, RobotSource,
     NODE_PARAMETERS,
 };
 use dcm_walking::ros::qos::{create_publisher, reliable_subscription_qos};
+use dcm_walking_tools::mock::{MockConfig, MockEndpoints};
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::*;
 use ros2_client::{Client, Context, Message, Name, Node, ServiceMapping, ServiceTypeName};
@@ -55,7 +55,7 @@ impl Nodes {
         let mock = mock.map(|(config, endpoints)| {
             let flag = Arc::clone(&stop);
             std::thread::spawn(move || {
-                dcm_walking::ros::mock::run_with(&dds, &config, &endpoints, &flag)
+                dcm_walking_tools::mock::run_with(&dds, &config, &endpoints, &flag)
                     .map(|_| ())
                     .map_err(|e| e.to_string())
             })
@@ -570,7 +570,7 @@ fn rosout_carries_state_changes_plan_answers_and_parameter_changes_with_the_node
     for step in &mut shifted.footsteps {
         step.position.x += 0.5;
     }
-    let answer = dcm_walking::ros::publish::publish_plan(
+    let answer = dcm_walking_tools::publish::publish_plan(
         &dds,
         &shifted,
         7,
@@ -581,7 +581,7 @@ fn rosout_carries_state_changes_plan_answers_and_parameter_changes_with_the_node
     assert_eq!(answer.status, msg::PlanStatus::REJECTED);
     log.wait("plan 7 rejected");
     let answer =
-        dcm_walking::ros::publish::publish_plan(&dds, &plan, 8, "world", Duration::from_secs(20))
+        dcm_walking_tools::publish::publish_plan(&dds, &plan, 8, "world", Duration::from_secs(20))
             .unwrap();
     assert_eq!(
         answer.status,

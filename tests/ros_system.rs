@@ -13,12 +13,12 @@ use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::ros::context::DdsConfig;
 use dcm_walking::ros::context::{dds_context, new_node};
-use dcm_walking::ros::demo::{self, DemoOptions};
 use dcm_walking::ros::msg::{DiagnosticArray, DiagnosticStatus, PlanStatus, Setpoint, Time};
 use dcm_walking::ros::plan_msg::plan_to_msg;
-use dcm_walking::ros::publish::{publish_plan, PlanClient};
 use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
 use dcm_walking::ros::topics;
+use dcm_walking_tools::demo::{self, DemoOptions};
+use dcm_walking_tools::publish::{publish_plan, PlanClient};
 use ros_support::{assert_refuses_parameter, serial_dds_test, Running, SetpointRecorder};
 
 const DOMAIN_WALK: u16 = 143;

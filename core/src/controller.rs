@@ -413,7 +413,7 @@ pub struct Setpoint {
 /// So a tick reports part of `Replaced, Started, Finished` or of `Finished, Dropped`, in that
 /// order: at most 3. All three happen together when a replacement is already over by the tick
 /// that switches it in (`one_tick_reports_replaced_started_and_finished_together` in
-/// `tests/controller.rs`).
+/// `core/tests/controller.rs`).
 #[derive(Clone, Copy, Default, PartialEq, Eq)]
 pub struct TickEvents {
     /// The events, first in the first slots; `None` after the last.

@@ -43,8 +43,6 @@ use super::msg::{
     ColorRGBA, Duration, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time, Vector3,
 };
 
-pub mod picture;
-
 /// Rate at which the node publishes markers \[Hz\] (every `rate / MARKER_RATE_HZ`-th setpoint,
 /// [`marker_period`]).
 pub const MARKER_RATE_HZ: f64 = 10.0;

@@ -11,25 +11,19 @@
 //! * [`plan_msg`] — `FootstepPlan` messages ⇄ plans, validated like plan files.
 //! * [`node`] — the `dcm_walking` node: the controller at a fixed rate over DDS.
 //! * [`markers`] — the RViz `MarkerArray` of a setpoint and the plan being walked.
-//! * [`publish`] — sending a plan to a running node and reading its answer.
 //! * [`exe`] — what the executables share (logging, `--ros-args`, signals, exit statuses).
-//! * [`demo`] — node, mock estimator, plan publisher and recorder walking a plan (on `LOCALHOST` by
-//!   default).
 //!
 //! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
 
 pub mod args;
 pub mod context;
-pub mod demo;
 pub mod exe;
 pub mod markers;
-pub mod mock;
 pub mod msg;
 pub mod node;
 pub mod param_decl;
 pub mod param_server;
 pub mod plan_msg;
-pub mod publish;
 pub mod qos;
 pub mod rate;
 pub mod rosout;

@@ -477,7 +477,7 @@ pub fn params_section(node: &str, decls: &[ParamDecl]) -> String {
 /// The header of `config/dcm_walking.yaml`.
 pub const PARAMS_FILE_HEADER: &str = "\
 # Parameters of the dcm_walking node and the mock estimator (ROS 2 parameter file), at their
-# defaults. Generated from the declarations in src/ros/node/params.rs and src/ros/mock.rs
+# defaults. Generated from the declarations in src/ros/node/params.rs and tools/src/mock.rs
 # (tests/ros_params.rs checks it; DCM_WALKING_BLESS=1 cargo test --test ros_params rewrites it).
 # Units: SI. Unknown names are refused by the nodes.
 ";

@@ -4,10 +4,10 @@
 
 use dcm_walking::core::controller::{Controller, PlanBuilder};
 use dcm_walking::ros::args::{ArgsError, ParamSource, ParamValue, Parameters, RosArgs};
-use dcm_walking::ros::mock::MockConfig;
 use dcm_walking::ros::node::{NodeConfig, NodeTopics, DEFAULT_NODE_NAME, NODE_PARAMETERS};
 use dcm_walking::ros::param_decl;
 use dcm_walking::ros::rate::FixedRate;
+use dcm_walking_tools::mock::MockConfig;
 
 /// Parameters whose value names a file that `NodeConfig::from_parameters` reads: a harness does
 /// no I/O, so a configuration naming one is checked only up to `param_decl::check_all`.

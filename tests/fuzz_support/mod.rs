@@ -20,7 +20,7 @@
 
 pub mod args;
 pub mod cdr;
-#[path = "../finite_support/mod.rs"]
+#[path = "../../core/tests/finite_support/mod.rs"]
 pub mod finite_support;
 pub mod messages;
 pub mod plans;

@@ -68,10 +68,10 @@ fn yaml_files(dir: &str) -> Vec<(String, String)> {
     files
 }
 
-/// `plan_yaml`: every plan file of `config/plans/` and `tests/data/plans/` (valid and
+/// `plan_yaml`: every plan file of `config/plans/` and `core/tests/data/plans/` (valid and
 /// invalid ones).
 pub fn plan_yaml() -> Vec<Seed> {
-    ["config/plans", "tests/data/plans"]
+    ["config/plans", "core/tests/data/plans"]
         .iter()
         .flat_map(|dir| yaml_files(dir))
         .map(|(name, text)| seed(name, text))
@@ -208,7 +208,7 @@ pub fn params_file() -> Vec<Seed> {
 
 /// Every plan file that parses into a plan (valid or not), as (name, plan).
 fn parsed_plans() -> Vec<(String, Plan)> {
-    ["config/plans", "tests/data/plans"]
+    ["config/plans", "core/tests/data/plans"]
         .iter()
         .flat_map(|dir| yaml_files(dir))
         .filter_map(|(name, text)| yaml::from_str::<Plan>(&text).ok().map(|p| (name, p)))

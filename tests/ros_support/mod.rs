@@ -4,6 +4,9 @@
 
 #![allow(dead_code)] // each test file uses a subset
 
+#[path = "../exe_support/mod.rs"]
+pub mod exe_support;
+
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -204,7 +207,7 @@ impl Drop for PythonChild {
 /// How the node thread ended.
 pub type NodeOutcome = Result<dcm_walking::ros::node::NodeReport, String>;
 /// How the mock estimator thread ended.
-pub type MockOutcome = Result<dcm_walking::ros::mock::MockReport, String>;
+pub type MockOutcome = Result<dcm_walking_tools::mock::MockReport, String>;
 
 /// The node and the mock estimator running on threads of their own (separate participants)
 /// on one loopback domain; dropping it stops both and waits (bounded) for them.
@@ -216,7 +219,7 @@ pub struct Running {
 }
 
 const NODE_THREAD: &str = "node thread (dcm_walking::ros::node::run)";
-const MOCK_THREAD: &str = "mock estimator thread (dcm_walking::ros::mock::run)";
+const MOCK_THREAD: &str = "mock estimator thread (dcm_walking_tools::mock::run)";
 
 impl Running {
     /// Starts the node (default configuration) and the mock estimator (default) on `domain`.
@@ -229,7 +232,7 @@ impl Running {
         Running::start_both(
             domain,
             config,
-            dcm_walking::ros::mock::MockConfig::default(),
+            dcm_walking_tools::mock::MockConfig::default(),
         )
     }
 
@@ -237,7 +240,7 @@ impl Running {
     pub fn start_both(
         domain: u16,
         config: dcm_walking::ros::node::NodeConfig,
-        mock: dcm_walking::ros::mock::MockConfig,
+        mock: dcm_walking_tools::mock::MockConfig,
     ) -> Running {
         use dcm_walking::ros::context::DdsConfig;
         let dds = DdsConfig::loopback(domain).unwrap();
@@ -249,7 +252,7 @@ impl Running {
         });
         let flag = Arc::clone(&mock_stop);
         let mock = std::thread::spawn(move || {
-            dcm_walking::ros::mock::run(&dds, mock, &flag).map_err(|e| e.to_string())
+            dcm_walking_tools::mock::run(&dds, mock, &flag).map_err(|e| e.to_string())
         });
         Running {
             node_stop,
@@ -281,7 +284,7 @@ impl Running {
 
     /// Stops the mock estimator alone (the node keeps running without estimates) and returns
     /// its report; panics if it did not stop within [`STOP_TIMEOUT`] or failed.
-    pub fn stop_mock(&mut self) -> dcm_walking::ros::mock::MockReport {
+    pub fn stop_mock(&mut self) -> dcm_walking_tools::mock::MockReport {
         self.mock_stop.store(true, Ordering::Relaxed);
         let handle = self
             .mock

@@ -1,0 +1,774 @@
+//! The mock estimator: simulates the CoM under the contact force the node commands (plus
+//! gravity and the disturbances of [`MockConfig`]) and publishes the state it "estimates".
+//!
+//! * Subscribes `/dcm/contact_wrench` (`geometry_msgs/WrenchStamped`, the node's total
+//!   contact-force setpoint; only the force is used, the torque is ignored: the plant is a point
+//!   mass) best effort, keep last 1, and applies the newest command, held constant until the
+//!   next tick (zero-order hold, as the node applies it).
+//! * Publishes `/dcm/com_state` (`dcm_walking/ComState`) at [`MockConfig::rate`] on a
+//!   [`FixedRate`] clock: one state per tick, reliable and never blocking
+//!   ([`stream_publisher_qos`]); a full send window drops the sample and counts it.
+//! * The plant is [`ComPlant`] (m ẍ = F_contact + m **g** + ΔF + pushes, optional force lag
+//!   (2.27), bias, seeded noise and a delay in the measurement). Its clock is the seconds since
+//!   the mock started (the first tick is t = 0); tick k is at t = k / rate, taken from the
+//!   tick's absolute deadline, not from when the thread woke, so the simulated time does not
+//!   jitter. Pushes are on that clock.
+//! * Before the first command the plant holds the CoM with (0, 0, m g) (the true mass m), the
+//!   force its lag state starts at, so the CoM stays put until the node speaks.
+//! * The header stamp of a published state is the time at which the measured state was true
+//!   (the sample time, i.e. minus the delay) as ROS time from the system clock: the wall-clock
+//!   time at which the mock started plus the plant time of the sample. `frame_id` is
+//!   [`MockConfig::world_frame`].
+//!
+//! * Its parameters are declared in [`MOCK_PARAMETERS`]; a second thread runs the node's
+//!   ros2-client `Spinner` and its parameter services ([`crate::ros::param_server`]; every
+//!   parameter is read-only, sets are refused with the reason) and logs to `/rosout`.
+//!
+//! A command with a non-finite force is ignored (the previous command stays) and counted in
+//! [`MockReport::commands_rejected`].
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use crate::core::plant::{ComPlant, PlantError, PlantParams, Push};
+use crate::core::types::{Vec3, GRAVITY};
+
+use crate::ros::args::{ArgsError, ParamValue, Parameters};
+use crate::ros::context::{dds_context, new_node_with, ContextError, DdsConfig};
+use crate::ros::msg::{ComState, Header, Time, WrenchStamped};
+use crate::ros::param_decl::{self, Checked, DefaultValue, Length, ParamDecl, ParamKind, Range};
+use crate::ros::param_server::{
+    refuse_all, serve_with_spinner, ParamServer, ParamServerError, ParamStore,
+};
+use crate::ros::qos::{
+    create_publisher, create_subscription, latest_only_subscription_qos, stream_publisher_qos,
+    EndpointError, SendOutcome,
+};
+use crate::ros::rate::{FixedRate, RateError, RATE_RANGE_HZ};
+use crate::ros::rosout::{logger_name, RosoutHandle};
+use crate::ros::topics;
+use ros2_client::NodeOptions;
+
+/// Default node base name of the mock estimator.
+pub const DEFAULT_NODE_NAME: &str = "mock_estimator";
+
+const fn scalar(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    (min, max): (f64, f64),
+    description: &'static str,
+) -> ParamDecl {
+    ParamDecl {
+        name,
+        kind: ParamKind::Double,
+        unit,
+        default: DefaultValue::Double(default),
+        range: Range::Double { min, max },
+        length: Length::Any,
+        description,
+        read_only: true,
+    }
+}
+
+const fn vector(
+    name: &'static str,
+    unit: &'static str,
+    default: &'static [f64],
+    length: Length,
+    (min, max): (f64, f64),
+    description: &'static str,
+) -> ParamDecl {
+    ParamDecl {
+        name,
+        kind: ParamKind::DoubleArray,
+        unit,
+        default: DefaultValue::DoubleArray(default),
+        range: Range::Double { min, max },
+        length,
+        description,
+        read_only: true,
+    }
+}
+
+const COMPONENTS: (f64, f64) = (-COMPONENT_MAX, COMPONENT_MAX);
+const ZERO3: &[f64] = &[0.0, 0.0, 0.0];
+
+/// Every parameter of the mock estimator: the one table that
+/// [`MockConfig::from_parameters`], its parameter services, `--help`, the README and
+/// `config/dcm_walking.yaml` come from. All are read-only: the plant is built once at start.
+pub const MOCK_PARAMETERS: &[ParamDecl] = &[
+    scalar(
+        "rate",
+        "Hz",
+        1000.0,
+        RATE_RANGE_HZ,
+        "simulation and publication rate",
+    ),
+    ParamDecl {
+        name: "world_frame",
+        kind: ParamKind::String,
+        unit: "",
+        default: DefaultValue::String("world"),
+        range: Range::NonEmpty,
+        length: Length::Any,
+        description: "frame_id of the published states",
+        read_only: true,
+    },
+    scalar(
+        "mass",
+        "kg",
+        36.0,
+        MASS_RANGE_KG,
+        "true plant mass m (differ from the node's m̂ to test a mass error)",
+    ),
+    vector(
+        "initial_com",
+        "m",
+        &[0.0, 0.0, 0.8],
+        Length::Exactly(3),
+        COMPONENTS,
+        "initial CoM position (at rest)",
+    ),
+    vector(
+        "external_force",
+        "N",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant unknown external force ΔF on the CoM (2.25)",
+    ),
+    vector(
+        "push_forces",
+        "N",
+        &[],
+        Length::MultipleOf(3),
+        COMPONENTS,
+        "pushes: 3 force components per push",
+    ),
+    vector(
+        "push_starts",
+        "s",
+        &[],
+        Length::Any,
+        (0.0, COMPONENT_MAX),
+        "pushes: start time of each (plant clock)",
+    ),
+    vector(
+        "push_durations",
+        "s",
+        &[],
+        Length::Any,
+        (0.0, COMPONENT_MAX),
+        "pushes: duration of each (> 0)",
+    ),
+    vector(
+        "position_bias",
+        "m",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant CoM position measurement bias Δx (2.21)",
+    ),
+    vector(
+        "velocity_bias",
+        "m/s",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant CoM velocity measurement bias",
+    ),
+    scalar(
+        "noise_std_position",
+        "m",
+        0.0,
+        (0.0, NOISE_STD_MAX),
+        "white position measurement noise, standard deviation per axis",
+    ),
+    scalar(
+        "noise_std_velocity",
+        "m/s",
+        0.0,
+        (0.0, NOISE_STD_MAX),
+        "white velocity measurement noise, standard deviation per axis",
+    ),
+    ParamDecl {
+        name: "seed",
+        kind: ParamKind::Integer,
+        unit: "",
+        default: DefaultValue::Integer(0),
+        range: Range::Integer {
+            min: 0,
+            max: i64::MAX,
+        },
+        length: Length::Any,
+        description: "seed of the measurement noise",
+        read_only: true,
+    },
+    scalar(
+        "force_lag",
+        "1/s",
+        0.0,
+        FORCE_LAG_RANGE,
+        "contact-force lag rate k_f of (2.27); 0: the command acts at once",
+    ),
+    scalar(
+        "delay",
+        "s",
+        0.0,
+        DELAY_RANGE_S,
+        "publication delay: the state published at t is the one true at t − delay",
+    ),
+    ParamDecl {
+        name: "use_sim_time",
+        kind: ParamKind::Bool,
+        unit: "",
+        default: DefaultValue::Bool(false),
+        range: Range::Only(false),
+        length: Length::Any,
+        description: "accepted for launch files; the mock runs on the system clock",
+        read_only: true,
+    },
+];
+
+/// Accepted true plant mass m \[kg\].
+pub const MASS_RANGE_KG: (f64, f64) = (1e-3, 1e5);
+/// Accepted force lag rate k_f \[1/s\] of (2.27) (0 = no lag).
+pub const FORCE_LAG_RANGE: (f64, f64) = (0.0, 1e6);
+/// Accepted publication delay \[s\].
+pub const DELAY_RANGE_S: (f64, f64) = (0.0, 10.0);
+/// Accepted noise standard deviations (position \[m\], velocity \[m/s\]).
+pub const NOISE_STD_MAX: f64 = 10.0;
+/// Largest magnitude of any force, bias or position component accepted from parameters
+/// (\[N\], \[m\] or \[m/s\]): anything larger is a typo, not a disturbance.
+pub const COMPONENT_MAX: f64 = 1e6;
+
+/// Configuration of the mock estimator (its ROS parameters), validated by
+/// [`MockConfig::from_parameters`] and again by [`run`]. All vectors in the world frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MockConfig {
+    /// Publication and simulation rate \[Hz\] (parameter `rate`, default 1000), in
+    /// [`RATE_RANGE_HZ`].
+    pub rate: f64,
+    /// Frame id of the published states (parameter `world_frame`, default `world`).
+    pub world_frame: String,
+    /// True plant mass m \[kg\] (parameter `mass`, default 36). A mass mismatch is this value
+    /// differing from the node's `mass` (the controller's m̂).
+    pub mass: f64,
+    /// Initial CoM position \[m\] (parameter `initial_com`, 3 values, default \[0, 0, 0.8\]);
+    /// the CoM starts at rest there.
+    pub initial_com: Vec3,
+    /// Constant unknown external force ΔF on the CoM \[N\] (parameter `external_force`,
+    /// 3 values, default 0), (2.25).
+    pub external_force: Vec3,
+    /// Pushes on the plant clock (parameters `push_forces` \[N\], 3 values per push,
+    /// `push_starts` \[s\] and `push_durations` \[s\], one value per push; default none).
+    pub pushes: Vec<Push>,
+    /// Constant CoM position measurement bias Δx \[m\] (parameter `position_bias`), (2.21).
+    pub position_bias: Vec3,
+    /// Constant CoM velocity measurement bias \[m/s\] (parameter `velocity_bias`).
+    pub velocity_bias: Vec3,
+    /// Position noise standard deviation per axis \[m\] (parameter `noise_std_position`).
+    pub noise_std_position: f64,
+    /// Velocity noise standard deviation per axis \[m/s\] (parameter `noise_std_velocity`).
+    pub noise_std_velocity: f64,
+    /// Seed of the measurement noise (parameter `seed`, a non-negative integer, default 0).
+    pub seed: u64,
+    /// Contact-force lag rate k_f \[1/s\] of (2.27) (parameter `force_lag`); 0 = the command
+    /// acts at once.
+    pub force_lag: f64,
+    /// Publication delay \[s\] (parameter `delay`): the state published at t is the one true at
+    /// t − delay.
+    pub delay: f64,
+}
+
+impl Default for MockConfig {
+    /// 1 kHz, frame `world`, 36 kg, CoM at rest at (0, 0, 0.8) m, no disturbance.
+    fn default() -> MockConfig {
+        MockConfig {
+            rate: 1000.0,
+            world_frame: "world".to_owned(),
+            mass: 36.0,
+            initial_com: Vec3::new(0.0, 0.0, 0.8),
+            external_force: Vec3::zeros(),
+            pushes: Vec::new(),
+            position_bias: Vec3::zeros(),
+            velocity_bias: Vec3::zeros(),
+            noise_std_position: 0.0,
+            noise_std_velocity: 0.0,
+            seed: 0,
+            force_lag: 0.0,
+            delay: 0.0,
+        }
+    }
+}
+
+/// What went wrong configuring or running the mock estimator.
+#[derive(Debug, thiserror::Error)]
+pub enum MockError {
+    /// A parameter has the wrong type, is unknown, or is out of range.
+    #[error(transparent)]
+    Parameter(#[from] ArgsError),
+    /// A vector parameter does not have exactly 3 values.
+    #[error("parameter {name}: expected 3 values [x, y, z], got {len}")]
+    VectorLength {
+        /// Parameter name.
+        name: &'static str,
+        /// Number of values given.
+        len: usize,
+    },
+    /// `push_forces`, `push_starts` and `push_durations` do not describe the same pushes.
+    #[error(
+        "push parameters disagree: push_forces has {forces} values (3 per push), push_starts {starts}, push_durations {durations}"
+    )]
+    PushArrays {
+        /// Values in `push_forces`.
+        forces: usize,
+        /// Values in `push_starts`.
+        starts: usize,
+        /// Values in `push_durations`.
+        durations: usize,
+    },
+    /// `world_frame` is empty.
+    #[error("parameter world_frame must not be empty")]
+    EmptyFrame,
+    /// `use_sim_time` is true: the mock runs on the system clock only.
+    #[error("parameter use_sim_time = true is not supported: the mock estimator runs on the system clock")]
+    SimTime,
+    /// The rate is outside [`RATE_RANGE_HZ`].
+    #[error(transparent)]
+    Rate(#[from] RateError),
+    /// The plant refused the configuration (field and value), or a step (never expected).
+    #[error("plant: {0}")]
+    Plant(#[from] PlantError),
+    /// The DDS participant or node could not be created.
+    #[error(transparent)]
+    Context(#[from] ContextError),
+    /// A topic, publisher or subscription could not be created.
+    #[error(transparent)]
+    Endpoint(#[from] EndpointError),
+    /// The parameter services could not be created.
+    #[error(transparent)]
+    Services(#[from] ParamServerError),
+    /// The node's `Spinner` could not be created.
+    #[error("cannot create the mock estimator's spinner: {0}")]
+    Spinner(String),
+    /// The parameter service thread could not be started.
+    #[error("cannot start the mock estimator's parameter thread: {0}")]
+    ThreadSpawn(#[source] std::io::Error),
+}
+
+/// Sets the flag when dropped (stops the service thread on every way out of the loop).
+struct StopOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// What a [`run`] did, returned when it stops.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MockReport {
+    /// Loop ticks run; each advanced the plant to the tick's time (except the first, at t = 0)
+    /// and published one state.
+    pub steps: u64,
+    /// Contact-wrench commands received (including rejected ones).
+    pub commands_received: u64,
+    /// Commands ignored because their force was not finite.
+    pub commands_rejected: u64,
+    /// Ticks that began after the next tick's deadline (see [`FixedRate`]).
+    pub overruns: u64,
+    /// Deadlines skipped because of overruns (the plant still advanced over them).
+    pub missed_ticks: u64,
+    /// States dropped because the reliable send window was full.
+    pub dropped_sends: u64,
+    /// States lost to other write errors.
+    pub failed_sends: u64,
+}
+
+/// DDS names of the mock estimator: node, namespace and its two topics (after remapping).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MockEndpoints {
+    /// Absolute namespace of the node, e.g. `/`.
+    pub namespace: String,
+    /// Node base name.
+    pub node_name: String,
+    /// Absolute topic of the commanded contact wrench (default `/dcm/contact_wrench`).
+    pub command_topic: String,
+    /// Absolute topic of the published CoM state (default `/dcm/com_state`).
+    pub state_topic: String,
+}
+
+impl Default for MockEndpoints {
+    /// Node `/mock_estimator` on `/dcm/contact_wrench` and `/dcm/com_state`.
+    fn default() -> MockEndpoints {
+        MockEndpoints {
+            namespace: "/".to_owned(),
+            node_name: DEFAULT_NODE_NAME.to_owned(),
+            command_topic: topics::CONTACT_WRENCH.to_owned(),
+            state_topic: topics::COM_STATE.to_owned(),
+        }
+    }
+}
+
+impl MockConfig {
+    /// Reads the configuration from ROS parameters, checked against [`MOCK_PARAMETERS`]
+    /// (unknown names, wrong types, lengths and ranges are refused), with the defaults of
+    /// [`MockConfig::default`], and validates it.
+    pub fn from_parameters(params: &Parameters) -> Result<MockConfig, MockError> {
+        if params.get("use_sim_time") == Some(&ParamValue::Bool(true)) {
+            return Err(MockError::SimTime);
+        }
+        if params.get("world_frame") == Some(&ParamValue::String(String::new())) {
+            return Err(MockError::EmptyFrame);
+        }
+        for name in [
+            "initial_com",
+            "external_force",
+            "position_bias",
+            "velocity_bias",
+        ] {
+            match params.get(name) {
+                Some(ParamValue::DoubleArray(v)) if v.len() != 3 => {
+                    return Err(MockError::VectorLength { name, len: v.len() })
+                }
+                Some(ParamValue::IntegerArray(v)) if v.len() != 3 => {
+                    return Err(MockError::VectorLength { name, len: v.len() })
+                }
+                _ => {}
+            }
+        }
+        let checked = param_decl::check_all(MOCK_PARAMETERS, params)?;
+        let v3 = |name: &str| Vec3::from_column_slice(checked.f64s(name));
+        let config = MockConfig {
+            rate: checked.f64("rate"),
+            world_frame: checked.string("world_frame").to_owned(),
+            mass: checked.f64("mass"),
+            initial_com: v3("initial_com"),
+            external_force: v3("external_force"),
+            pushes: pushes_param(&checked)?,
+            position_bias: v3("position_bias"),
+            velocity_bias: v3("velocity_bias"),
+            noise_std_position: checked.f64("noise_std_position"),
+            noise_std_velocity: checked.f64("noise_std_velocity"),
+            seed: u64::try_from(checked.i64("seed")).unwrap_or(0),
+            force_lag: checked.f64("force_lag"),
+            delay: checked.f64("delay"),
+        };
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The value of every declared parameter for this configuration, in table order (what
+    /// the parameter services report).
+    pub fn parameter_values(&self) -> Vec<(&'static str, ParamValue)> {
+        let v = |x: &Vec3| ParamValue::DoubleArray(vec![x.x, x.y, x.z]);
+        MOCK_PARAMETERS
+            .iter()
+            .map(|d| {
+                let value = match d.name {
+                    "rate" => ParamValue::Double(self.rate),
+                    "world_frame" => ParamValue::String(self.world_frame.clone()),
+                    "mass" => ParamValue::Double(self.mass),
+                    "initial_com" => v(&self.initial_com),
+                    "external_force" => v(&self.external_force),
+                    "push_forces" => ParamValue::DoubleArray(
+                        self.pushes
+                            .iter()
+                            .flat_map(|p| [p.force.x, p.force.y, p.force.z])
+                            .collect(),
+                    ),
+                    "push_starts" => {
+                        ParamValue::DoubleArray(self.pushes.iter().map(|p| p.start).collect())
+                    }
+                    "push_durations" => {
+                        ParamValue::DoubleArray(self.pushes.iter().map(|p| p.duration).collect())
+                    }
+                    "position_bias" => v(&self.position_bias),
+                    "velocity_bias" => v(&self.velocity_bias),
+                    "noise_std_position" => ParamValue::Double(self.noise_std_position),
+                    "noise_std_velocity" => ParamValue::Double(self.noise_std_velocity),
+                    "seed" => ParamValue::Integer(i64::try_from(self.seed).unwrap_or(i64::MAX)),
+                    "force_lag" => ParamValue::Double(self.force_lag),
+                    "delay" => ParamValue::Double(self.delay),
+                    _ => d.default.value(),
+                };
+                (d.name, value)
+            })
+            .collect()
+    }
+
+    /// Checks what the fields cannot state by their types (rate range, non-empty frame, and
+    /// everything [`ComPlant::new`] checks), so that a [`run`] with this configuration does not
+    /// fail on it.
+    pub fn validate(&self) -> Result<(), MockError> {
+        FixedRate::new(self.rate)?;
+        if self.world_frame.is_empty() {
+            return Err(MockError::EmptyFrame);
+        }
+        ComPlant::new(self.plant_params(), self.initial_com)?;
+        Ok(())
+    }
+
+    /// The plant parameters of this configuration: steps from one tick period \[s\] (which
+    /// sizes the delay buffer) up to max(0.1 s, two periods); [`run`] splits longer gaps.
+    pub fn plant_params(&self) -> PlantParams {
+        let period = tick_period(self.rate);
+        PlantParams {
+            mass: self.mass,
+            // k_f = 0 means no lag; a negative or NaN value is passed on for the plant to refuse.
+            force_lag: if self.force_lag == 0.0 {
+                None
+            } else {
+                Some(self.force_lag)
+            },
+            external_force: self.external_force,
+            pushes: self.pushes.clone(),
+            position_bias: self.position_bias,
+            velocity_bias: self.velocity_bias,
+            noise_std_position: self.noise_std_position,
+            noise_std_velocity: self.noise_std_velocity,
+            seed: self.seed,
+            delay: self.delay,
+            min_step: period,
+            max_step: max_step(period),
+        }
+    }
+}
+
+/// The tick period \[s\] of `rate` \[Hz\] as [`FixedRate`] rounds it (whole nanoseconds); a rate
+/// [`FixedRate`] refuses gives a placeholder (validation reports the rate first).
+fn tick_period(rate: f64) -> f64 {
+    FixedRate::new(rate)
+        .map(|r| r.period().as_secs_f64())
+        .unwrap_or(1e-3)
+}
+
+/// Largest plant step \[s\] for a tick period \[s\]: at least two periods, so that a longer gap
+/// split into equal pieces of at most this size gives pieces of at least one period.
+fn max_step(period: f64) -> f64 {
+    (2.0 * period).max(0.1)
+}
+
+/// The pushes from `push_forces` (3 per push), `push_starts` and `push_durations`.
+fn pushes_param(checked: &Checked) -> Result<Vec<Push>, MockError> {
+    let forces = checked.f64s("push_forces");
+    let starts = checked.f64s("push_starts");
+    let durations = checked.f64s("push_durations");
+    if forces.len() != 3 * starts.len() || starts.len() != durations.len() {
+        return Err(MockError::PushArrays {
+            forces: forces.len(),
+            starts: starts.len(),
+            durations: durations.len(),
+        });
+    }
+    if let Some(bad) = durations.iter().find(|d| **d <= 0.0) {
+        return Err(ArgsError::ParamRange {
+            name: "push_durations".to_owned(),
+            value: bad.to_string(),
+            reason: "every value must be > 0 [s]".to_owned(),
+        }
+        .into());
+    }
+    Ok(forces
+        .chunks_exact(3)
+        .zip(starts.iter().zip(durations))
+        .map(|(f, (start, duration))| Push {
+            force: Vec3::from_column_slice(f),
+            start: *start,
+            duration: *duration,
+        })
+        .collect())
+}
+
+/// Runs the mock estimator on its own participant with the default node name and
+/// topics ([`MockEndpoints::default`]) until `shutdown` is set (checked every tick). See
+/// [`run_with`].
+pub fn run(
+    dds: &DdsConfig,
+    config: MockConfig,
+    shutdown: &AtomicBool,
+) -> Result<MockReport, MockError> {
+    run_with(dds, &config, &MockEndpoints::default(), shutdown)
+}
+
+/// Runs the mock estimator as node `endpoints` on its own participant
+/// ([`dds_context`]) until `shutdown` is set, then drops the endpoints, node and context
+/// (in that order) and returns the counts. Blocks the calling thread. Errors while setting up
+/// (bad configuration, DDS); once the loop runs, only a plant step refusing its input could
+/// end it with an error, which the step sizes chosen here rule out.
+pub fn run_with(
+    dds: &DdsConfig,
+    config: &MockConfig,
+    endpoints: &MockEndpoints,
+    shutdown: &AtomicBool,
+) -> Result<MockReport, MockError> {
+    config.validate()?;
+    let mut plant = ComPlant::new(config.plant_params(), config.initial_com)?;
+    let context = dds_context(dds)?;
+    let options = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(false);
+    let mut node = new_node_with(
+        &context,
+        &endpoints.namespace,
+        &endpoints.node_name,
+        options,
+    )?;
+    let logger = logger_name(&endpoints.namespace, &endpoints.node_name);
+    // Declared after the node: detached before it is dropped.
+    let main_log = RosoutHandle::new(&node, logger.clone()).attach();
+    let commands = create_subscription::<WrenchStamped>(
+        &mut node,
+        &endpoints.command_topic,
+        latest_only_subscription_qos(),
+    )?;
+    let publisher =
+        create_publisher::<ComState>(&mut node, &endpoints.state_topic, stream_publisher_qos())?;
+    log::info!(
+        "mock estimator {}/{} on domain {}: {} -> {} at {} Hz, mass {} kg",
+        endpoints.namespace.trim_end_matches('/'),
+        endpoints.node_name,
+        dds.domain_id,
+        endpoints.command_topic,
+        endpoints.state_topic,
+        config.rate,
+        config.mass
+    );
+
+    let spinner = node
+        .spinner()
+        .map_err(|e| MockError::Spinner(e.to_string()))?;
+    let store = ParamStore::new(MOCK_PARAMETERS, config.parameter_values());
+    let mut params = ParamServer::create(&mut node, &context, store)?;
+    let params_log = RosoutHandle::new(&node, logger);
+    let stop_services = AtomicBool::new(false);
+    let report = std::thread::scope(|scope| -> Result<MockReport, MockError> {
+        let _stop = StopOnDrop(&stop_services);
+        std::thread::Builder::new()
+            .name("mock_estimator_params".into())
+            .spawn_scoped(scope, || {
+                let _rosout = params_log.attach();
+                serve_with_spinner(spinner, &mut params, &mut refuse_all, &stop_services);
+            })
+            .map_err(MockError::ThreadSpawn)?;
+        let start = Instant::now();
+        let start_wall = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .unwrap_or_default();
+        let mut clock = FixedRate::starting_at(config.rate, start)?;
+        let max_step = plant.params().max_step;
+        let mut command = Vec3::new(0.0, 0.0, config.mass * GRAVITY);
+        let mut report = MockReport::default();
+
+        while !shutdown.load(Ordering::Relaxed) {
+            let tick = clock.wait();
+            // The newest command that arrived since the last tick.
+            loop {
+                match commands.take() {
+                    Ok(Some((wrench, _info))) => {
+                        report.commands_received += 1;
+                        match wrench.wrench.force.to_finite_vec3("wrench.force") {
+                            Ok(force) => command = force,
+                            Err(e) => {
+                                report.commands_rejected += 1;
+                                if report.commands_rejected.is_power_of_two() {
+                                    log::warn!(
+                                        "ignoring command ({} so far): {e}",
+                                        report.commands_rejected
+                                    );
+                                }
+                            }
+                        }
+                    }
+                    Ok(None) => break,
+                    Err(e) => {
+                        log::warn!("cannot read a command on {}: {e}", endpoints.command_topic);
+                        break;
+                    }
+                }
+            }
+            // Advance the plant to the tick's time, in pieces when a stall skipped ticks.
+            let target = tick.deadline.duration_since(start).as_secs_f64();
+            let gap = target - plant.time();
+            if gap > 0.0 {
+                let pieces = (gap / max_step).ceil().max(1.0);
+                let dt = gap / pieces;
+                for _ in 0..pieces as u64 {
+                    let t = plant.time();
+                    plant.step(t, dt, &command)?;
+                }
+            }
+            let m = plant.measurement();
+            let stamp = start_wall + Duration::from_secs_f64(m.time.max(0.0));
+            let state = ComState {
+                header: Header {
+                    stamp: Time {
+                        sec: i32::try_from(stamp.as_secs()).unwrap_or(i32::MAX),
+                        nanosec: stamp.subsec_nanos(),
+                    },
+                    frame_id: config.world_frame.clone(),
+                },
+                position: m.com_position.into(),
+                velocity: m.com_velocity.into(),
+            };
+            match publisher.publish(state) {
+                SendOutcome::Sent => {}
+                SendOutcome::Dropped => report.dropped_sends += 1,
+                SendOutcome::Failed => report.failed_sends += 1,
+            }
+            report.steps += 1;
+        }
+        let stats = clock.stats();
+        report.overruns = stats.overruns;
+        report.missed_ticks = stats.missed_ticks;
+        Ok(report)
+    })?;
+    log::info!("mock estimator stopping: {report:?}");
+    drop(main_log);
+    drop(params);
+    drop(publisher);
+    drop(commands);
+    drop(node);
+    drop(context);
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plant_steps_cover_one_period_and_long_gaps() {
+        let c = MockConfig {
+            rate: 3.0,
+            ..MockConfig::default()
+        };
+        let p = c.plant_params();
+        // FixedRate rounds the period to whole nanoseconds.
+        assert_eq!(p.min_step, 0.333_333_333);
+        assert_eq!(p.max_step, 0.666_666_666);
+        assert_eq!(MockConfig::default().plant_params().max_step, 0.1);
+        assert_eq!(c.plant_params().force_lag, None);
+        let lagged = MockConfig {
+            force_lag: 50.0,
+            ..MockConfig::default()
+        };
+        assert_eq!(lagged.plant_params().force_lag, Some(50.0));
+        // Pieces of a split gap are never shorter than one period.
+        for gap_periods in [1.0, 1.5, 2.0, 2.01, 7.3, 1000.0] {
+            let gap = gap_periods * p.min_step;
+            let pieces = (gap / p.max_step).ceil().max(1.0);
+            assert!(gap / pieces >= p.min_step * (1.0 - 1e-12), "{gap_periods}");
+            assert!(gap / pieces <= p.max_step, "{gap_periods}");
+        }
+    }
+
+    #[test]
+    fn defaults_validate() {
+        let c = MockConfig::from_parameters(&Parameters::default()).unwrap();
+        assert_eq!(c, MockConfig::default());
+        assert!(c.validate().is_ok());
+    }
+}
