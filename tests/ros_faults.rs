@@ -1153,7 +1153,7 @@ struct GraphPeer {
 impl GraphPeer {
     fn new(domain: u16) -> GraphPeer {
         let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
-        let mut node = new_node(&context, "/", "faults_graph_peer", false).unwrap();
+        let mut node = new_node(&context, "/", "faults_graph_peer").unwrap();
         let plans = create_publisher::<FootstepPlan>(
             &mut node,
             topics::FOOTSTEP_PLAN,
@@ -1309,7 +1309,7 @@ fn helper_reliable_subscriber() {
         return;
     }
     let context = dds_context(&DdsConfig::from_env().unwrap()).unwrap();
-    let mut node = new_node(&context, "/", "faults_reliable_subscriber", false).unwrap();
+    let mut node = new_node(&context, "/", "faults_reliable_subscriber").unwrap();
     let qos = dcm_walking::ros::qos::reliable_subscription_qos;
     let setpoints = create_subscription::<Setpoint>(&mut node, topics::SETPOINT, qos()).unwrap();
     let states = create_subscription::<ComState>(&mut node, topics::COM_STATE, qos()).unwrap();

@@ -1023,7 +1023,7 @@ fn helper_plan_watcher() {
     };
     let dds = DdsConfig::from_env().unwrap();
     let context = dds_context(&dds).unwrap();
-    let mut node = new_node(&context, "/", "hosts_vrp_watcher", false).unwrap();
+    let mut node = new_node(&context, "/", "hosts_vrp_watcher").unwrap();
     let vrp =
         create_subscription::<PointStamped>(&mut node, topics::VRP, reliable_subscription_qos())
             .unwrap();

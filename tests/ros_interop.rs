@@ -37,7 +37,7 @@ fn cyclone_subscriber_decodes_point_stamped_from_rust() {
         &[topics::VRP, &wanted.to_string(), "20"],
     );
     let context = dds_context(&DdsConfig::loopback(DOMAIN_POINT_STAMPED).unwrap()).unwrap();
-    let mut node = new_node(&context, "/", "interop_vrp_publisher", false).unwrap();
+    let mut node = new_node(&context, "/", "interop_vrp_publisher").unwrap();
     let publisher =
         create_publisher::<PointStamped>(&mut node, topics::VRP, stream_publisher_qos()).unwrap();
 
@@ -107,7 +107,7 @@ fn sample_point(k: u32) -> PointStamped {
 fn rust_decodes_footstep_plan_from_cyclone_publisher() {
     let _serial = serial_dds_test();
     let context = dds_context(&DdsConfig::loopback(DOMAIN_FOOTSTEP_PLAN).unwrap()).unwrap();
-    let mut node = new_node(&context, "/", "interop_plan_listener", false).unwrap();
+    let mut node = new_node(&context, "/", "interop_plan_listener").unwrap();
     let subscription = create_subscription::<FootstepPlan>(
         &mut node,
         topics::FOOTSTEP_PLAN,

@@ -88,7 +88,7 @@ struct Observer {
 impl Observer {
     fn new(domain: u16, name: &str, topic: &str) -> Observer {
         let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
-        let mut node = new_node(&context, "/", name, false).unwrap();
+        let mut node = new_node(&context, "/", name).unwrap();
         let states =
             create_subscription::<ComState>(&mut node, topic, reliable_subscription_qos()).unwrap();
         Observer {
@@ -147,7 +147,7 @@ fn constant_force_surplus_accelerates_the_com_at_f_over_m() {
         "mock_test_observer",
         topics::COM_STATE,
     );
-    let mut commander = new_node(&observer.context, "/", "mock_test_commander", false).unwrap();
+    let mut commander = new_node(&observer.context, "/", "mock_test_commander").unwrap();
     let publisher = create_publisher::<WrenchStamped>(
         &mut commander,
         topics::CONTACT_WRENCH,

@@ -70,7 +70,7 @@ fn huge_plans_bursts_and_stuck_subscribers_do_not_delay_a_tick() {
 
     // A subscriber that matches the setpoint stream reliably and never reads.
     let context = dds_context(&dds).unwrap();
-    let mut node = new_node(&context, "/", "stuck_reader", false).unwrap();
+    let mut node = new_node(&context, "/", "stuck_reader").unwrap();
     let stuck =
         create_subscription::<Setpoint>(&mut node, topics::SETPOINT, reliable_subscription_qos())
             .unwrap();

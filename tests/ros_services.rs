@@ -122,7 +122,7 @@ fn client<Req: Message + Clone + 'static, Resp: Message + 'static>(
 impl ParamClient {
     fn new(domain: u16, target: &str) -> ParamClient {
         let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
-        let mut node = new_node(&context, "/", "test_param_client", false).unwrap();
+        let mut node = new_node(&context, "/", "test_param_client").unwrap();
         ParamClient {
             list: client(&mut node, target, "list_parameters", "ListParameters"),
             describe: client(
@@ -533,7 +533,7 @@ fn rosout_carries_state_changes_plan_answers_and_parameter_changes_with_the_node
     dcm_walking::ros::rosout::install("off");
     let dds = DdsConfig::loopback(DOMAIN_ROSOUT).unwrap();
     let context = dds_context(&dds).unwrap();
-    let mut listener = new_node(&context, "/", "test_rosout_listener", false).unwrap();
+    let mut listener = new_node(&context, "/", "test_rosout_listener").unwrap();
     let rosout = listener
         .create_subscription::<ros2_client::Log>(&context.get_rosout_topic(), None)
         .unwrap();
@@ -646,7 +646,7 @@ fn the_robot_description_is_taken_from_the_topic_and_explicit_parameters_win() {
     let config_file = ros_support::crate_path("config/robot/biped.yaml");
     // robot_state_publisher: transient local, so a node that starts later still gets it.
     let context = dds_context(&DdsConfig::loopback(DOMAIN_DESCRIPTION).unwrap()).unwrap();
-    let mut publisher_node = new_node(&context, "/", "robot_state_publisher", false).unwrap();
+    let mut publisher_node = new_node(&context, "/", "robot_state_publisher").unwrap();
     let publisher = create_publisher::<RobotDescriptionMsg>(
         &mut publisher_node,
         "/robot_description",

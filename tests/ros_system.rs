@@ -179,7 +179,7 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
     let mut running = Running::start(DOMAIN_STALE);
     let recorder = SetpointRecorder::new(DOMAIN_STALE);
     let context = dds_context(&DdsConfig::loopback(DOMAIN_STALE).unwrap()).unwrap();
-    let mut node = new_node(&context, "/", "test_diagnostics_reader", false).unwrap();
+    let mut node = new_node(&context, "/", "test_diagnostics_reader").unwrap();
     let diagnostics = create_subscription::<DiagnosticArray>(
         &mut node,
         topics::DIAGNOSTICS,

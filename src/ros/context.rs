@@ -360,18 +360,12 @@ pub fn dds_context(config: &DdsConfig) -> Result<Context, ContextError> {
 }
 
 /// Creates the node `namespace`/`name` (namespace absolute, e.g. `/`) on `context`, with
-/// rosout logging off (for the tools and test nodes; the node and the mock estimator use
-/// [`new_node_with`]) and `ros2-client`'s parameter services
-/// only if `parameter_services` (they need the node's `Spinner` to run).
-pub fn new_node(
-    context: &Context,
-    namespace: &str,
-    name: &str,
-    parameter_services: bool,
-) -> Result<Node, ContextError> {
+/// rosout logging and `ros2-client`'s parameter services off (for the tools and test nodes;
+/// the node and the mock estimator use [`new_node_with`]).
+pub fn new_node(context: &Context, namespace: &str, name: &str) -> Result<Node, ContextError> {
     let options = NodeOptions::new()
         .enable_rosout(false)
-        .start_parameter_services(parameter_services);
+        .start_parameter_services(false);
     new_node_with(context, namespace, name, options)
 }
 

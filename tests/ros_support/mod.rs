@@ -345,7 +345,7 @@ impl SetpointRecorder {
         use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
         use dcm_walking::ros::qos::{create_subscription, reliable_subscription_qos};
         let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
-        let mut node = new_node(&context, "/", "test_setpoint_recorder", false).unwrap();
+        let mut node = new_node(&context, "/", "test_setpoint_recorder").unwrap();
         let subscription = create_subscription(
             &mut node,
             dcm_walking::ros::topics::SETPOINT,
@@ -683,7 +683,7 @@ impl<M: dcm_walking::ros::msg::RosMessage + Clone + Send> TopicLog<M> {
                 .name(format!("log {topic}"))
                 .spawn(move || {
                     let context = dds_context(&DdsConfig::loopback(domain).unwrap()).unwrap();
-                    let mut node = new_node(&context, "/", &name, false).unwrap();
+                    let mut node = new_node(&context, "/", &name).unwrap();
                     let subscription =
                         dcm_walking::ros::qos::create_subscription::<M>(&mut node, &topic, qos)
                             .unwrap();

@@ -1398,7 +1398,7 @@ fn node_run(options: &BenchOptions, spec: &RunSpec) -> Result<NodeRun> {
     let mut mock = ChildGuard::spawn("mock_estimator", command, libc::SIGTERM)?;
 
     let context = dds_context(&dds)?;
-    let mut probe = new_node(&context, "/", "dcm_walking_bench", false)?;
+    let mut probe = new_node(&context, "/", "dcm_walking_bench")?;
     let diagnostics = create_subscription::<DiagnosticArray>(
         &mut probe,
         topics::DIAGNOSTICS,
@@ -1409,14 +1409,14 @@ fn node_run(options: &BenchOptions, spec: &RunSpec) -> Result<NodeRun> {
     // The transport probe: a publisher and a subscriber, each a participant of its own.
     let transport = if spec.transport {
         let pub_context = dds_context(&dds)?;
-        let mut pub_node = new_node(&pub_context, "/", "dcm_walking_bench_tx", false)?;
+        let mut pub_node = new_node(&pub_context, "/", "dcm_walking_bench_tx")?;
         let publisher = create_publisher::<PointStamped>(
             &mut pub_node,
             TRANSPORT_TOPIC,
             stream_publisher_qos(),
         )?;
         let sub_context = dds_context(&dds)?;
-        let mut sub_node = new_node(&sub_context, "/", "dcm_walking_bench_rx", false)?;
+        let mut sub_node = new_node(&sub_context, "/", "dcm_walking_bench_rx")?;
         let subscription =
             create_subscription::<PointStamped>(&mut sub_node, TRANSPORT_TOPIC, probe_qos())?;
         Some((

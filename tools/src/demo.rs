@@ -372,7 +372,7 @@ fn walk(
     stopped: &dyn Fn() -> bool,
 ) -> Result<DemoReport, DemoError> {
     let recorder_context = dds_context(&options.dds)?;
-    let mut recorder_node = new_node(&recorder_context, "/", "dcm_walking_demo_recorder", false)?;
+    let mut recorder_node = new_node(&recorder_context, "/", "dcm_walking_demo_recorder")?;
     let setpoints = create_subscription::<msg::Setpoint>(
         &mut recorder_node,
         &options.node.topics.setpoint,

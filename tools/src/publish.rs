@@ -143,7 +143,7 @@ impl PlanClient {
         status_topic: &str,
     ) -> Result<PlanClient, PublishError> {
         let context = dds_context(dds)?;
-        let mut node = new_node(&context, "/", node_name, false)?;
+        let mut node = new_node(&context, "/", node_name)?;
         let publisher = create_publisher::<FootstepPlan>(
             &mut node,
             plan_topic,
