@@ -1,8 +1,9 @@
-//! The parameter declarations are the one source of the parameter file, the README tables and
-//! `--help`: `config/dcm_walking.yaml` and the README sections between the
-//! `<!-- parameters:... -->` markers must equal what the tables generate
-//! (`DCM_WALKING_BLESS=1 cargo test --test ros_params` rewrites both), the shipped parameter
-//! file is what the nodes run with by default, and `--help` prints the table and exits 0.
+//! The parameter declarations are the one source of the parameter file, the parameter tables
+//! of `docs/interfaces.md` and `--help`: `config/dcm_walking.yaml` and the sections of
+//! `docs/interfaces.md` between the `<!-- parameters:... -->` markers must equal what the
+//! tables generate (`DCM_WALKING_BLESS=1 cargo test --test ros_params` rewrites both), the
+//! shipped parameter file is what the nodes run with by default, and `--help` prints the table
+//! and exits 0.
 
 mod exe_support;
 
@@ -48,31 +49,36 @@ fn the_params_file_is_generated_from_the_declarations() {
     );
 }
 
+/// The document that holds the generated parameter tables.
+const PARAMETER_DOC: &str = "docs/interfaces.md";
+
 #[test]
-fn the_readme_tables_are_generated_from_the_declarations() {
-    let path = crate_path("README.md");
-    let mut readme = std::fs::read_to_string(&path).unwrap();
+fn the_doc_tables_are_generated_from_the_declarations() {
+    let path = crate_path(PARAMETER_DOC);
+    let mut doc = std::fs::read_to_string(&path).unwrap();
     let mut stale = Vec::new();
     for (node, decls) in TABLES {
         let marker = format!("parameters:{node}");
         let expected = param_decl::markdown_table(decls);
-        let actual = param_decl::between_markers(&readme, &marker)
-            .unwrap_or_else(|| panic!("README.md lacks the <!-- {marker}:begin/end --> markers"))
+        let actual = param_decl::between_markers(&doc, &marker)
+            .unwrap_or_else(|| {
+                panic!("{PARAMETER_DOC} lacks the <!-- {marker}:begin/end --> markers")
+            })
             .to_owned();
         if actual != expected {
             stale.push(node);
             let block =
                 |body: &str| format!("<!-- {marker}:begin -->\n{body}<!-- {marker}:end -->");
-            readme = readme.replacen(&block(&actual), &block(&expected), 1);
+            doc = doc.replacen(&block(&actual), &block(&expected), 1);
         }
     }
     if bless() && !stale.is_empty() {
-        std::fs::write(&path, &readme).unwrap();
+        std::fs::write(&path, &doc).unwrap();
         return;
     }
     assert!(
         stale.is_empty(),
-        "the README parameter tables of {stale:?} differ from the declarations; \
+        "the parameter tables of {stale:?} in {PARAMETER_DOC} differ from the declarations; \
          DCM_WALKING_BLESS=1 cargo test --test ros_params rewrites them"
     );
 }
