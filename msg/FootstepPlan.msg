@@ -12,7 +12,7 @@ uint8 START_SEED=1
 uint8 ENDING_BETWEEN_FEET=0
 uint8 ENDING_LAST_FOOT=1
 
-# What `footsteps` lists (see `stance` below and the README, "Plans from footstep sources").
+# What `footsteps` lists (see `stance` below and docs/plans.md, "Plans from footstep sources").
 uint8 STANCE_INCLUDED=0
 uint8 STANCE_CURRENT=1
 

@@ -399,7 +399,7 @@ fn report_faults(report: &str) -> (u64, u64) {
 /// Why the tests count, but do not bound, the ticks outside closed loop that they did not
 /// cause: a tick leaves closed loop when the newest estimate is more than 50 ms old, and a
 /// loaded 2-core machine starves the mock estimator (normal scheduler) that long now and then
-/// (the README's demo figures show one such gap; here 223 of 2193 ticks of one walk once, at a
+/// (the demo figures in docs/benchmarks.md show one such gap; here 223 of 2193 ticks of one walk once, at a
 /// load average of 9). The node then fades out and back in, as it should; what the tests
 /// assert instead is that every fault was recovered and the last setpoint is in closed loop.
 fn open_loop_ticks<'a>(setpoints: impl IntoIterator<Item = &'a Setpoint>) -> usize {
