@@ -25,24 +25,20 @@ use std::time::{Duration, Instant};
 use dcm_walking::core::contact::{
     ContactDistributor, ContactRequest, DistributionMethod, DistributionParams, FootGeometry,
 };
-use dcm_walking::core::controller::{
-    ComEstimate, Controller, ControllerConfig, ControllerState, PlanEvent,
-};
-use dcm_walking::core::plan::{EndingMode, Footstep, Plan, PlanLimits, StartMode, SupportMode};
+use dcm_walking::core::controller::{ControllerConfig, ControllerState};
+use dcm_walking::core::plan::{Plan, PlanLimits, SupportMode};
 use dcm_walking::core::planner::Trajectory;
 use dcm_walking::core::plant::{splitmix64, ComPlant, PlantParams, Push};
 use dcm_walking::core::tracking::{TrackingLaw, TrackingParams};
-use dcm_walking::core::{Feet, FootContact, FootPose, Side, SupportPhase, Vec3};
+use dcm_walking::core::{Feet, FootContact, FootPose, SupportPhase, Vec3};
+use dcm_walking_tools::bench::common::{
+    is_double_support, load_average_field, nearest_rank, plan_duration, visible_cores, walk_ticks,
+    winding_plan, ClosedLoop, TimedTick, DT, MASS, VRP_HEIGHT,
+};
 
 /// The demo walk of the node (10 footholds, continuous double support).
 const WALK_YAML: &str = include_str!("../../config/plans/walk.yaml");
 
-/// Mass of the example biped \[kg\] (`ControllerConfig::default`).
-const MASS: f64 = 36.0;
-/// VRP height Δz_vrp \[m\].
-const VRP_HEIGHT: f64 = 0.8;
-/// Control period \[s\] (1 kHz, `config/dcm_walking.yaml`).
-const DT: f64 = 1e-3;
 /// Footholds of the long generated plans.
 const LONG_PLAN_FOOTSTEPS: usize = 100;
 /// Size of the precomputed input sets (a power of two: the index is masked).
@@ -87,22 +83,15 @@ struct Row {
 }
 
 impl Row {
-    fn quantile(sorted: &[f64], q: f64) -> f64 {
-        if sorted.is_empty() {
-            return f64::NAN;
-        }
-        let rank = (q * sorted.len() as f64).ceil() as usize;
-        sorted[rank.clamp(1, sorted.len()) - 1]
-    }
-
     fn print(&mut self) {
         self.samples.sort_by(f64::total_cmp);
         let s = &self.samples;
+        let quantile = |q: f64| nearest_rank(s, q).unwrap_or(f64::NAN);
         println!(
             "{:<50} {:>10} {:>10} {:>10} {:>9} {:>6}  {}",
             self.name,
-            fmt_time(Self::quantile(s, 0.5)),
-            fmt_time(Self::quantile(s, 0.99)),
+            fmt_time(quantile(0.5)),
+            fmt_time(quantile(0.99)),
             fmt_time(s.last().copied().unwrap_or(f64::NAN)),
             self.calls,
             self.batch,
@@ -178,47 +167,6 @@ impl Rng {
             self.uniform(-half, half),
             self.uniform(-half, half),
         )
-    }
-}
-
-/// A `start: rest` plan of `n` footholds in `support` mode: 0.25 m between consecutive
-/// footholds along a gently winding heading (±0.3 rad), feet ±0.1 m off the path, a 2 cm stair
-/// every fifth foothold (3-D VRPs), the last foothold beside the one before it.
-fn long_plan(support: SupportMode, n: usize) -> Plan {
-    let mut footsteps = Vec::with_capacity(n);
-    let mut path = Vec3::zeros();
-    for k in 0..n {
-        let heading = 0.3 * (k as f64 / 10.0).sin();
-        if k >= 2 && k + 1 < n {
-            path += Vec3::new(heading.cos(), heading.sin(), 0.0) * 0.25;
-        }
-        if k >= 2 && k % 5 == 0 {
-            path.z += 0.02;
-        }
-        let side = if k % 2 == 0 { Side::Left } else { Side::Right };
-        let lateral = if side == Side::Left { 0.1 } else { -0.1 };
-        let left_axis = Vec3::new(-heading.sin(), heading.cos(), 0.0);
-        let duration = if k == 0 || k + 1 == n { 0.8 } else { 0.7 };
-        footsteps.push(Footstep {
-            side,
-            position: path + left_axis * lateral,
-            yaw: heading,
-            duration,
-        });
-    }
-    Plan {
-        support,
-        start: StartMode::Rest,
-        ending: EndingMode::BetweenFeet,
-        stance: Default::default(),
-        vrp_height: VRP_HEIGHT,
-        double_support_duration: 0.2,
-        double_support_ratio: 0.5,
-        heel_to_toe_ratio: 0.5,
-        heel_offset: 0.06,
-        toe_offset: 0.08,
-        initial_com: Vec3::new(0.0, 0.0, VRP_HEIGHT),
-        footsteps,
     }
 }
 
@@ -330,7 +278,7 @@ fn bench_rebuild(r: &Runner) -> Result<(), String> {
         if !r.wants(&name) {
             continue;
         }
-        let plan = long_plan(mode, LONG_PLAN_FOOTSTEPS);
+        let plan = winding_plan(mode, LONG_PLAN_FOOTSTEPS);
         plan.validate(&PlanLimits::default())
             .map_err(|e| format!("{name}: generated plan invalid: {e}"))?;
         let mut traj = Trajectory::new(&plan).map_err(|e| e.to_string())?;
@@ -364,7 +312,7 @@ fn bench_sample(r: &Runner) -> Result<(), String> {
             continue;
         }
         let traj =
-            Trajectory::new(&long_plan(mode, LONG_PLAN_FOOTSTEPS)).map_err(|e| e.to_string())?;
+            Trajectory::new(&winding_plan(mode, LONG_PLAN_FOOTSTEPS)).map_err(|e| e.to_string())?;
         let mut rng = Rng(7);
         let d = traj.duration();
         let times: Vec<f64> = (0..INPUTS).map(|_| rng.uniform(-0.1, d + 0.1)).collect();
@@ -519,7 +467,7 @@ fn bench_double_support(r: &Runner) -> Result<(), String> {
             if !r.wants(&name) {
                 continue;
             }
-            let traj = Trajectory::new(&long_plan(mode, LONG_PLAN_FOOTSTEPS))
+            let traj = Trajectory::new(&winding_plan(mode, LONG_PLAN_FOOTSTEPS))
                 .map_err(|e| e.to_string())?;
             let requests = double_support_requests(&law, &traj);
             if requests.len() != INPUTS {
@@ -593,68 +541,45 @@ struct WalkTimes {
     worst_final_error: f64,
 }
 
+impl WalkTimes {
+    /// One tick of a walk: its time by support, its distribution path, the plant step's time.
+    fn record(&mut self, t: &TimedTick) {
+        let tick_ns = t.tick.as_secs_f64() * 1e9;
+        let method = t.setpoint.distribution.method;
+        match method {
+            DistributionMethod::Qp { iterations } => {
+                self.histogram[(iterations as usize).min(255)] += 1;
+            }
+            DistributionMethod::ClosedForm => self.closed_form += 1,
+            DistributionMethod::ActiveSet { .. } => self.active_set += 1,
+            DistributionMethod::Fallback => self.fallbacks += 1,
+            _ => {}
+        }
+        if is_double_support(method) {
+            self.double.push(tick_ns);
+        } else {
+            self.single.push(tick_ns);
+        }
+        self.plant.push(t.plant_step.as_secs_f64() * 1e9);
+    }
+}
+
 /// Walks `plan` once from its stance with the controller at 1 kHz and the ideal plant driven
 /// by the realised contact force (commanded minus the distributor's residual).
 fn walk_once(plan: &Plan, times: &mut WalkTimes) -> Result<(), String> {
-    let mut ctl = Controller::new(ControllerConfig::default()).map_err(|e| e.to_string())?;
-    let x0 = Vec3::new(0.0, 0.0, VRP_HEIGHT);
-    let mut plant = ComPlant::new(PlantParams::ideal(MASS), x0).map_err(|e| e.to_string())?;
-    let estimate = |p: &ComPlant| {
-        let m = p.measurement();
-        ComEstimate {
-            time: m.time,
-            com_position: m.com_position,
-            com_velocity: m.com_velocity,
-        }
-    };
-    ctl.tick(0.0, Some(&estimate(&plant)));
-    ctl.submit_plan(plan, 1, 0.0).map_err(|e| e.to_string())?;
-    let max_ticks = ((plan.footsteps.iter().map(|f| f.duration).sum::<f64>() + 1.0) / DT) as usize;
-    let mut finished = false;
-    for _ in 0..max_ticks {
-        let now = plant.time();
-        let e = estimate(&plant);
-        let t0 = Instant::now();
-        let sp = black_box(ctl.tick(black_box(now), Some(black_box(&e))));
-        let tick_ns = t0.elapsed().as_secs_f64() * 1e9;
-        match sp.distribution.method {
-            DistributionMethod::Qp { iterations } => {
-                times.histogram[(iterations as usize).min(255)] += 1;
-                times.double.push(tick_ns);
-            }
-            DistributionMethod::ClosedForm => {
-                times.closed_form += 1;
-                times.double.push(tick_ns);
-            }
-            DistributionMethod::ActiveSet { .. } => {
-                times.active_set += 1;
-                times.double.push(tick_ns);
-            }
-            DistributionMethod::Fallback => {
-                times.fallbacks += 1;
-                times.double.push(tick_ns);
-            }
-            _ => times.single.push(tick_ns),
-        }
-        let force = sp.contact_wrench.force - sp.distribution.residual.force;
-        let t1 = Instant::now();
-        black_box(plant.step(black_box(now), DT, black_box(&force))).map_err(|e| e.to_string())?;
-        times.plant.push(t1.elapsed().as_secs_f64() * 1e9);
-        if sp
-            .events
-            .iter()
-            .any(|ev| matches!(ev, PlanEvent::Finished { .. }))
-        {
-            finished = true;
-        }
-        if finished {
-            break;
-        }
-    }
+    let mut walk =
+        ClosedLoop::start(ControllerConfig::default(), plan).map_err(|e| e.to_string())?;
+    let finished = walk
+        .walk(walk_ticks(plan, 1.0), None, |t| {
+            times.record(t);
+            Ok(())
+        })
+        .map_err(|e| e.to_string())?;
+    let ctl = &walk.controller;
     if !finished || ctl.state() != ControllerState::Standing {
         return Err("walk did not finish within its duration plus 1 s".into());
     }
-    let s = plant.true_state();
+    let s = walk.plant.true_state();
     let law = ctl.tracking();
     let error = (law.dcm(&s.com_position, &s.com_velocity) - ctl.setpoint().desired.dcm).norm();
     times.worst_final_error = times.worst_final_error.max(error);
@@ -678,7 +603,7 @@ fn bench_controller(r: &Runner) -> Result<(), String> {
     } else {
         (Duration::from_secs(10), 500)
     };
-    let ticks_per_walk = (plan.footsteps.iter().map(|f| f.duration).sum::<f64>() / DT) as usize;
+    let ticks_per_walk = (plan_duration(&plan) / DT) as usize;
     let capacity = ticks_per_walk * max_walks.min(60);
     let mut times = WalkTimes {
         single: Vec::with_capacity(capacity),
@@ -804,14 +729,6 @@ fn timer_overhead() -> f64 {
     start.elapsed().as_secs_f64() * 1e9 / f64::from(n)
 }
 
-/// The 1-minute load average (Linux), to tell a quiet machine from a busy one; "?" elsewhere.
-fn load_average() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().map(str::to_string))
-        .unwrap_or_else(|| "?".into())
-}
-
 fn main() -> ExitCode {
     let mut quick = false;
     let mut bench_flag = false;
@@ -834,7 +751,7 @@ fn main() -> ExitCode {
     // Run by `cargo test --benches` (no `--bench`): keep it short.
     let quick = quick || !bench_flag;
     let runner = Runner { quick, filter };
-    let cores = std::thread::available_parallelism().map_or(0, std::num::NonZero::get);
+    let cores = visible_cores();
     println!(
         "dcm_walking benchmarks ({} mode, {} profile, {cores} cores visible, load average {}); \
          clock read ≈ {:.0} ns",
@@ -844,7 +761,8 @@ fn main() -> ExitCode {
         } else {
             "release"
         },
-        load_average(),
+        // The 1-minute load average, to tell a quiet machine from a busy one; "?" off Linux.
+        load_average_field().unwrap_or_else(|| "?".into()),
         timer_overhead()
     );
     print_header();

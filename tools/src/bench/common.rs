@@ -2,7 +2,7 @@
 //! `cargo bench --bench walking` (`tools/benches/walking.rs`).
 //!
 //! * plans: [`straight_plan`] (the bench's walks and the plan it sends the node),
-//!   [`plan_duration`];
+//!   [`winding_plan`] (the long 3-D plans of the walking benchmarks), [`plan_duration`];
 //! * summaries of timed samples: [`nearest_rank`] and [`Quantiles`];
 //! * the machine's load: [`visible_cores`], [`load_average`], [`load_average_field`];
 //! * the timed tick loop: [`ClosedLoop`], the controller walking a plan at 1 kHz in closed loop
@@ -51,6 +51,33 @@ pub fn straight_plan(n: usize) -> Plan {
         });
     }
     rest_plan(SupportMode::Double, footsteps)
+}
+
+/// A `start: rest` plan of `n` footholds in `support` mode: 0.25 m between consecutive
+/// footholds along a gently winding heading (±0.3 rad), feet ±0.1 m off the path, a 2 cm stair
+/// every fifth foothold (3-D VRPs), the last foothold beside the one before it; footstep
+/// durations and double support as in [`straight_plan`].
+pub fn winding_plan(support: SupportMode, n: usize) -> Plan {
+    let mut footsteps = Vec::with_capacity(n);
+    let mut path = Vec3::zeros();
+    for k in 0..n {
+        let heading = 0.3 * (k as f64 / 10.0).sin();
+        if k >= 2 && k + 1 < n {
+            path += Vec3::new(heading.cos(), heading.sin(), 0.0) * 0.25;
+        }
+        if k >= 2 && k % 5 == 0 {
+            path.z += 0.02;
+        }
+        let side = side_of(k);
+        let left_axis = Vec3::new(-heading.sin(), heading.cos(), 0.0);
+        footsteps.push(Footstep {
+            side,
+            position: path + left_axis * lateral_offset(side),
+            yaw: heading,
+            duration: footstep_duration(k, n),
+        });
+    }
+    rest_plan(support, footsteps)
 }
 
 /// Left on even footholds, right on odd ones.
