@@ -594,25 +594,21 @@ fn measure(
     let pid = children.node.pid();
     let diagnostics = &probes.diagnostics;
     let mut children = [&mut children.node, &mut children.mock];
+    let mut measure_in = |state: &str, phase: u8| {
+        measure_window(
+            diagnostics,
+            &mut children,
+            pid,
+            (&flags.phase, phase),
+            state,
+            window,
+        )
+    };
     // Windows start at a fresh message, not one queued during the start-up.
-    let standing = measure_window(
-        diagnostics,
-        &mut children,
-        pid,
-        (&flags.phase, PHASE_STANDING),
-        "standing",
-        window,
-    )?;
+    let standing = measure_in("standing", PHASE_STANDING)?;
     // 4. The plan, then the walking window.
     send_walk(&probes.client, window)?;
-    let walking = measure_window(
-        diagnostics,
-        &mut children,
-        pid,
-        (&flags.phase, PHASE_WALKING),
-        "walking",
-        window,
-    )?;
+    let walking = measure_in("walking", PHASE_WALKING)?;
     Measured::of(pid, standing, walking)
 }
 
@@ -729,6 +725,8 @@ impl PerSecondJitter {
     }
 }
 
+/// The latencies of the setpoints received in the windows \[µs\]: estimate to setpoint, and
+/// its two parts.
 #[derive(Default)]
 struct LatencySamples {
     total: Vec<f64>,
