@@ -8,142 +8,17 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use rtrb::{Consumer, Producer, RingBuffer};
+use rtrb::{Consumer, Producer};
 
-use crate::core::contact::DistributorStats;
-use crate::core::controller::{
-    Controller, ControllerError, ControllerState, PlanBuilder, PlanEvent, PlanReference,
-    PreparedPlan, Setpoint, Tuning,
-};
-use crate::core::guard::{EstimateRejections, FeedbackMode, OutputViolation};
+use crate::core::controller::{Controller, ControllerState, PlanBuilder, PlanEvent, Tuning};
 use crate::core::health::LoopStats;
 use crate::ros::msg::Time;
 use crate::ros::rate::{set_realtime_priority, set_timer_slack, FixedRate, PhaseLock};
 use crate::ros::rosout::RosoutHandle;
 
-use super::io::{self, inbound, outbound, Endpoints, InboundRings, OutboundRings, Received};
-use super::{HandoffDrops, NodeConfig, NodeError, NodeReport};
-
-/// A plan event for the status topic, produced by the loop.
-#[derive(Debug)]
-pub enum LoopEvent {
-    /// The loop started the plan (it is walked from this tick on).
-    Accepted {
-        /// The plan's id.
-        plan_id: u32,
-        /// When.
-        stamp: Time,
-    },
-    /// The loop refused a prepared plan (the state changed since it was prepared).
-    Refused {
-        /// The plan's id.
-        plan_id: u32,
-        /// Why.
-        error: ControllerError,
-        /// When.
-        stamp: Time,
-    },
-    /// The plan's first tick ran.
-    Started {
-        /// The plan's id.
-        plan_id: u32,
-        /// When.
-        stamp: Time,
-    },
-    /// The plan's trajectory ended.
-    Finished {
-        /// The plan's id.
-        plan_id: u32,
-        /// When.
-        stamp: Time,
-    },
-    /// A later plan replaced the plan's steps not yet begun.
-    Replaced {
-        /// The plan's id.
-        plan_id: u32,
-        /// When.
-        stamp: Time,
-    },
-    /// An accepted replacement was dropped: the walk it was to join ended first.
-    Dropped {
-        /// The plan's id.
-        plan_id: u32,
-        /// When.
-        stamp: Time,
-    },
-}
-
-/// What the loop reports about once a second (and at the end).
-#[derive(Clone, Debug)]
-pub struct Snapshot {
-    /// Tick timing so far, and in its window the ticks since the previous snapshot that was
-    /// passed on.
-    pub timing: LoopStats,
-    /// Stamp of the tick that made it.
-    pub stamp: Time,
-    /// Controller state.
-    pub state: ControllerState,
-    /// Plan being (or last) walked.
-    pub plan_id: u32,
-    /// Fault mode of the last tick.
-    pub feedback: FeedbackMode,
-    /// Age of the estimate at the last tick \[s\].
-    pub estimate_age: f64,
-    /// Ticks on a stale estimate so far.
-    pub stale_ticks: u64,
-    /// Estimates rejected by the input guard.
-    pub rejections: EstimateRejections,
-    /// Setpoints replaced by the output guard, and of those held.
-    pub guard: (u64, u64),
-    /// The last output-guard violation.
-    pub last_violation: Option<OutputViolation>,
-    /// Fault mode entered / left.
-    pub faults: (u64, u64),
-    /// Distributor counters.
-    pub solver: DistributorStats,
-    /// Ticks the distributor refused.
-    pub distribution_errors: u64,
-    /// Setpoints produced.
-    pub published_ticks: u64,
-    /// Estimates taken from the ring.
-    pub estimates_used: u64,
-    /// What the loop's own hand-offs dropped.
-    pub drops: HandoffDrops,
-}
-
-/// Ring capacities: a few seconds of setpoints would be pointless (they are stale by then);
-/// 256 ticks ride out a 250 ms stall of the publishing thread.
-const SETPOINT_RING: usize = 256;
-const EVENT_RING: usize = 64;
-const ESTIMATE_RING: usize = 64;
-const PLAN_RING: usize = 4;
-/// Every plan in flight fits: the loop can always hand a plan back.
-const SPENT_RING: usize = PLAN_RING + 4;
-const REFERENCE_RING: usize = 16;
-const SNAPSHOT_RING: usize = 4;
-/// Snapshot boxes in circulation (loop → publisher → loop).
-const SNAPSHOT_BOXES: usize = SNAPSHOT_RING + 2;
-const ANSWER_RING: usize = 64;
-/// Previews of prepared plans for the markers (receiving → publishing thread): one per plan
-/// in flight and a few more.
-const PREVIEW_RING: usize = PLAN_RING + 4;
-
-/// The loop thread's ends of the rings.
-struct LoopRings {
-    estimates: Consumer<Received>,
-    plans: Consumer<Box<PreparedPlan>>,
-    spent: Producer<Box<PreparedPlan>>,
-    reference: Producer<Result<PlanReference, ControllerError>>,
-    setpoints: Producer<(Setpoint, Time)>,
-    events: Producer<LoopEvent>,
-    snapshots: Producer<Box<Snapshot>>,
-    /// Snapshot boxes the publishing thread is done with.
-    snapshot_returns: Consumer<Box<Snapshot>>,
-    /// Boxes for the snapshots, allocated before the loop starts and reused.
-    snapshot_boxes: Vec<Box<Snapshot>>,
-    /// Gains and limits set through the parameter services, applied at the start of a tick.
-    tuning: Consumer<Tuning>,
-}
+use super::handoff::{connect, HandoffDrops, LoopEvent, LoopRings, Snapshot};
+use super::io::{self, inbound, outbound, Endpoints};
+use super::{NodeConfig, NodeError, NodeReport};
 
 /// What the node's service side hands to its threads: the consumer ends of the rings from the
 /// parameter services (`dcm_walking_params`) — the validated [`Tuning`] for the loop and the
@@ -174,48 +49,9 @@ pub fn run_threads(
     shutdown: &AtomicBool,
 ) -> Result<NodeReport, NodeError> {
     let (inputs, out) = endpoints.split();
-    let (est_tx, est_rx) = RingBuffer::new(ESTIMATE_RING);
-    let (plan_tx, plan_rx) = RingBuffer::new(PLAN_RING);
-    let (spent_tx, spent_rx) = RingBuffer::new(SPENT_RING);
-    let (ref_tx, ref_rx) = RingBuffer::new(REFERENCE_RING);
-    let (sp_tx, sp_rx) = RingBuffer::new(SETPOINT_RING);
-    let (ev_tx, ev_rx) = RingBuffer::new(EVENT_RING);
-    let (snap_tx, snap_rx) = RingBuffer::new(SNAPSHOT_RING);
-    let (snap_ret_tx, snap_ret_rx) = RingBuffer::new(SNAPSHOT_BOXES);
-    let (ans_tx, ans_rx) = RingBuffer::new(ANSWER_RING);
-    let (preview_tx, preview_rx) = RingBuffer::new(PREVIEW_RING);
     let initial = Snapshot::of(&controller, LoopStats::default(), Time::default());
-    let loop_rings = LoopRings {
-        estimates: est_rx,
-        plans: plan_rx,
-        spent: spent_tx,
-        reference: ref_tx,
-        setpoints: sp_tx,
-        events: ev_tx,
-        snapshots: snap_tx,
-        snapshot_returns: snap_ret_rx,
-        snapshot_boxes: (0..SNAPSHOT_BOXES)
-            .map(|_| Box::new(initial.clone()))
-            .collect(),
-        tuning: services.tuning,
-    };
-    let inbound_rings = InboundRings {
-        estimates: est_tx,
-        plans: plan_tx,
-        spent: spent_rx,
-        reference: ref_rx,
-        answers: ans_tx,
-        previews: preview_tx,
-        stance_tolerances: services.stance_tolerances,
-    };
-    let outbound_rings = OutboundRings {
-        setpoints: sp_rx,
-        events: ev_rx,
-        snapshots: snap_rx,
-        snapshot_returns: snap_ret_tx,
-        answers: ans_rx,
-        previews: preview_rx,
-    };
+    let (loop_rings, inbound_rings, outbound_rings) =
+        connect(&initial, services.tuning, services.stance_tolerances);
     let start = Instant::now();
     let loop_done = AtomicBool::new(false);
     let inbound_done = AtomicBool::new(false);
@@ -292,33 +128,6 @@ pub fn run_threads(
             final_state: snapshot.state,
         })
     })
-}
-
-impl Snapshot {
-    pub(super) fn of(controller: &Controller, timing: LoopStats, stamp: Time) -> Snapshot {
-        let s = controller.setpoint();
-        Snapshot {
-            timing,
-            stamp,
-            state: controller.state(),
-            plan_id: s.plan_id,
-            feedback: s.feedback,
-            estimate_age: s.estimate_age,
-            stale_ticks: controller.stale_ticks(),
-            rejections: *controller.estimate_rejections(),
-            guard: (controller.guard_interventions(), controller.guard_holds()),
-            last_violation: controller.last_violation().copied(),
-            faults: (
-                controller.feedback().faults(),
-                controller.feedback().recoveries(),
-            ),
-            solver: *controller.distributor().stats(),
-            distribution_errors: controller.distribution_errors(),
-            published_ticks: 0,
-            estimates_used: 0,
-            drops: HandoffDrops::default(),
-        }
-    }
 }
 
 /// The control loop: runs until `shutdown` is set, then returns the controller and a final

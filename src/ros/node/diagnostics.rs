@@ -14,7 +14,7 @@ use crate::core::guard::FeedbackMode;
 use crate::core::health::{assess, HealthCounters, HealthInput, Level};
 use crate::ros::msg::{DiagnosticArray, DiagnosticStatus, Header, KeyValue};
 
-use super::control::Snapshot;
+use super::handoff::Snapshot;
 use super::NodeConfig;
 
 /// The counters of the previous diagnostics message, to tell new problems from old ones.

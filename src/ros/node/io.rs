@@ -5,7 +5,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use ros2_client::{Node, Subscription};
-use rtrb::{Consumer, Producer};
 
 use crate::core::contact::FootWrenchResult;
 use crate::core::controller::{
@@ -15,8 +14,8 @@ use crate::core::controller::{
 use crate::core::guard::FeedbackMode;
 use crate::core::types::{FootContact, FootPose, Side, Vec3, Wrench};
 
-use super::control::{LoopEvent, Snapshot};
 use super::diagnostics::{diagnostics, DiagnosticsState};
+use super::handoff::{InboundAnswer, InboundRings, LoopEvent, OutboundRings, Received};
 use super::{NodeConfig, NodeTopics, TopicStats};
 use crate::ros::markers::{marker_period, markers, PlanPreview, PreviewSelector};
 use crate::ros::msg::{
@@ -143,17 +142,6 @@ impl Outputs {
     }
 }
 
-/// A plan answer decided on the receiving thread (invalid plans), for the publishing thread.
-#[derive(Debug)]
-pub struct InboundAnswer {
-    /// The plan's id (0 when the message could not be decoded).
-    pub plan_id: u32,
-    /// Why it was rejected.
-    pub reason: String,
-    /// When.
-    pub stamp: Time,
-}
-
 /// Why a plan message is answered `REJECTED` by the receiving thread.
 #[derive(Debug, thiserror::Error)]
 enum PlanRejection {
@@ -169,36 +157,6 @@ enum PlanRejection {
     /// The message could not be decoded.
     #[error("plan message could not be decoded: {0}")]
     Undecodable(ros2_client::ReadError),
-}
-
-/// The ends of the rings the receiving thread uses.
-#[derive(Debug)]
-pub struct InboundRings {
-    /// Estimates to the loop, with when they were received.
-    pub estimates: Producer<Received>,
-    /// Prepared plans to the loop.
-    pub plans: Producer<Box<PreparedPlan>>,
-    /// Plans coming back from the loop (accepted: holding the replaced trajectory).
-    pub spent: Consumer<Box<PreparedPlan>>,
-    /// The standing reference (or why no plan can start) whenever it changes.
-    pub reference: Consumer<Result<PlanReference, ControllerError>>,
-    /// Rejections to the publishing thread.
-    pub answers: Producer<InboundAnswer>,
-    /// Previews (footholds, paths) of the prepared plans to the publishing thread, each
-    /// pushed before its plan goes to the loop.
-    pub previews: Producer<Box<PlanPreview>>,
-    /// Stance tolerances (position \[m\], yaw \[rad\]) set through the parameter services.
-    pub stance_tolerances: Consumer<(f64, f64)>,
-}
-
-/// A CoM estimate and when the receiving thread had it (monotonic clock), for the loop's
-/// [`PhaseLock`](crate::ros::rate::PhaseLock).
-#[derive(Clone, Copy, Debug)]
-pub struct Received {
-    /// The estimate.
-    pub estimate: ComEstimate,
-    /// When it was received and converted.
-    pub at: Instant,
 }
 
 /// What the receiving thread counted.
@@ -400,23 +358,6 @@ pub fn estimate_from_msg(
         com_position,
         com_velocity,
     })
-}
-
-/// The ends of the rings the publishing thread uses.
-#[derive(Debug)]
-pub struct OutboundRings {
-    /// Setpoints from the loop, with their stamps.
-    pub setpoints: Consumer<(Setpoint, Time)>,
-    /// Plan events from the loop.
-    pub events: Consumer<LoopEvent>,
-    /// Statistics from the loop, about once a second.
-    pub snapshots: Consumer<Box<Snapshot>>,
-    /// Snapshot boxes back to the loop, for reuse.
-    pub snapshot_returns: Producer<Box<Snapshot>>,
-    /// Rejections from the receiving thread.
-    pub answers: Consumer<InboundAnswer>,
-    /// Previews of the prepared plans from the receiving thread (for the markers).
-    pub previews: Consumer<Box<PlanPreview>>,
 }
 
 /// The publishing thread: woken (unparked) by the loop after each tick, publishes what the

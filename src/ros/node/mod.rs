@@ -80,6 +80,7 @@
 
 pub mod control;
 pub mod diagnostics;
+pub mod handoff;
 pub mod io;
 pub mod params;
 pub mod state_log;
@@ -107,6 +108,7 @@ use super::qos::{create_subscription, reliable_subscription_qos, EndpointError, 
 use super::rate::{FixedRate, PhaseLockError, RateError};
 use super::rosout::{logger_name, RosoutHandle};
 
+pub use handoff::HandoffDrops;
 pub use params::{
     parameter_names, NodeConfig, NodeTopics, RobotDescriptionError, RobotSource,
     DEFAULT_ESTIMATE_LEAD_S, DEFAULT_NODE_NAME, NODE_PARAMETERS,
@@ -169,19 +171,6 @@ pub struct TopicStats {
     pub topic: String,
     /// Its counts.
     pub stats: PublishStats,
-}
-
-/// Items the wait-free hand-offs between the threads could not take (the ring was full).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct HandoffDrops {
-    /// Setpoints the loop could not pass to the publishing thread.
-    pub setpoints: u64,
-    /// Plan events (statuses) the loop could not pass on.
-    pub events: u64,
-    /// Estimates the receiving thread could not pass to the loop (the loop keeps the newest).
-    pub estimates: u64,
-    /// Prepared plans the receiving thread could not pass to the loop (answered REJECTED).
-    pub plans: u64,
 }
 
 /// What the node did, returned by [`run`] when it stops.
