@@ -251,64 +251,123 @@ pub fn markers(
     foot: &FootGeometry,
 ) -> MarkerArray {
     let d = &setpoint.desired;
-    let base = |(ns, id, kind): (&str, i32, i32), color: ColorRGBA| Marker {
-        header: Header {
-            stamp,
-            frame_id: frame.to_owned(),
-        },
-        ns: ns.to_owned(),
-        id,
-        r#type: kind,
-        action: Marker::ADD,
-        pose: Pose::default(),
-        color,
-        lifetime: Duration::default(),
-        frame_locked: false,
-        ..Marker::default()
-    };
-    let line = |slot, color, width: f64, points: Vec<Point>| Marker {
-        scale: Vector3 {
-            x: width,
-            y: 0.0,
-            z: 0.0,
-        },
-        points,
-        ..base(slot, color)
-    };
-
+    let style = Style { frame, stamp };
     let walking = setpoint.state == ControllerState::Walking && setpoint.plan_id == preview.plan_id;
     let shown = foothold_window(preview.footholds.len(), walking.then_some(d.footstep_index));
-    let soles = |side: Side| -> Vec<Point> {
-        preview
-            .footholds
-            .get(shown.clone())
-            .unwrap_or(&[])
-            .iter()
-            .filter(|(s, _)| *s == side)
-            .flat_map(|(_, pose)| {
-                let c = foot.corners(pose);
-                (0..4).flat_map(move |i| [c[i].into(), c[(i + 1) % 4].into()])
-            })
-            .collect()
+    let ahead = if walking {
+        preview.ahead(d.time, PATH_HORIZON)
+    } else {
+        &[]
     };
+    let markers = vec![
+        style.line(
+            LAYOUT[0],
+            colors::LEFT_FOOT,
+            FOOTHOLD_LINE_WIDTH,
+            sole_outlines(preview, shown.clone(), foot, Side::Left),
+        ),
+        style.line(
+            LAYOUT[1],
+            colors::RIGHT_FOOT,
+            FOOTHOLD_LINE_WIDTH,
+            sole_outlines(preview, shown, foot, Side::Right),
+        ),
+        style.line(
+            LAYOUT[2],
+            colors::SUPPORT_POLYGON,
+            POLYGON_LINE_WIDTH,
+            support_polygon(d, foot, preview.vrp_height),
+        ),
+        style.line(
+            LAYOUT[3],
+            colors::DCM,
+            PATH_LINE_WIDTH,
+            path_points(d.dcm, ahead, |s| s.dcm),
+        ),
+        style.line(
+            LAYOUT[4],
+            colors::COM,
+            PATH_LINE_WIDTH,
+            path_points(d.com_position, ahead, |s| s.com),
+        ),
+        style.sphere(LAYOUT[5], colors::VRP, setpoint.command.vrp, VRP_DIAMETER),
+        style.force_arrow(setpoint, Side::Left, colors::LEFT_FOOT),
+        style.force_arrow(setpoint, Side::Right, colors::RIGHT_FOOT),
+    ];
+    debug_assert_eq!(markers.len(), MARKER_COUNT);
+    MarkerArray { markers }
+}
 
-    let path = |now: Vec3, get: fn(&PathSample) -> Vec3| -> Vec<Point> {
-        let ahead = if walking {
-            preview.ahead(d.time, PATH_HORIZON)
-        } else {
-            &[]
-        };
-        let mut points: Vec<Point> = std::iter::once(now)
-            .chain(ahead.iter().map(get))
-            .map(Point::from)
-            .collect();
-        if points.len() < 2 {
-            points.push(now.into());
+/// What every marker of one array shares: its frame and stamp.
+struct Style<'a> {
+    frame: &'a str,
+    stamp: Time,
+}
+
+impl Style<'_> {
+    /// A marker of `slot` (namespace, id, type) in `color`: ADD, lifetime 0, identity pose.
+    fn base(&self, (ns, id, kind): (&str, i32, i32), color: ColorRGBA) -> Marker {
+        Marker {
+            header: Header {
+                stamp: self.stamp,
+                frame_id: self.frame.to_owned(),
+            },
+            ns: ns.to_owned(),
+            id,
+            r#type: kind,
+            action: Marker::ADD,
+            pose: Pose::default(),
+            color,
+            lifetime: Duration::default(),
+            frame_locked: false,
+            ..Marker::default()
         }
-        points
-    };
+    }
 
-    let arrow = |side: Side, color| {
+    /// A line list or strip through `points` \[m\], `width` \[m\] wide.
+    fn line(
+        &self,
+        slot: (&str, i32, i32),
+        color: ColorRGBA,
+        width: f64,
+        points: Vec<Point>,
+    ) -> Marker {
+        Marker {
+            scale: Vector3 {
+                x: width,
+                y: 0.0,
+                z: 0.0,
+            },
+            points,
+            ..self.base(slot, color)
+        }
+    }
+
+    /// A sphere of `diameter` \[m\] centred on `centre` \[m\].
+    fn sphere(
+        &self,
+        slot: (&str, i32, i32),
+        color: ColorRGBA,
+        centre: Vec3,
+        diameter: f64,
+    ) -> Marker {
+        Marker {
+            pose: Pose {
+                position: centre.into(),
+                orientation: Quaternion::default(),
+            },
+            scale: Vector3 {
+                x: diameter,
+                y: diameter,
+                z: diameter,
+            },
+            ..self.base(slot, color)
+        }
+    }
+
+    /// The arrow of the force the ground applies to the `side` foot: from its CoP to
+    /// CoP + F · [`FORCE_SCALE`]; zero length when the foot is unloaded.
+    fn force_arrow(&self, setpoint: &Setpoint, side: Side, color: ColorRGBA) -> Marker {
         let result = setpoint.distribution.foot(side);
         let start = result.cop;
         let end = if result.active {
@@ -319,59 +378,43 @@ pub fn markers(
         Marker {
             scale: ARROW_SCALE,
             points: vec![start.into(), end.into()],
-            ..base(LAYOUT[6 + foot_id(side) as usize], color)
+            ..self.base(LAYOUT[6 + foot_id(side) as usize], color)
         }
-    };
+    }
+}
 
-    let vrp = setpoint.command.vrp;
-    let markers = vec![
-        line(
-            LAYOUT[0],
-            colors::LEFT_FOOT,
-            FOOTHOLD_LINE_WIDTH,
-            soles(Side::Left),
-        ),
-        line(
-            LAYOUT[1],
-            colors::RIGHT_FOOT,
-            FOOTHOLD_LINE_WIDTH,
-            soles(Side::Right),
-        ),
-        line(
-            LAYOUT[2],
-            colors::SUPPORT_POLYGON,
-            POLYGON_LINE_WIDTH,
-            support_polygon(d, foot, preview.vrp_height),
-        ),
-        line(
-            LAYOUT[3],
-            colors::DCM,
-            PATH_LINE_WIDTH,
-            path(d.dcm, |s| s.dcm),
-        ),
-        line(
-            LAYOUT[4],
-            colors::COM,
-            PATH_LINE_WIDTH,
-            path(d.com_position, |s| s.com),
-        ),
-        Marker {
-            pose: Pose {
-                position: vrp.into(),
-                orientation: Quaternion::default(),
-            },
-            scale: Vector3 {
-                x: VRP_DIAMETER,
-                y: VRP_DIAMETER,
-                z: VRP_DIAMETER,
-            },
-            ..base(LAYOUT[5], colors::VRP)
-        },
-        arrow(Side::Left, colors::LEFT_FOOT),
-        arrow(Side::Right, colors::RIGHT_FOOT),
-    ];
-    debug_assert_eq!(markers.len(), MARKER_COUNT);
-    MarkerArray { markers }
+/// The outlines (4 segments, 8 points each) of the `side` soles among the footholds `shown`
+/// of `preview`.
+fn sole_outlines(
+    preview: &PlanPreview,
+    shown: std::ops::Range<usize>,
+    foot: &FootGeometry,
+    side: Side,
+) -> Vec<Point> {
+    preview
+        .footholds
+        .get(shown)
+        .unwrap_or(&[])
+        .iter()
+        .filter(|(s, _)| *s == side)
+        .flat_map(|(_, pose)| {
+            let c = foot.corners(pose);
+            (0..4).flat_map(move |i| [c[i].into(), c[(i + 1) % 4].into()])
+        })
+        .collect()
+}
+
+/// A path from the desired point `now` \[m\] through the `get` point of every sample `ahead`;
+/// at least two points (`now` twice when nothing is ahead).
+fn path_points(now: Vec3, ahead: &[PathSample], get: fn(&PathSample) -> Vec3) -> Vec<Point> {
+    let mut points: Vec<Point> = std::iter::once(now)
+        .chain(ahead.iter().map(get))
+        .map(Point::from)
+        .collect();
+    if points.len() < 2 {
+        points.push(now.into());
+    }
+    points
 }
 
 /// The footholds drawn of `len`: all up to [`MAX_FOOTHOLDS_DRAWN`], else a window of that
