@@ -30,7 +30,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use crate::core::plant::{ComPlant, PlantError, PlantParams, Push};
+use crate::core::plant::{ComMeasurement, ComPlant, PlantError, PlantParams, Push};
 use crate::core::types::{Vec3, GRAVITY};
 
 use crate::ros::args::{ArgsError, ParamValue, Parameters};
@@ -42,12 +42,12 @@ use crate::ros::param_server::{
 };
 use crate::ros::qos::{
     create_publisher, create_subscription, latest_only_subscription_qos, stream_publisher_qos,
-    EndpointError, SendOutcome,
+    CountingPublisher, EndpointError, SendOutcome,
 };
 use crate::ros::rate::{FixedRate, RateError, RATE_RANGE_HZ};
 use crate::ros::rosout::{logger_name, RosoutHandle};
 use crate::ros::topics;
-use ros2_client::NodeOptions;
+use ros2_client::{NodeOptions, Subscription};
 
 /// Default node base name of the mock estimator.
 pub const DEFAULT_NODE_NAME: &str = "mock_estimator";
@@ -653,77 +653,9 @@ pub fn run_with(
                 serve_with_spinner(spinner, &mut params, &mut refuse_all, &stop_services);
             })
             .map_err(MockError::ThreadSpawn)?;
-        let start = Instant::now();
-        let start_wall = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .unwrap_or_default();
-        let mut clock = FixedRate::starting_at(config.rate, start)?;
-        let max_step = plant.params().max_step;
-        let mut command = Vec3::new(0.0, 0.0, config.mass * GRAVITY);
-        let mut report = MockReport::default();
-
-        while !shutdown.load(Ordering::Relaxed) {
-            let tick = clock.wait();
-            // The newest command that arrived since the last tick.
-            loop {
-                match commands.take() {
-                    Ok(Some((wrench, _info))) => {
-                        report.commands_received += 1;
-                        match wrench.wrench.force.to_finite_vec3("wrench.force") {
-                            Ok(force) => command = force,
-                            Err(e) => {
-                                report.commands_rejected += 1;
-                                if report.commands_rejected.is_power_of_two() {
-                                    log::warn!(
-                                        "ignoring command ({} so far): {e}",
-                                        report.commands_rejected
-                                    );
-                                }
-                            }
-                        }
-                    }
-                    Ok(None) => break,
-                    Err(e) => {
-                        log::warn!("cannot read a command on {}: {e}", endpoints.command_topic);
-                        break;
-                    }
-                }
-            }
-            // Advance the plant to the tick's time, in pieces when a stall skipped ticks.
-            let target = tick.deadline.duration_since(start).as_secs_f64();
-            let gap = target - plant.time();
-            if gap > 0.0 {
-                let pieces = (gap / max_step).ceil().max(1.0);
-                let dt = gap / pieces;
-                for _ in 0..pieces as u64 {
-                    let t = plant.time();
-                    plant.step(t, dt, &command)?;
-                }
-            }
-            let m = plant.measurement();
-            let stamp = start_wall + Duration::from_secs_f64(m.time.max(0.0));
-            let state = ComState {
-                header: Header {
-                    stamp: Time {
-                        sec: i32::try_from(stamp.as_secs()).unwrap_or(i32::MAX),
-                        nanosec: stamp.subsec_nanos(),
-                    },
-                    frame_id: config.world_frame.clone(),
-                },
-                position: m.com_position.into(),
-                velocity: m.com_velocity.into(),
-            };
-            match publisher.publish(state) {
-                SendOutcome::Sent => {}
-                SendOutcome::Dropped => report.dropped_sends += 1,
-                SendOutcome::Failed => report.failed_sends += 1,
-            }
-            report.steps += 1;
-        }
-        let stats = clock.stats();
-        report.overruns = stats.overruns;
-        report.missed_ticks = stats.missed_ticks;
-        Ok(report)
+        simulate(
+            config, &mut plant, &commands, &publisher, endpoints, shutdown,
+        )
     })?;
     log::info!("mock estimator stopping: {report:?}");
     drop(main_log);
@@ -733,6 +665,115 @@ pub fn run_with(
     drop(node);
     drop(context);
     Ok(report)
+}
+
+/// The mock's loop, until `shutdown` is set (checked every tick): takes the newest command,
+/// advances `plant` to the tick's deadline and publishes the measurement; then the counts.
+fn simulate(
+    config: &MockConfig,
+    plant: &mut ComPlant,
+    commands: &Subscription<WrenchStamped>,
+    publisher: &CountingPublisher<ComState>,
+    endpoints: &MockEndpoints,
+    shutdown: &AtomicBool,
+) -> Result<MockReport, MockError> {
+    let start = Instant::now();
+    let start_wall = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default();
+    let mut clock = FixedRate::starting_at(config.rate, start)?;
+    // Until the node speaks the plant holds the CoM with (0, 0, m g).
+    let mut command = Vec3::new(0.0, 0.0, config.mass * GRAVITY);
+    let mut report = MockReport::default();
+    while !shutdown.load(Ordering::Relaxed) {
+        let tick = clock.wait();
+        take_commands(
+            commands,
+            &endpoints.command_topic,
+            &mut command,
+            &mut report,
+        );
+        let target = tick.deadline.duration_since(start).as_secs_f64();
+        advance(plant, target, &command)?;
+        let state = state_msg(&plant.measurement(), start_wall, &config.world_frame);
+        match publisher.publish(state) {
+            SendOutcome::Sent => {}
+            SendOutcome::Dropped => report.dropped_sends += 1,
+            SendOutcome::Failed => report.failed_sends += 1,
+        }
+        report.steps += 1;
+    }
+    let stats = clock.stats();
+    report.overruns = stats.overruns;
+    report.missed_ticks = stats.missed_ticks;
+    Ok(report)
+}
+
+/// Takes every command that arrived on `topic` since the last tick: the newest finite force
+/// \[N\] becomes `command`; the others are counted in `report`.
+fn take_commands(
+    commands: &Subscription<WrenchStamped>,
+    topic: &str,
+    command: &mut Vec3,
+    report: &mut MockReport,
+) {
+    loop {
+        match commands.take() {
+            Ok(Some((wrench, _info))) => {
+                report.commands_received += 1;
+                match wrench.wrench.force.to_finite_vec3("wrench.force") {
+                    Ok(force) => *command = force,
+                    Err(e) => {
+                        report.commands_rejected += 1;
+                        if report.commands_rejected.is_power_of_two() {
+                            log::warn!(
+                                "ignoring command ({} so far): {e}",
+                                report.commands_rejected
+                            );
+                        }
+                    }
+                }
+            }
+            Ok(None) => break,
+            Err(e) => {
+                log::warn!("cannot read a command on {topic}: {e}");
+                break;
+            }
+        }
+    }
+}
+
+/// Advances `plant` to plant time `target` \[s\] under `command` \[N\], in equal pieces of
+/// at most its `max_step` when a stall skipped ticks.
+fn advance(plant: &mut ComPlant, target: f64, command: &Vec3) -> Result<(), MockError> {
+    let gap = target - plant.time();
+    if gap > 0.0 {
+        let pieces = (gap / plant.params().max_step).ceil().max(1.0);
+        let dt = gap / pieces;
+        for _ in 0..pieces as u64 {
+            let t = plant.time();
+            plant.step(t, dt, command)?;
+        }
+    }
+    Ok(())
+}
+
+/// The `ComState` of a measurement, stamped with the wall-clock time at which the measured
+/// state was true (`start_wall`, the mock's start since the Unix epoch, plus the sample's
+/// plant time), in `frame`.
+fn state_msg(m: &ComMeasurement, start_wall: Duration, frame: &str) -> ComState {
+    let stamp = start_wall + Duration::from_secs_f64(m.time.max(0.0));
+    ComState {
+        header: Header {
+            stamp: Time {
+                sec: i32::try_from(stamp.as_secs()).unwrap_or(i32::MAX),
+                nanosec: stamp.subsec_nanos(),
+            },
+            frame_id: frame.to_owned(),
+        },
+        position: m.com_position.into(),
+        velocity: m.com_velocity.into(),
+    }
 }
 
 #[cfg(test)]

@@ -10,15 +10,18 @@ use std::time::Instant;
 
 use rtrb::{Consumer, Producer};
 
-use crate::core::controller::{Controller, ControllerState, PlanBuilder, PlanEvent, Tuning};
+use crate::core::controller::{
+    Controller, ControllerError, ControllerState, PlanBuilder, PlanEvent, PlanReference, Setpoint,
+    Tuning,
+};
 use crate::core::health::LoopStats;
 use crate::ros::msg::Time;
 use crate::ros::rate::{set_realtime_priority, set_timer_slack, FixedRate, PhaseLock};
 use crate::ros::rosout::RosoutHandle;
 
-use super::handoff::{connect, HandoffDrops, LoopEvent, LoopRings, Snapshot};
-use super::io::{self, inbound, outbound, Endpoints};
-use super::{NodeConfig, NodeError, NodeReport};
+use super::handoff::{connect, HandoffDrops, LoopEvent, LoopRings, Received, Snapshot};
+use super::io::{self, inbound, outbound, Endpoints, InboundCounts};
+use super::{NodeConfig, NodeError, NodeReport, TopicStats};
 
 /// What the node's service side hands to its threads: the consumer ends of the rings from the
 /// parameter services (`dcm_walking_params`) — the validated [`Tuning`] for the loop and the
@@ -102,32 +105,41 @@ pub fn run_threads(
         let counts = counts.map_err(|_| NodeError::ThreadPanicked {
             name: "dcm_walking_in",
         })?;
-        let (publishers, accepted, rejected) =
-            published.map_err(|_| NodeError::ThreadPanicked {
-                name: "dcm_walking_out",
-            })?;
-        Ok(NodeReport {
-            timing: snapshot.timing.clone(),
-            published_ticks: snapshot.published_ticks,
-            publishers,
-            handoff_drops: HandoffDrops {
-                estimates: counts.estimates_dropped,
-                plans: counts.plans_dropped,
-                ..snapshot.drops
-            },
-            plans_accepted: accepted,
-            plans_rejected: rejected,
-            estimates_received: counts.estimates,
-            estimates_undecodable: counts.estimates_undecodable,
-            estimate_rejections: snapshot.rejections,
-            guard_interventions: snapshot.guard,
-            faults: snapshot.faults,
-            solver: snapshot.solver,
-            distribution_errors: snapshot.distribution_errors,
-            stale_ticks: snapshot.stale_ticks,
-            final_state: snapshot.state,
-        })
+        let published = published.map_err(|_| NodeError::ThreadPanicked {
+            name: "dcm_walking_out",
+        })?;
+        Ok(node_report(&snapshot, &counts, published))
     })
+}
+
+/// The node's report from the loop's final snapshot, the receiving thread's counts and the
+/// publishing thread's (per-topic counts, plans answered `ACCEPTED` and `REJECTED`).
+fn node_report(
+    snapshot: &Snapshot,
+    counts: &InboundCounts,
+    (publishers, accepted, rejected): (Vec<TopicStats>, u64, u64),
+) -> NodeReport {
+    NodeReport {
+        timing: snapshot.timing.clone(),
+        published_ticks: snapshot.published_ticks,
+        publishers,
+        handoff_drops: HandoffDrops {
+            estimates: counts.estimates_dropped,
+            plans: counts.plans_dropped,
+            ..snapshot.drops
+        },
+        plans_accepted: accepted,
+        plans_rejected: rejected,
+        estimates_received: counts.estimates,
+        estimates_undecodable: counts.estimates_undecodable,
+        estimate_rejections: snapshot.rejections,
+        guard_interventions: snapshot.guard,
+        faults: snapshot.faults,
+        solver: snapshot.solver,
+        distribution_errors: snapshot.distribution_errors,
+        stale_ticks: snapshot.stale_ticks,
+        final_state: snapshot.state,
+    }
 }
 
 /// The control loop: runs until `shutdown` is set, then returns the controller and a final
@@ -140,6 +152,89 @@ fn control_loop(
     publisher: &std::thread::Thread,
     shutdown: &AtomicBool,
 ) -> (Controller, Box<Snapshot>) {
+    configure_loop_thread(config);
+    // Validated by `run`.
+    let Ok(mut rate) = FixedRate::starting_at(config.rate, start) else {
+        let snapshot = Box::new(Snapshot::of(
+            &controller,
+            LoopStats::default(),
+            Time::default(),
+        ));
+        return (controller, snapshot);
+    };
+    let lock = phase_lock(&rate, config);
+    let mut counts = LoopCounts::default();
+    let mut gate = controller.plan_reference();
+    let _ = rings.reference.push(gate.clone());
+    let diagnostics_every = (config.rate.round() as u64).max(1);
+    let mut last_period = 0;
+    while !shutdown.load(Ordering::Relaxed) {
+        let tick = rate.wait();
+        let began = Instant::now();
+        let now = began.duration_since(start).as_secs_f64();
+        let stamp = Time::from_secs_f64(io::system_seconds());
+        apply_tuning(&mut controller, &mut rings);
+        let received = newest_estimate(&mut rings, &mut counts);
+        let estimate = received.map(|r| r.estimate);
+        take_plan(&mut controller, &mut rings, now, stamp, &mut counts.drops);
+        let setpoint = *controller.tick(now, estimate.as_ref());
+        pass_on(
+            &controller,
+            &setpoint,
+            stamp,
+            &mut gate,
+            &mut rings,
+            &mut counts,
+        );
+        let period = tick.index / diagnostics_every;
+        if period != last_period {
+            last_period = period;
+            send_snapshot(&controller, stamp, &mut rings, &mut counts);
+        }
+        publisher.unpark();
+        if let (Some(lock), Some(r)) = (&lock, &received) {
+            rate.shift(lock.correction(tick.deadline, r.at));
+        }
+        let work = began.elapsed().as_secs_f64();
+        counts
+            .timing
+            .record(tick.lateness.as_secs_f64(), tick.skipped, work);
+    }
+    let mut last = Box::new(Snapshot::of(
+        &controller,
+        counts.timing.clone(),
+        Time::default(),
+    ));
+    counts.fill(&mut last);
+    (controller, last)
+}
+
+/// What the loop counts itself, on its own stack (nothing is allocated).
+#[derive(Debug, Default)]
+struct LoopCounts {
+    /// Tick timing.
+    timing: LoopStats,
+    /// What the loop's hand-offs dropped.
+    drops: HandoffDrops,
+    /// Setpoints produced.
+    published_ticks: u64,
+    /// Estimates taken from the ring.
+    estimates_used: u64,
+}
+
+impl LoopCounts {
+    /// Writes the loop's own counts into `snapshot`.
+    #[inline]
+    fn fill(&self, snapshot: &mut Snapshot) {
+        snapshot.published_ticks = self.published_ticks;
+        snapshot.estimates_used = self.estimates_used;
+        snapshot.drops = self.drops;
+    }
+}
+
+/// Before the first tick: `SCHED_FIFO` at `loop_priority` if asked for, and a 1 µs timer
+/// slack; a refusal is logged and the loop runs on.
+fn configure_loop_thread(config: &NodeConfig) {
     if config.loop_priority > 0 {
         if let Err(why) = set_realtime_priority(config.loop_priority) {
             log::warn!(
@@ -151,119 +246,129 @@ fn control_loop(
     if let Err(why) = set_timer_slack(1_000) {
         log::warn!("loop thread keeps the default timer slack ({why})");
     }
-    // Validated by `run`.
-    let Ok(mut rate) = FixedRate::starting_at(config.rate, start) else {
-        let snapshot = Box::new(Snapshot::of(
-            &controller,
-            LoopStats::default(),
-            Time::default(),
-        ));
-        return (controller, snapshot);
-    };
+}
+
+/// The lock of the loop's phase onto the estimates, `estimate_lead` after each; `None` (free
+/// phase) when the lead is 0 or the clock's period refuses it (logged).
+fn phase_lock(rate: &FixedRate, config: &NodeConfig) -> Option<PhaseLock> {
     // Checked by `NodeConfig::from_parameters` against 1/rate; the clock's period is that
     // rounded to whole nanoseconds.
-    let lock = match PhaseLock::new(rate.period().as_secs_f64(), config.estimate_lead) {
+    match PhaseLock::new(rate.period().as_secs_f64(), config.estimate_lead) {
         Ok(lock) => lock,
         Err(e) => {
             log::warn!("loop phase left free: {e}");
             None
         }
-    };
-    let mut timing = LoopStats::default();
-    let mut drops = HandoffDrops::default();
-    let mut published_ticks = 0u64;
-    let mut estimates_used = 0u64;
-    let mut gate = controller.plan_reference();
-    let _ = rings.reference.push(gate.clone());
-    let diagnostics_every = (config.rate.round() as u64).max(1);
-    let mut last_period = 0;
-    while !shutdown.load(Ordering::Relaxed) {
-        let tick = rate.wait();
-        let began = Instant::now();
-        let now = began.duration_since(start).as_secs_f64();
-        let stamp = Time::from_secs_f64(io::system_seconds());
-        // Validated by the parameter service exactly as `retune` validates, so it is taken;
-        // a refusal would change nothing.
-        while let Ok(tuning) = rings.tuning.pop() {
-            let _ = controller.retune(&tuning);
-        }
-
-        let mut received = None;
-        while let Ok(r) = rings.estimates.pop() {
-            received = Some(r);
-            estimates_used += 1;
-        }
-        let estimate = received.map(|r| r.estimate);
-        if let Ok(mut plan) = rings.plans.pop() {
-            let plan_id = plan.plan_id();
-            let event = match controller.accept(&mut plan, now) {
-                Ok(()) => LoopEvent::Accepted { plan_id, stamp },
-                Err(error) => LoopEvent::Refused {
-                    plan_id,
-                    error,
-                    stamp,
-                },
-            };
-            push_event(&mut rings.events, event, &mut drops);
-            // SPENT_RING holds every plan in flight, so this cannot fail; if it ever did, the
-            // box would be freed here, which is only slow, not wrong.
-            let _ = rings.spent.push(plan);
-        }
-        let setpoint = *controller.tick(now, estimate.as_ref());
-        for event in setpoint.events.iter() {
-            let event = match event {
-                PlanEvent::Started { plan_id } => LoopEvent::Started { plan_id, stamp },
-                PlanEvent::Finished { plan_id } => LoopEvent::Finished { plan_id, stamp },
-                PlanEvent::Replaced { plan_id } => LoopEvent::Replaced { plan_id, stamp },
-                PlanEvent::Dropped { plan_id } => LoopEvent::Dropped { plan_id, stamp },
-            };
-            push_event(&mut rings.events, event, &mut drops);
-        }
-        let reference = controller.plan_reference();
-        if reference != gate {
-            gate = reference;
-            let _ = rings.reference.push(gate.clone());
-        }
-        if setpoint.state != ControllerState::WaitingForEstimate {
-            published_ticks += 1;
-            if rings.setpoints.push((setpoint, stamp)).is_err() {
-                drops.setpoints += 1;
-            }
-        }
-        let period = tick.index / diagnostics_every;
-        if period != last_period {
-            last_period = period;
-            while let Ok(back) = rings.snapshot_returns.pop() {
-                rings.snapshot_boxes.push(back);
-            }
-            if let Some(mut snapshot) = rings.snapshot_boxes.pop() {
-                // Overwritten in place: the histogram is copied, nothing is allocated.
-                *snapshot = Snapshot::of(&controller, timing.clone(), stamp);
-                snapshot.published_ticks = published_ticks;
-                snapshot.estimates_used = estimates_used;
-                snapshot.drops = drops;
-                // The window of the next snapshot starts once this one is on its way (a
-                // snapshot that could not be passed on leaves its ticks to the next one).
-                match rings.snapshots.push(snapshot) {
-                    Ok(()) => timing.start_window(),
-                    Err(rtrb::PushError::Full(back)) => rings.snapshot_boxes.push(back),
-                }
-            }
-        }
-        publisher.unpark();
-        if let (Some(lock), Some(r)) = (&lock, &received) {
-            rate.shift(lock.correction(tick.deadline, r.at));
-        }
-        let work = began.elapsed().as_secs_f64();
-        timing.record(tick.lateness.as_secs_f64(), tick.skipped, work);
     }
-    let mut last = Box::new(Snapshot::of(&controller, timing.clone(), Time::default()));
-    last.published_ticks = published_ticks;
-    last.estimates_used = estimates_used;
-    last.drops = drops;
-    (controller, last)
 }
 
+/// Applies the gains and limits set through the parameter services since the last tick.
+#[inline]
+fn apply_tuning(controller: &mut Controller, rings: &mut LoopRings) {
+    // Validated by the parameter service exactly as `retune` validates, so it is taken;
+    // a refusal would change nothing.
+    while let Ok(tuning) = rings.tuning.pop() {
+        let _ = controller.retune(&tuning);
+    }
+}
+
+/// The newest estimate in the ring (the older ones are dropped), counted.
+#[inline]
+fn newest_estimate(rings: &mut LoopRings, counts: &mut LoopCounts) -> Option<Received> {
+    let mut received = None;
+    while let Ok(r) = rings.estimates.pop() {
+        received = Some(r);
+        counts.estimates_used += 1;
+    }
+    received
+}
+
+/// Accepts at most one prepared plan at controller time `now` \[s\], reports it accepted or
+/// refused, and hands the box back to the receiving thread.
+#[inline]
+fn take_plan(
+    controller: &mut Controller,
+    rings: &mut LoopRings,
+    now: f64,
+    stamp: Time,
+    drops: &mut HandoffDrops,
+) {
+    let Ok(mut plan) = rings.plans.pop() else {
+        return;
+    };
+    let plan_id = plan.plan_id();
+    let event = match controller.accept(&mut plan, now) {
+        Ok(()) => LoopEvent::Accepted { plan_id, stamp },
+        Err(error) => LoopEvent::Refused {
+            plan_id,
+            error,
+            stamp,
+        },
+    };
+    push_event(&mut rings.events, event, drops);
+    // SPENT_RING holds every plan in flight, so this cannot fail; if it ever did, the
+    // box would be freed here, which is only slow, not wrong.
+    let _ = rings.spent.push(plan);
+}
+
+/// Passes on what the tick made: its plan events, the plan reference when it changed (`gate`
+/// is the last one passed on) and the setpoint (once an estimate has arrived).
+#[inline]
+fn pass_on(
+    controller: &Controller,
+    setpoint: &Setpoint,
+    stamp: Time,
+    gate: &mut Result<PlanReference, ControllerError>,
+    rings: &mut LoopRings,
+    counts: &mut LoopCounts,
+) {
+    for event in setpoint.events.iter() {
+        let event = match event {
+            PlanEvent::Started { plan_id } => LoopEvent::Started { plan_id, stamp },
+            PlanEvent::Finished { plan_id } => LoopEvent::Finished { plan_id, stamp },
+            PlanEvent::Replaced { plan_id } => LoopEvent::Replaced { plan_id, stamp },
+            PlanEvent::Dropped { plan_id } => LoopEvent::Dropped { plan_id, stamp },
+        };
+        push_event(&mut rings.events, event, &mut counts.drops);
+    }
+    let reference = controller.plan_reference();
+    if reference != *gate {
+        *gate = reference;
+        let _ = rings.reference.push(gate.clone());
+    }
+    if setpoint.state != ControllerState::WaitingForEstimate {
+        counts.published_ticks += 1;
+        if rings.setpoints.push((*setpoint, stamp)).is_err() {
+            counts.drops.setpoints += 1;
+        }
+    }
+}
+
+/// Fills a recycled snapshot box and passes it to the publishing thread; the timing window
+/// restarts once it is on its way.
+fn send_snapshot(
+    controller: &Controller,
+    stamp: Time,
+    rings: &mut LoopRings,
+    counts: &mut LoopCounts,
+) {
+    while let Ok(back) = rings.snapshot_returns.pop() {
+        rings.snapshot_boxes.push(back);
+    }
+    if let Some(mut snapshot) = rings.snapshot_boxes.pop() {
+        // Overwritten in place: the histogram is copied, nothing is allocated.
+        *snapshot = Snapshot::of(controller, counts.timing.clone(), stamp);
+        counts.fill(&mut snapshot);
+        // The window of the next snapshot starts once this one is on its way (a
+        // snapshot that could not be passed on leaves its ticks to the next one).
+        match rings.snapshots.push(snapshot) {
+            Ok(()) => counts.timing.start_window(),
+            Err(rtrb::PushError::Full(back)) => rings.snapshot_boxes.push(back),
+        }
+    }
+}
+
+#[inline]
 fn push_event(events: &mut Producer<LoopEvent>, event: LoopEvent, drops: &mut HandoffDrops) {
     if events.push(event).is_err() {
         drops.events += 1;

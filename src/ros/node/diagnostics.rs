@@ -56,13 +56,36 @@ pub fn diagnostics(
         before: state.before,
     });
     state.before = now;
-    let kv = |key: &str, value: String| KeyValue {
+    let mut values = timing_values(config, s);
+    values.extend(counter_values(config, s, &now));
+    DiagnosticArray {
+        header: Header {
+            stamp: s.stamp,
+            frame_id: String::new(),
+        },
+        status: vec![DiagnosticStatus {
+            level: level_to_u8(level),
+            name: format!("{}: control loop", config.node_name),
+            message: reason.to_string(),
+            hardware_id: String::new(),
+            values,
+        }],
+    }
+}
+
+fn kv(key: &str, value: String) -> KeyValue {
+    KeyValue {
         key: key.to_owned(),
         value,
-    };
+    }
+}
+
+/// State, fault mode, rate and tick timing: since the start, then over the window since the
+/// previous message (about one second); lateness and work in µs or ms as the keys say.
+fn timing_values(config: &NodeConfig, s: &Snapshot) -> Vec<KeyValue> {
     let t = s.timing.total();
     let w = s.timing.window().summary();
-    let mut values = vec![
+    vec![
         kv(
             "state",
             match s.state {
@@ -108,6 +131,13 @@ pub fn diagnostics(
         kv("window_missed_deadlines", w.missed_deadlines.to_string()),
         kv("window_overruns", w.overruns.to_string()),
         kv("window_max_tick_us", format!("{:.1}", w.max_work * 1e6)),
+    ]
+}
+
+/// Lost sends (`now`), the estimate's age and rejections (by reason), the output guard, the
+/// fault mode's entries and exits, the plan and the distributor's counters.
+fn counter_values(config: &NodeConfig, s: &Snapshot, now: &HealthCounters) -> Vec<KeyValue> {
+    let mut values = vec![
         kv("lost_sends", now.lost_sends.to_string()),
         kv("estimate_age_ms", format!("{:.3}", s.estimate_age * 1e3)),
         kv(
@@ -141,19 +171,7 @@ pub fn diagnostics(
         kv("solver_fallbacks", s.solver.fallbacks.to_string()),
         kv("distribution_errors", s.distribution_errors.to_string()),
     ]);
-    DiagnosticArray {
-        header: Header {
-            stamp: s.stamp,
-            frame_id: String::new(),
-        },
-        status: vec![DiagnosticStatus {
-            level: level_to_u8(level),
-            name: format!("{}: control loop", config.node_name),
-            message: reason.to_string(),
-            hardware_id: String::new(),
-            values,
-        }],
-    }
+    values
 }
 
 #[cfg(test)]
