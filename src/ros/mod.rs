@@ -16,6 +16,7 @@
 //! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
 
 pub mod args;
+pub mod codes;
 pub mod context;
 pub mod exe;
 pub mod markers;

@@ -22,7 +22,7 @@
 use ros2_client::MessageTypeName;
 use serde::{Deserialize, Serialize};
 
-use crate::core::types::{wrap_angle, FootContact, Side, Vec3};
+use crate::core::types::{wrap_angle, Vec3};
 
 /// A ROS 2 message type: its package and type name, for `ros2_client::MessageTypeName`
 /// (the DDS type name is `PACKAGE::msg::dds_::NAME_`).
@@ -412,26 +412,9 @@ pub mod side {
     pub const RIGHT: u8 = 1;
 }
 
-/// The wire value of a foot side.
-pub fn side_to_u8(s: Side) -> u8 {
-    match s {
-        Side::Left => side::LEFT,
-        Side::Right => side::RIGHT,
-    }
-}
-
-/// The foot side of a wire value, or an error naming `field`.
-pub fn side_from_u8(value: u8, field: &str) -> Result<Side, MsgFieldError> {
-    match value {
-        side::LEFT => Ok(Side::Left),
-        side::RIGHT => Ok(Side::Right),
-        _ => Err(MsgFieldError::new(
-            field,
-            value,
-            "must be SIDE_LEFT (0) or SIDE_RIGHT (1)",
-        )),
-    }
-}
+// The conversions of `side` and of `FootWrench.CONTACT_*` live with the other enumerations
+// in `codes`; kept reachable here for the tools that import them from `msg`.
+pub use super::codes::{contact_from_u8, contact_to_u8, side_from_u8, side_to_u8};
 
 /// `dcm_walking/Footstep`: one foothold of a plan (see `msg/Footstep.msg`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -521,31 +504,6 @@ pub struct ComState {
     pub velocity: Vector3,
 }
 ros_message!(ComState, "dcm_walking", "ComState");
-
-/// Wire value of a foot contact state (`FootWrench.CONTACT_*`).
-pub fn contact_to_u8(c: FootContact) -> u8 {
-    match c {
-        FootContact::Swing => FootWrench::CONTACT_SWING,
-        FootContact::Flat => FootWrench::CONTACT_FLAT,
-        FootContact::Heel => FootWrench::CONTACT_HEEL,
-        FootContact::Toe => FootWrench::CONTACT_TOE,
-    }
-}
-
-/// The foot contact state of a wire value, or an error naming `field`.
-pub fn contact_from_u8(value: u8, field: &str) -> Result<FootContact, MsgFieldError> {
-    match value {
-        FootWrench::CONTACT_SWING => Ok(FootContact::Swing),
-        FootWrench::CONTACT_FLAT => Ok(FootContact::Flat),
-        FootWrench::CONTACT_HEEL => Ok(FootContact::Heel),
-        FootWrench::CONTACT_TOE => Ok(FootContact::Toe),
-        _ => Err(MsgFieldError::new(
-            field,
-            value,
-            "must be a CONTACT_* constant (0..=3)",
-        )),
-    }
-}
 
 /// `dcm_walking/FootWrench`: contact setpoint of one foot (see `msg/FootWrench.msg`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -939,27 +897,6 @@ mod tests {
             w: 1.0,
         };
         assert!(nan.to_yaw("q").unwrap_err().reason.contains("finite"));
-    }
-
-    #[test]
-    fn enum_constants_round_trip_and_reject_unknown_values() {
-        for s in [Side::Left, Side::Right] {
-            assert_eq!(side_from_u8(side_to_u8(s), "side").unwrap(), s);
-        }
-        let e = side_from_u8(7, "footsteps[0].side").unwrap_err();
-        assert_eq!(
-            (e.field.as_str(), e.value.as_str()),
-            ("footsteps[0].side", "7")
-        );
-        for c in [
-            FootContact::Swing,
-            FootContact::Flat,
-            FootContact::Heel,
-            FootContact::Toe,
-        ] {
-            assert_eq!(contact_from_u8(contact_to_u8(c), "c").unwrap(), c);
-        }
-        assert!(contact_from_u8(4, "c").is_err());
     }
 
     #[test]

@@ -17,13 +17,13 @@
 //! message give the same [`Plan`]: [`plan_to_msg`] followed by [`plan_from_msg`] is the
 //! identity up to the yaw's wrapping into (−π, π] (the quaternion's range).
 
-use crate::core::plan::{
-    EndingMode, Footstep, Plan, PlanError, StanceForm, StartMode, SupportMode,
-};
+use crate::core::plan::{Footstep, Plan, PlanError};
 
-use super::msg::{
-    self, side_from_u8, side_to_u8, FootstepPlan, Header, MsgFieldError, Pose, Quaternion, Time,
+use super::codes::{
+    ending_from_u8, ending_to_u8, side_from_u8, side_to_u8, stance_from_u8, stance_to_u8,
+    start_from_u8, start_to_u8, support_from_u8, support_to_u8,
 };
+use super::msg::{self, FootstepPlan, Header, MsgFieldError, Pose, Quaternion, Time};
 
 /// Why a `FootstepPlan` message was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -42,84 +42,6 @@ pub enum PlanMsgError {
     /// More footsteps than the controller takes ([`PlanError::TooManyFootsteps`]).
     #[error(transparent)]
     Plan(#[from] PlanError),
-}
-
-fn support_from_u8(value: u8) -> Result<SupportMode, MsgFieldError> {
-    match value {
-        FootstepPlan::SUPPORT_SINGLE => Ok(SupportMode::Single),
-        FootstepPlan::SUPPORT_DOUBLE => Ok(SupportMode::Double),
-        FootstepPlan::SUPPORT_HEEL_TO_TOE => Ok(SupportMode::HeelToToe),
-        _ => Err(MsgFieldError::new(
-            "support",
-            value,
-            "must be SUPPORT_SINGLE (0), SUPPORT_DOUBLE (1) or SUPPORT_HEEL_TO_TOE (2)",
-        )),
-    }
-}
-
-fn support_to_u8(mode: SupportMode) -> u8 {
-    match mode {
-        SupportMode::Single => FootstepPlan::SUPPORT_SINGLE,
-        SupportMode::Double => FootstepPlan::SUPPORT_DOUBLE,
-        SupportMode::HeelToToe => FootstepPlan::SUPPORT_HEEL_TO_TOE,
-    }
-}
-
-fn start_from_u8(value: u8) -> Result<StartMode, MsgFieldError> {
-    match value {
-        FootstepPlan::START_REST => Ok(StartMode::Rest),
-        FootstepPlan::START_SEED => Ok(StartMode::Seed),
-        _ => Err(MsgFieldError::new(
-            "start",
-            value,
-            "must be START_REST (0) or START_SEED (1)",
-        )),
-    }
-}
-
-fn start_to_u8(mode: StartMode) -> u8 {
-    match mode {
-        StartMode::Rest => FootstepPlan::START_REST,
-        StartMode::Seed => FootstepPlan::START_SEED,
-    }
-}
-
-fn ending_from_u8(value: u8) -> Result<EndingMode, MsgFieldError> {
-    match value {
-        FootstepPlan::ENDING_BETWEEN_FEET => Ok(EndingMode::BetweenFeet),
-        FootstepPlan::ENDING_LAST_FOOT => Ok(EndingMode::LastFoot),
-        _ => Err(MsgFieldError::new(
-            "ending",
-            value,
-            "must be ENDING_BETWEEN_FEET (0) or ENDING_LAST_FOOT (1)",
-        )),
-    }
-}
-
-fn stance_from_u8(value: u8) -> Result<StanceForm, MsgFieldError> {
-    match value {
-        FootstepPlan::STANCE_INCLUDED => Ok(StanceForm::Included),
-        FootstepPlan::STANCE_CURRENT => Ok(StanceForm::Current),
-        _ => Err(MsgFieldError::new(
-            "stance",
-            value,
-            "must be STANCE_INCLUDED (0) or STANCE_CURRENT (1)",
-        )),
-    }
-}
-
-fn stance_to_u8(form: StanceForm) -> u8 {
-    match form {
-        StanceForm::Included => FootstepPlan::STANCE_INCLUDED,
-        StanceForm::Current => FootstepPlan::STANCE_CURRENT,
-    }
-}
-
-fn ending_to_u8(mode: EndingMode) -> u8 {
-    match mode {
-        EndingMode::BetweenFeet => FootstepPlan::ENDING_BETWEEN_FEET,
-        EndingMode::LastFoot => FootstepPlan::ENDING_LAST_FOOT,
-    }
 }
 
 /// The plan of a message whose positions are in `world_frame`, of at most `max_footsteps`

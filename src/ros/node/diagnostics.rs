@@ -11,7 +11,8 @@
 
 use crate::core::controller::ControllerState;
 use crate::core::guard::FeedbackMode;
-use crate::core::health::{assess, HealthCounters, HealthInput, Level};
+use crate::core::health::{assess, HealthCounters, HealthInput};
+use crate::ros::codes::level_to_u8;
 use crate::ros::msg::{DiagnosticArray, DiagnosticStatus, Header, KeyValue};
 
 use super::handoff::Snapshot;
@@ -21,14 +22,6 @@ use super::NodeConfig;
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DiagnosticsState {
     before: HealthCounters,
-}
-
-fn level_to_u8(level: Level) -> u8 {
-    match level {
-        Level::Ok => DiagnosticStatus::OK,
-        Level::Warn => DiagnosticStatus::WARN,
-        Level::Error => DiagnosticStatus::ERROR,
-    }
 }
 
 /// The diagnostics message of a snapshot; `lost_sends` counts the publishers' dropped and

@@ -8,19 +8,19 @@ use ros2_client::{Node, Subscription};
 
 use crate::core::contact::FootWrenchResult;
 use crate::core::controller::{
-    ComEstimate, ControllerError, ControllerState, GuardAction, PlanBuilder, PlanReference,
-    PreparedPlan, Setpoint,
+    ComEstimate, ControllerError, ControllerState, PlanBuilder, PlanReference, PreparedPlan,
+    Setpoint,
 };
-use crate::core::guard::FeedbackMode;
 use crate::core::types::{FootContact, FootPose, Side, Vec3, Wrench};
 
 use super::diagnostics::{diagnostics, DiagnosticsState};
 use super::handoff::{InboundAnswer, InboundRings, LoopEvent, OutboundRings, Received};
 use super::{NodeConfig, NodeTopics, TopicStats};
+use crate::ros::codes::{contact_to_u8, feedback_to_u8, guard_to_u8, side_to_u8, state_to_u8};
 use crate::ros::markers::{marker_period, markers, PlanPreview, PreviewSelector};
 use crate::ros::msg::{
-    self, contact_to_u8, side_to_u8, ComState, DiagnosticArray, FootstepPlan, Header, MarkerArray,
-    PlanStatus, PointStamped, Time, WrenchStamped,
+    self, ComState, DiagnosticArray, FootstepPlan, Header, MarkerArray, PlanStatus, PointStamped,
+    Time, WrenchStamped,
 };
 use crate::ros::plan_msg::{plan_from_msg, PlanMsgError};
 use crate::ros::qos::{
@@ -528,31 +528,6 @@ fn wrench(stamp: Time, frame: &str, w: &Wrench) -> WrenchStamped {
     }
 }
 
-fn state_to_u8(state: ControllerState) -> u8 {
-    match state {
-        ControllerState::WaitingForEstimate => msg::Setpoint::STATE_WAITING_FOR_ESTIMATE,
-        ControllerState::Standing => msg::Setpoint::STATE_STANDING,
-        ControllerState::Walking => msg::Setpoint::STATE_WALKING,
-    }
-}
-
-fn feedback_to_u8(mode: FeedbackMode) -> u8 {
-    match mode {
-        FeedbackMode::Closed => msg::Setpoint::FEEDBACK_CLOSED,
-        FeedbackMode::Fault => msg::Setpoint::FEEDBACK_FAULT,
-        FeedbackMode::Recovering => msg::Setpoint::FEEDBACK_RECOVERING,
-    }
-}
-
-fn guard_to_u8(action: GuardAction) -> u8 {
-    match action {
-        GuardAction::Passed => msg::Setpoint::GUARD_PASSED,
-        GuardAction::Clamped => msg::Setpoint::GUARD_CLAMPED,
-        GuardAction::FeedForward => msg::Setpoint::GUARD_FEED_FORWARD,
-        GuardAction::Held => msg::Setpoint::GUARD_HELD,
-    }
-}
-
 fn foot_wrench(
     contact: FootContact,
     result: &FootWrenchResult,
@@ -627,6 +602,8 @@ fn publish_auxiliary(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::controller::GuardAction;
+    use crate::core::guard::FeedbackMode;
 
     #[test]
     fn estimates_map_onto_the_controller_clock() {
