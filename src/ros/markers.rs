@@ -103,7 +103,7 @@ pub const LAYOUT: [(&str, i32, i32); 8] = [
 /// Number of markers in every array.
 pub const MARKER_COUNT: usize = LAYOUT.len();
 
-/// Colours (sRGB, opaque unless said), those of [`crate::plot`] where it has one.
+/// Colours (sRGB, opaque unless said), those of the tools' `plot` module where it has one.
 pub mod colors {
     use crate::ros::msg::ColorRGBA;
 
