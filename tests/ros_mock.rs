@@ -140,7 +140,7 @@ fn wall_now() -> f64 {
 #[test]
 fn constant_force_surplus_accelerates_the_com_at_f_over_m() {
     let _serial = serial_dds_test();
-    let mass = MockConfig::default().mass;
+    let mass = MockConfig::default().plant.mass;
     let surplus = 10.0;
     let observer = Observer::new(
         DOMAIN_CONSTANT_FORCE,
@@ -271,7 +271,7 @@ fn a_push_changes_the_velocity_by_its_impulse_over_the_mass() {
     params.set("push_starts", ParamValue::DoubleArray(vec![start]));
     params.set("push_durations", ParamValue::DoubleArray(vec![duration]));
     let config = MockConfig::from_parameters(&params).unwrap();
-    assert_eq!(config.mass, mass);
+    assert_eq!(config.plant.mass, mass);
     let dv = force_y * duration / mass; // 0.05 m/s
     let accel = force_y / mass;
     let observer = Observer::new(DOMAIN_PUSH, "mock_test_observer", topics::COM_STATE);
@@ -390,7 +390,7 @@ fn bad_parameters_are_typed_errors() {
         ])
     };
     assert_eq!(range(one_push(0.0)), "push_durations");
-    assert_eq!(one_push(0.2).unwrap().pushes.len(), 1);
+    assert_eq!(one_push(0.2).unwrap().plant.pushes.len(), 1);
     assert!(matches!(
         with(&[("world_frame", Str(String::new()))]),
         Err(MockError::EmptyFrame)
@@ -406,12 +406,10 @@ fn bad_parameters_are_typed_errors() {
         ("push_durations", DoubleArray(vec![])),
     ])
     .unwrap();
-    assert!(none.pushes.is_empty());
+    assert!(none.plant.pushes.is_empty());
     // A configuration built in code is checked by run() before any DDS is touched.
-    let bad = MockConfig {
-        mass: 0.0,
-        ..MockConfig::default()
-    };
+    let mut bad = MockConfig::default();
+    bad.plant.mass = 0.0;
     let dds = DdsConfig::loopback(170).unwrap();
     assert!(matches!(
         run(&dds, bad, &AtomicBool::new(false)),
@@ -561,7 +559,7 @@ fn over_dds_a_constant_external_force_gives_the_static_error_of_2_26() {
     let analysis = GainAnalysis::new(AnalysisParams {
         k_xi: controller.k_xi,
         vrp_height: controller.vrp_height,
-        mass: MockConfig::default().mass,
+        mass: MockConfig::default().plant.mass,
         force_lag: None,
         mass_estimate: Some(controller.mass),
     })
@@ -575,13 +573,11 @@ fn over_dds_a_constant_external_force_gives_the_static_error_of_2_26() {
 
     let recorder = SetpointRecorder::new(DOMAIN_STATIC_ERROR);
     let node = NodeThread::start(DOMAIN_STATIC_ERROR, node_config);
-    let mock = MockThread::start(
-        DOMAIN_STATIC_ERROR,
-        MockConfig {
-            external_force: force,
-            ..MockConfig::default()
-        },
-    );
+    let mock = MockThread::start(DOMAIN_STATIC_ERROR, {
+        let mut mock = MockConfig::default();
+        mock.plant.external_force = force;
+        mock
+    });
     let (settle, window) = (3.0, 1.0);
     let good = |s: &Setpoint| {
         s.state == Setpoint::STATE_STANDING

@@ -27,15 +27,21 @@ fn bless() -> bool {
     std::env::var_os("DCM_WALKING_BLESS").is_some_and(|v| v == "1")
 }
 
-const TABLES: [(&str, &[ParamDecl]); 2] = [
-    ("dcm_walking", NODE_PARAMETERS),
-    ("mock_estimator", MOCK_PARAMETERS),
-];
+/// The declarations of both tables, by node name.
+fn tables() -> [(&'static str, Vec<ParamDecl>); 2] {
+    [
+        ("dcm_walking", param_decl::decls(NODE_PARAMETERS)),
+        ("mock_estimator", param_decl::decls(MOCK_PARAMETERS)),
+    ]
+}
 
 #[test]
 fn the_params_file_is_generated_from_the_declarations() {
     let path = crate_path("config/dcm_walking.yaml");
-    let expected = param_decl::params_file(&TABLES);
+    let tables = tables();
+    let sections: Vec<(&str, &[ParamDecl])> =
+        tables.iter().map(|(n, d)| (*n, d.as_slice())).collect();
+    let expected = param_decl::params_file(&sections);
     let actual = std::fs::read_to_string(&path).unwrap();
     if bless() && actual != expected {
         std::fs::write(&path, &expected).unwrap();
@@ -53,9 +59,9 @@ fn the_readme_tables_are_generated_from_the_declarations() {
     let path = crate_path("README.md");
     let mut readme = std::fs::read_to_string(&path).unwrap();
     let mut stale = Vec::new();
-    for (node, decls) in TABLES {
+    for (node, decls) in tables() {
         let marker = format!("parameters:{node}");
-        let expected = param_decl::markdown_table(decls);
+        let expected = param_decl::markdown_table(&decls);
         let actual = param_decl::between_markers(&readme, &marker)
             .unwrap_or_else(|| panic!("README.md lacks the <!-- {marker}:begin/end --> markers"))
             .to_owned();
@@ -79,13 +85,13 @@ fn the_readme_tables_are_generated_from_the_declarations() {
 
 #[test]
 fn every_declared_default_passes_its_own_check_and_the_file_holds_every_parameter() {
-    for (node, decls) in TABLES {
+    for (node, decls) in tables() {
         let p = params(&format!("/{node}"));
         let names: Vec<&str> = p.names().collect();
-        let mut declared = param_decl::names(decls);
+        let mut declared = param_decl::names(&decls);
         declared.sort_unstable();
         assert_eq!(names, declared, "{node}");
-        for d in decls {
+        for d in &decls {
             assert_eq!(
                 d.check(&d.default.value()).unwrap(),
                 d.default.value(),
@@ -121,9 +127,10 @@ fn the_params_file_states_the_mock_defaults() {
 
 #[test]
 fn help_prints_usage_and_every_parameter_and_exits_0() {
+    let [(_, node), (_, mock)] = tables();
     for (exe, decls) in [
-        (env!("CARGO_BIN_EXE_dcm_walking_node"), NODE_PARAMETERS),
-        (exe_support::tools_exe("mock_estimator"), MOCK_PARAMETERS),
+        (env!("CARGO_BIN_EXE_dcm_walking_node"), node),
+        (exe_support::tools_exe("mock_estimator"), mock),
     ] {
         for flag in ["--help", "-h"] {
             let out = Command::new(exe)
@@ -136,7 +143,7 @@ fn help_prints_usage_and_every_parameter_and_exits_0() {
             assert_eq!(out.status.code(), Some(0), "{exe} {flag}: {stdout}");
             assert!(stdout.starts_with("usage: "), "{exe} {flag}: {stdout}");
             assert!(stdout.contains("--ros-args"), "{stdout}");
-            for d in decls {
+            for d in &decls {
                 assert!(
                     stdout.contains(&format!(
                         "  {} ({}) = {}",

@@ -212,10 +212,8 @@ fn fastrtps_form_services_and_a_gain_set_while_standing_takes_effect_at_the_next
     let _serial = serial_dds_test();
     // A constant push on the plant keeps a steady DCM error e = ΔF b / (m k_ξ), so every
     // setpoint tells the gain it was computed with.
-    let mock = MockConfig {
-        external_force: Vec3::new(10.0, 0.0, 0.0),
-        ..MockConfig::default()
-    };
+    let mut mock = MockConfig::default();
+    mock.plant.external_force = Vec3::new(10.0, 0.0, 0.0);
     let nodes = Nodes::start(
         DOMAIN_FASTRTPS,
         NodeConfig::default(),

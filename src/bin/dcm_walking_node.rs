@@ -18,8 +18,9 @@ use std::process::ExitCode;
 use dcm_walking::ros::context::DdsConfig;
 use dcm_walking::ros::exe::{self, Failure};
 use dcm_walking::ros::node::{run, NodeConfig, NodeError, NODE_PARAMETERS};
+use dcm_walking::ros::param_decl::Param;
 
-const HELP: exe::Help<'static> = exe::Help {
+const HELP: exe::Help<'static, Param<NodeConfig>> = exe::Help {
     name: "dcm_walking_node",
     about: "The DCM walking controller: plans the DCM of each footstep plan on \
             /dcm/footstep_plan, tracks it from the CoM estimates on /dcm/com_state at a fixed \

@@ -279,6 +279,13 @@ pub enum ArgsError {
         /// The declared names, comma separated.
         known: String,
     },
+    /// A declared parameter without a value where every declared one must have one (a table
+    /// applied to values checked against another).
+    #[error("parameter {name} has no value")]
+    MissingParam {
+        /// Parameter name.
+        name: String,
+    },
     /// A parameter outside its allowed range.
     #[error("parameter {name} = {value} is out of range: {reason}")]
     ParamRange {

@@ -86,18 +86,18 @@ pub fn main_with(name: &str, body: impl FnOnce() -> Result<(), Failure>) -> Exit
 
 /// What `--help` prints for an executable.
 #[derive(Clone, Copy, Debug)]
-pub struct Help<'a> {
+pub struct Help<'a, D = ParamDecl> {
     /// The executable's name.
     pub name: &'a str,
     /// What it does (one paragraph, already wrapped).
     pub about: &'a str,
-    /// Its parameter declarations.
-    pub parameters: &'a [ParamDecl],
+    /// Its parameter declarations (or table rows).
+    pub parameters: &'a [D],
 }
 
 /// The `--help` text: usage, `about`, the ROS arguments understood, and the parameter table
 /// ([`help_table`]).
-pub fn help_text(help: &Help<'_>) -> String {
+pub fn help_text<D: AsRef<ParamDecl>>(help: &Help<'_, D>) -> String {
     format!(
         "usage: {name} [--help] [--ros-args [-p NAME:=VALUE]... [--params-file FILE]... \
          [-r __node:=NAME] [-r __ns:=/NS] [-r FROM:=TO]... [--log-level LEVEL]]\n\n\
@@ -116,7 +116,7 @@ pub fn help_text(help: &Help<'_>) -> String {
 
 /// The process's `--ros-args`; `None` after printing `help` for `-h`/`--help` (outside
 /// `--ros-args`); any other argument is a usage failure.
-pub fn ros_args(help: &Help<'_>) -> Result<Option<RosArgs>, Failure> {
+pub fn ros_args<D: AsRef<ParamDecl>>(help: &Help<'_, D>) -> Result<Option<RosArgs>, Failure> {
     let args = RosArgs::parse(std::env::args().skip(1)).map_err(Failure::usage)?;
     if args.other.iter().any(|a| a == "--help" || a == "-h") {
         print!("{}", help_text(help));

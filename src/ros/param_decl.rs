@@ -1,9 +1,14 @@
-//! Parameter declarations: one [`ParamDecl`] per parameter (name, type, unit, default, range,
-//! description, whether it may change while the node runs), in one table per executable
-//! (`NODE_PARAMETERS` in [`crate::ros::node::params`], `MOCK_PARAMETERS` in
-//! [`crate::ros::mock`]).
+//! Parameter declarations: one [`Param`] row per parameter — its [`ParamDecl`] (name, type,
+//! unit, default, range, description, whether it may change while the node runs, whether a
+//! robot description sets it) and its [`Access`] (how the value is read from and written to
+//! the executable's configuration struct) — in one table per executable (`NODE_PARAMETERS`
+//! in [`crate::ros::node::params`], `MOCK_PARAMETERS` in the tools' `mock`). A parameter's
+//! name and default are written in its row only; the configuration is read and written
+//! through the rows, never by looking a name up.
 //!
 //! The table is the single source of
+//! * the configuration's defaults ([`apply_defaults`]), its values from parameters
+//!   ([`Checked::apply`]) and the values it reports ([`values_of`]),
 //! * the checks of `from_parameters` ([`check_all`]: unknown names, types, ranges, lengths),
 //! * the descriptors of `ros2 param describe` ([`ParamDecl::descriptor`]) and the checks of a
 //!   `ros2 param set` ([`ParamDecl::check`]),
@@ -141,6 +146,8 @@ pub struct ParamDecl {
     /// False when a change through the parameter services takes effect while the node runs
     /// (at the next tick); true when it can only be set at start.
     pub read_only: bool,
+    /// True when a robot description sets its value unless it is given explicitly.
+    pub from_robot: bool,
 }
 
 fn fmt_f64(x: f64) -> String {
@@ -330,14 +337,219 @@ impl ParamDecl {
     }
 }
 
-/// The declaration named `name` in `decls`.
-pub fn find<'a>(decls: &'a [ParamDecl], name: &str) -> Option<&'a ParamDecl> {
-    decls.iter().find(|d| d.name == name)
+/// How a parameter's value is read from and written to the configuration `C` it sets: one
+/// pair of functions of the declared type. The setter is given values that passed
+/// [`ParamDecl::check`] (the declared type, range and length).
+pub enum Access<C: 'static> {
+    /// A `bool`.
+    Bool {
+        /// The value in `C`.
+        get: fn(&C) -> bool,
+        /// Sets it.
+        set: fn(&mut C, bool),
+    },
+    /// An `integer`.
+    Integer {
+        /// The value in `C`.
+        get: fn(&C) -> i64,
+        /// Sets it.
+        set: fn(&mut C, i64),
+    },
+    /// A `double`.
+    Double {
+        /// The value in `C`.
+        get: fn(&C) -> f64,
+        /// Sets it.
+        set: fn(&mut C, f64),
+    },
+    /// A `string`.
+    String {
+        /// The value in `C`.
+        get: fn(&C) -> &str,
+        /// Sets it.
+        set: fn(&mut C, &str),
+    },
+    /// A `double[]`.
+    DoubleArray {
+        /// The value in `C`.
+        get: fn(&C) -> Vec<f64>,
+        /// Sets it.
+        set: fn(&mut C, &[f64]),
+    },
+}
+
+impl<C> Clone for Access<C> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<C> Copy for Access<C> {}
+
+impl<C> std::fmt::Debug for Access<C> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Access::{:?}", self.kind())
+    }
+}
+
+impl<C> Access<C> {
+    /// The type the accessors read and write.
+    pub fn kind(&self) -> ParamKind {
+        match self {
+            Access::Bool { .. } => ParamKind::Bool,
+            Access::Integer { .. } => ParamKind::Integer,
+            Access::Double { .. } => ParamKind::Double,
+            Access::String { .. } => ParamKind::String,
+            Access::DoubleArray { .. } => ParamKind::DoubleArray,
+        }
+    }
+
+    /// The value in `config`.
+    pub fn get(&self, config: &C) -> ParamValue {
+        match self {
+            Access::Bool { get, .. } => ParamValue::Bool(get(config)),
+            Access::Integer { get, .. } => ParamValue::Integer(get(config)),
+            Access::Double { get, .. } => ParamValue::Double(get(config)),
+            Access::String { get, .. } => ParamValue::String(get(config).to_owned()),
+            Access::DoubleArray { get, .. } => ParamValue::DoubleArray(get(config)),
+        }
+    }
+
+    /// Sets `value`, of the accessors' type, in `config`; a value of another type is refused
+    /// (nothing changes).
+    pub fn set(&self, name: &str, config: &mut C, value: &ParamValue) -> Result<(), ArgsError> {
+        match (self, value) {
+            (Access::Bool { set, .. }, ParamValue::Bool(b)) => set(config, *b),
+            (Access::Integer { set, .. }, ParamValue::Integer(i)) => set(config, *i),
+            (Access::Double { set, .. }, ParamValue::Double(x)) => set(config, *x),
+            (Access::String { set, .. }, ParamValue::String(s)) => set(config, s),
+            (Access::DoubleArray { set, .. }, ParamValue::DoubleArray(v)) => set(config, v),
+            _ => {
+                return Err(ArgsError::ParamType {
+                    name: name.to_owned(),
+                    expected: self.kind().type_name(),
+                    found: value.type_name(),
+                    value: format!("{value:?}"),
+                })
+            }
+        }
+        Ok(())
+    }
+
+    /// Copies the value from `from` into `to`.
+    pub fn copy(&self, from: &C, to: &mut C) {
+        match self {
+            Access::Bool { get, set } => set(to, get(from)),
+            Access::Integer { get, set } => set(to, get(from)),
+            Access::Double { get, set } => set(to, get(from)),
+            Access::String { get, set } => set(to, get(from)),
+            Access::DoubleArray { get, set } => set(to, &get(from)),
+        }
+    }
+}
+
+/// One row of an executable's parameter table: the declaration and how the value is read
+/// from and written to its configuration `C`. Dereferences to the [`ParamDecl`].
+pub struct Param<C: 'static> {
+    /// Name, type, unit, default, range, description, when it may change, where it comes from.
+    pub decl: ParamDecl,
+    /// The value in the configuration.
+    pub access: Access<C>,
+}
+
+impl<C> Clone for Param<C> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<C> Copy for Param<C> {}
+
+impl<C> std::fmt::Debug for Param<C> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Param")
+            .field("decl", &self.decl)
+            .field("access", &self.access)
+            .finish()
+    }
+}
+
+impl<C> std::ops::Deref for Param<C> {
+    type Target = ParamDecl;
+
+    fn deref(&self) -> &ParamDecl {
+        &self.decl
+    }
+}
+
+impl<C> AsRef<ParamDecl> for Param<C> {
+    fn as_ref(&self) -> &ParamDecl {
+        &self.decl
+    }
+}
+
+impl AsRef<ParamDecl> for ParamDecl {
+    fn as_ref(&self) -> &ParamDecl {
+        self
+    }
+}
+
+impl<C> Param<C> {
+    /// The value of this parameter in `config`.
+    pub fn get(&self, config: &C) -> ParamValue {
+        self.access.get(config)
+    }
+
+    /// Sets `value` (checked against the declaration) in `config`.
+    pub fn set(&self, config: &mut C, value: &ParamValue) -> Result<(), ArgsError> {
+        let value = self.decl.check(value)?;
+        self.access.set(self.decl.name, config, &value)
+    }
+}
+
+/// The value of every parameter of `table` in `config`, in table order.
+pub fn values_of<C>(table: &[Param<C>], config: &C) -> Vec<(&'static str, ParamValue)> {
+    table.iter().map(|p| (p.name, p.get(config))).collect()
+}
+
+/// Sets every parameter of `table` in `config` to its declared default.
+pub fn apply_defaults<C>(table: &[Param<C>], config: &mut C) -> Result<(), ArgsError> {
+    for p in table {
+        p.access.set(p.name, config, &p.default.value())?;
+    }
+    Ok(())
+}
+
+/// Sets every parameter of `table` in `config` to its value in `values` (by the table's
+/// names, as a [`ParamStore`](crate::ros::param_server::ParamStore) or [`Checked`] holds
+/// them); a parameter missing from `values` is an error naming it.
+pub fn apply_values<C>(
+    table: &[Param<C>],
+    values: &BTreeMap<&'static str, ParamValue>,
+    config: &mut C,
+) -> Result<(), ArgsError> {
+    for p in table {
+        let value = values.get(p.name).ok_or_else(|| ArgsError::MissingParam {
+            name: p.name.to_owned(),
+        })?;
+        p.access.set(p.name, config, value)?;
+    }
+    Ok(())
+}
+
+/// The declarations of `table`, without the accessors.
+pub fn decls<D: AsRef<ParamDecl>>(table: &[D]) -> Vec<ParamDecl> {
+    table.iter().map(|d| *d.as_ref()).collect()
+}
+
+/// The declaration (or table row) named `name` in `decls`.
+pub fn find<'a, D: AsRef<ParamDecl>>(decls: &'a [D], name: &str) -> Option<&'a D> {
+    decls.iter().find(|d| d.as_ref().name == name)
 }
 
 /// Every declared name, in table order.
-pub fn names(decls: &[ParamDecl]) -> Vec<&'static str> {
-    decls.iter().map(|d| d.name).collect()
+pub fn names<D: AsRef<ParamDecl>>(decls: &[D]) -> Vec<&'static str> {
+    decls.iter().map(|d| d.as_ref().name).collect()
 }
 
 /// The parameters given to a node, checked against its declarations and completed with the
@@ -350,11 +562,14 @@ pub struct Checked {
 
 /// Refuses names not in `decls`, checks every given value ([`ParamDecl::check`]) and fills in
 /// the defaults of the others.
-pub fn check_all(decls: &[ParamDecl], params: &Parameters) -> Result<Checked, ArgsError> {
+pub fn check_all<D: AsRef<ParamDecl>>(
+    decls: &[D],
+    params: &Parameters,
+) -> Result<Checked, ArgsError> {
     params.refuse_unknown(&names(decls))?;
     let mut values = BTreeMap::new();
     let mut given = BTreeSet::new();
-    for decl in decls {
+    for decl in decls.iter().map(AsRef::as_ref) {
         let value = match params.get(decl.name) {
             Some(v) => {
                 given.insert(decl.name);
@@ -368,20 +583,9 @@ pub fn check_all(decls: &[ParamDecl], params: &Parameters) -> Result<Checked, Ar
 }
 
 impl Checked {
-    /// The value of `name` (given or default).
-    ///
-    /// # Panics
-    /// When `name` is not declared: a programming error, which the unit tests of every table
-    /// catch.
-    pub fn value(&self, name: &str) -> &ParamValue {
-        self.values
-            .get(name)
-            .unwrap_or_else(|| panic!("parameter {name:?} is not declared"))
-    }
-
-    /// Whether `name` was given (not defaulted).
-    pub fn given(&self, name: &str) -> bool {
-        self.given.contains(name)
+    /// The names given (not defaulted).
+    pub fn given_names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        self.given.iter().copied()
     }
 
     /// Every value, by name.
@@ -389,45 +593,10 @@ impl Checked {
         &self.values
     }
 
-    /// A declared `double`.
-    pub fn f64(&self, name: &str) -> f64 {
-        match self.value(name) {
-            ParamValue::Double(x) => *x,
-            ParamValue::Integer(i) => *i as f64,
-            other => panic!("parameter {name:?} is not a double: {other:?}"),
-        }
-    }
-
-    /// A declared `integer`.
-    pub fn i64(&self, name: &str) -> i64 {
-        match self.value(name) {
-            ParamValue::Integer(i) => *i,
-            other => panic!("parameter {name:?} is not an integer: {other:?}"),
-        }
-    }
-
-    /// A declared `bool`.
-    pub fn bool(&self, name: &str) -> bool {
-        match self.value(name) {
-            ParamValue::Bool(b) => *b,
-            other => panic!("parameter {name:?} is not a bool: {other:?}"),
-        }
-    }
-
-    /// A declared `string`.
-    pub fn string(&self, name: &str) -> &str {
-        match self.value(name) {
-            ParamValue::String(s) => s,
-            other => panic!("parameter {name:?} is not a string: {other:?}"),
-        }
-    }
-
-    /// A declared `double[]`.
-    pub fn f64s(&self, name: &str) -> &[f64] {
-        match self.value(name) {
-            ParamValue::DoubleArray(v) => v,
-            other => panic!("parameter {name:?} is not a double[]: {other:?}"),
-        }
+    /// Writes every value into `config` through the accessors of `table` (the table these
+    /// values were checked against).
+    pub fn apply<C>(&self, table: &[Param<C>], config: &mut C) -> Result<(), ArgsError> {
+        apply_values(table, &self.values, config)
     }
 }
 
@@ -437,12 +606,12 @@ fn escape_cell(text: &str) -> String {
 
 /// The README table of `decls`: name, type, unit, default, range, whether it may change at
 /// run time, description.
-pub fn markdown_table(decls: &[ParamDecl]) -> String {
+pub fn markdown_table<D: AsRef<ParamDecl>>(decls: &[D]) -> String {
     let mut out = String::from(
         "| parameter | type | unit | default | range | set while running | description |\n\
          | --- | --- | --- | --- | --- | --- | --- |\n",
     );
-    for d in decls {
+    for d in decls.iter().map(AsRef::as_ref) {
         let _ = writeln!(
             out,
             "| `{}` | {} | {} | `{}` | {} | {} | {} |",
@@ -460,9 +629,9 @@ pub fn markdown_table(decls: &[ParamDecl]) -> String {
 
 /// The `ros__parameters` section of node `node` in a ROS 2 parameter file: every parameter
 /// at its default, each with a comment of unit and description.
-pub fn params_section(node: &str, decls: &[ParamDecl]) -> String {
+pub fn params_section<D: AsRef<ParamDecl>>(node: &str, decls: &[D]) -> String {
     let mut out = format!("{node}:\n  ros__parameters:\n");
-    for d in decls {
+    for d in decls.iter().map(AsRef::as_ref) {
         let entry = format!("    {}: {}", d.name, d.default_text());
         let unit = if d.unit.is_empty() {
             String::new()
@@ -493,9 +662,9 @@ pub fn params_file(sections: &[(&str, &[ParamDecl])]) -> String {
 
 /// The parameter table of `--help`: one line per parameter (name, type, default, unit,
 /// range, `runtime` when it may be set while running) and the description below it.
-pub fn help_table(decls: &[ParamDecl]) -> String {
+pub fn help_table<D: AsRef<ParamDecl>>(decls: &[D]) -> String {
     let mut out = String::new();
-    for d in decls {
+    for d in decls.iter().map(AsRef::as_ref) {
         let unit = if d.unit.is_empty() {
             String::new()
         } else {
@@ -550,6 +719,7 @@ mod tests {
         length: Length::Any,
         description: "loop rate",
         read_only: true,
+        from_robot: false,
     };
 
     const POSE: ParamDecl = ParamDecl {
@@ -564,6 +734,7 @@ mod tests {
         length: Length::Exactly(2),
         description: "a pose",
         read_only: false,
+        from_robot: false,
     };
 
     #[test]

@@ -292,17 +292,18 @@ fn result(r: Result<(), String>) -> raw::SetParametersResult {
 /// The parameter values of a node and the rules of the services, without DDS.
 #[derive(Clone, Debug)]
 pub struct ParamStore {
-    decls: &'static [ParamDecl],
+    decls: Vec<ParamDecl>,
     values: BTreeMap<&'static str, ParamValue>,
 }
 
 impl ParamStore {
     /// The store of `decls` with the values the node runs with (a declared name missing from
     /// `values` takes its default).
-    pub fn new(
-        decls: &'static [ParamDecl],
+    pub fn new<D: AsRef<ParamDecl>>(
+        decls: &[D],
         values: impl IntoIterator<Item = (&'static str, ParamValue)>,
     ) -> ParamStore {
+        let decls = param_decl::decls(decls);
         let mut map: BTreeMap<&'static str, ParamValue> =
             decls.iter().map(|d| (d.name, d.default.value())).collect();
         for (name, value) in values {
@@ -327,7 +328,7 @@ impl ParamStore {
             names: Vec::new(),
             prefixes: Vec::new(),
         };
-        for d in self.decls {
+        for d in &self.decls {
             let name = d.name;
             let listed = if prefixes.is_empty() {
                 within(name)
@@ -368,7 +369,7 @@ impl ParamStore {
         names
             .iter()
             .map(|n| {
-                param_decl::find(self.decls, n)
+                param_decl::find(&self.decls, n)
                     .map_or(raw::ParameterType::NOT_SET, |d| d.kind.ros_type())
             })
             .collect()
@@ -379,7 +380,7 @@ impl ParamStore {
     pub fn describe(&self, names: &[String]) -> Vec<raw::ParameterDescriptor> {
         names
             .iter()
-            .map(|n| match param_decl::find(self.decls, n) {
+            .map(|n| match param_decl::find(&self.decls, n) {
                 Some(d) => d.descriptor(),
                 None => raw::ParameterDescriptor {
                     name: n.clone(),
@@ -397,7 +398,7 @@ impl ParamStore {
 
     /// One requested change checked against its declaration.
     fn check(&self, p: &raw::Parameter) -> Result<(&'static str, ParamValue), String> {
-        let decl = param_decl::find(self.decls, &p.name)
+        let decl = param_decl::find(&self.decls, &p.name)
             .ok_or_else(|| format!("parameter {:?} is not declared by this node", p.name))?;
         if decl.read_only {
             return Err(format!(
@@ -749,6 +750,7 @@ mod tests {
             length: Length::Any,
             description: "a gain",
             read_only: false,
+            from_robot: false,
         },
         ParamDecl {
             name: "rate",
@@ -759,6 +761,7 @@ mod tests {
             length: Length::Any,
             description: "fixed",
             read_only: true,
+            from_robot: false,
         },
     ];
 

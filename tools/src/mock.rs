@@ -36,7 +36,9 @@ use crate::core::types::{Vec3, GRAVITY};
 use crate::ros::args::{ArgsError, ParamValue, Parameters};
 use crate::ros::context::{dds_context, new_node_with, ContextError, DdsConfig};
 use crate::ros::msg::{ComState, Header, Time, WrenchStamped};
-use crate::ros::param_decl::{self, Checked, DefaultValue, Length, ParamDecl, ParamKind, Range};
+use crate::ros::param_decl::{
+    self, Access, Checked, DefaultValue, Length, Param, ParamDecl, ParamKind, Range,
+};
 use crate::ros::param_server::{
     refuse_all, serve_with_spinner, ParamServer, ParamServerError, ParamStore,
 };
@@ -52,22 +54,32 @@ use ros2_client::{NodeOptions, Subscription};
 /// Default node base name of the mock estimator.
 pub const DEFAULT_NODE_NAME: &str = "mock_estimator";
 
+/// How a `double` row reads and writes its value in [`MockConfig`].
+type ScalarAccess = (fn(&MockConfig) -> f64, fn(&mut MockConfig, f64));
+/// How a `double[]` row reads and writes its value in [`MockConfig`].
+type VectorAccess = (fn(&MockConfig) -> Vec<f64>, fn(&mut MockConfig, &[f64]));
+
 const fn scalar(
     name: &'static str,
     unit: &'static str,
     default: f64,
     (min, max): (f64, f64),
     description: &'static str,
-) -> ParamDecl {
-    ParamDecl {
-        name,
-        kind: ParamKind::Double,
-        unit,
-        default: DefaultValue::Double(default),
-        range: Range::Double { min, max },
-        length: Length::Any,
-        description,
-        read_only: true,
+    (get, set): ScalarAccess,
+) -> Param<MockConfig> {
+    Param {
+        decl: ParamDecl {
+            name,
+            kind: ParamKind::Double,
+            unit,
+            default: DefaultValue::Double(default),
+            range: Range::Double { min, max },
+            length: Length::Any,
+            description,
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double { get, set },
     }
 }
 
@@ -78,34 +90,65 @@ const fn vector(
     length: Length,
     (min, max): (f64, f64),
     description: &'static str,
-) -> ParamDecl {
-    ParamDecl {
-        name,
-        kind: ParamKind::DoubleArray,
-        unit,
-        default: DefaultValue::DoubleArray(default),
-        range: Range::Double { min, max },
-        length,
-        description,
-        read_only: true,
+    (get, set): VectorAccess,
+) -> Param<MockConfig> {
+    Param {
+        decl: ParamDecl {
+            name,
+            kind: ParamKind::DoubleArray,
+            unit,
+            default: DefaultValue::DoubleArray(default),
+            range: Range::Double { min, max },
+            length,
+            description,
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::DoubleArray { get, set },
+    }
+}
+
+/// `[x, y, z]` of a vector.
+fn components(v: &Vec3) -> Vec<f64> {
+    vec![v.x, v.y, v.z]
+}
+
+/// Sets `v` from `[x, y, z]`; another length changes nothing (the declaration's length check
+/// refuses it first).
+fn set_components(v: &mut Vec3, values: &[f64]) {
+    if let [x, y, z] = *values {
+        *v = Vec3::new(x, y, z);
+    }
+}
+
+/// Sets one column of the pushes (`push_forces` \[N\] 3 values a push, `push_starts` \[s\],
+/// `push_durations` \[s\]): the pushes become `values.len() / per_push` many, those added
+/// with zero force, start and duration. [`MockConfig::from_parameters`] checks first that
+/// the three columns agree.
+fn set_pushes(
+    config: &mut MockConfig,
+    values: &[f64],
+    per_push: usize,
+    set: fn(&mut Push, &[f64]),
+) {
+    let pushes = &mut config.plant.pushes;
+    let zero = Push {
+        force: Vec3::zeros(),
+        start: 0.0,
+        duration: 0.0,
+    };
+    pushes.resize(values.len() / per_push, zero);
+    for (push, v) in pushes.iter_mut().zip(values.chunks_exact(per_push)) {
+        set(push, v);
     }
 }
 
 const COMPONENTS: (f64, f64) = (-COMPONENT_MAX, COMPONENT_MAX);
 const ZERO3: &[f64] = &[0.0, 0.0, 0.0];
 
-/// Every parameter of the mock estimator: the one table that
-/// [`MockConfig::from_parameters`], its parameter services, `--help`, the README and
-/// `config/dcm_walking.yaml` come from. All are read-only: the plant is built once at start.
-pub const MOCK_PARAMETERS: &[ParamDecl] = &[
-    scalar(
-        "rate",
-        "Hz",
-        1000.0,
-        RATE_RANGE_HZ,
-        "simulation and publication rate",
-    ),
-    ParamDecl {
+/// `world_frame`: an empty one is refused as [`MockError::EmptyFrame`].
+pub const WORLD_FRAME: Param<MockConfig> = Param {
+    decl: ParamDecl {
         name: "world_frame",
         kind: ParamKind::String,
         unit: "",
@@ -114,112 +157,65 @@ pub const MOCK_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "frame_id of the published states",
         read_only: true,
+        from_robot: false,
     },
-    scalar(
-        "mass",
-        "kg",
-        36.0,
-        MASS_RANGE_KG,
-        "true plant mass m (differ from the node's m̂ to test a mass error)",
-    ),
-    vector(
-        "initial_com",
-        "m",
-        &[0.0, 0.0, 0.8],
-        Length::Exactly(3),
-        COMPONENTS,
-        "initial CoM position (at rest)",
-    ),
-    vector(
-        "external_force",
-        "N",
-        ZERO3,
-        Length::Exactly(3),
-        COMPONENTS,
-        "constant unknown external force ΔF on the CoM (2.25)",
-    ),
-    vector(
-        "push_forces",
-        "N",
-        &[],
-        Length::MultipleOf(3),
-        COMPONENTS,
-        "pushes: 3 force components per push",
-    ),
-    vector(
-        "push_starts",
-        "s",
-        &[],
-        Length::Any,
-        (0.0, COMPONENT_MAX),
-        "pushes: start time of each (plant clock)",
-    ),
-    vector(
-        "push_durations",
-        "s",
-        &[],
-        Length::Any,
-        (0.0, COMPONENT_MAX),
-        "pushes: duration of each (> 0)",
-    ),
-    vector(
-        "position_bias",
-        "m",
-        ZERO3,
-        Length::Exactly(3),
-        COMPONENTS,
-        "constant CoM position measurement bias Δx (2.21)",
-    ),
-    vector(
-        "velocity_bias",
-        "m/s",
-        ZERO3,
-        Length::Exactly(3),
-        COMPONENTS,
-        "constant CoM velocity measurement bias",
-    ),
-    scalar(
-        "noise_std_position",
-        "m",
-        0.0,
-        (0.0, NOISE_STD_MAX),
-        "white position measurement noise, standard deviation per axis",
-    ),
-    scalar(
-        "noise_std_velocity",
-        "m/s",
-        0.0,
-        (0.0, NOISE_STD_MAX),
-        "white velocity measurement noise, standard deviation per axis",
-    ),
-    ParamDecl {
-        name: "seed",
-        kind: ParamKind::Integer,
-        unit: "",
-        default: DefaultValue::Integer(0),
-        range: Range::Integer {
-            min: 0,
-            max: i64::MAX,
+    access: Access::String {
+        get: |c| &c.world_frame,
+        set: |c, s| c.world_frame = s.to_owned(),
+    },
+};
+
+/// `push_forces`: 3 values a push, as many pushes as `push_starts` and `push_durations`.
+pub const PUSH_FORCES: Param<MockConfig> = vector(
+    "push_forces",
+    "N",
+    &[],
+    Length::MultipleOf(3),
+    COMPONENTS,
+    "pushes: 3 force components per push",
+    (
+        |c| {
+            c.plant
+                .pushes
+                .iter()
+                .flat_map(|p| [p.force.x, p.force.y, p.force.z])
+                .collect()
         },
-        length: Length::Any,
-        description: "seed of the measurement noise",
-        read_only: true,
-    },
-    scalar(
-        "force_lag",
-        "1/s",
-        0.0,
-        FORCE_LAG_RANGE,
-        "contact-force lag rate k_f of (2.27); 0: the command acts at once",
+        |c, v| set_pushes(c, v, 3, |p, f| set_components(&mut p.force, f)),
     ),
-    scalar(
-        "delay",
-        "s",
-        0.0,
-        DELAY_RANGE_S,
-        "publication delay: the state published at t is the one true at t − delay",
+);
+
+/// `push_starts`: one value a push.
+pub const PUSH_STARTS: Param<MockConfig> = vector(
+    "push_starts",
+    "s",
+    &[],
+    Length::Any,
+    (0.0, COMPONENT_MAX),
+    "pushes: start time of each (plant clock)",
+    (
+        |c| c.plant.pushes.iter().map(|p| p.start).collect(),
+        |c, v| set_pushes(c, v, 1, |p, s| p.start = s[0]),
     ),
-    ParamDecl {
+);
+
+/// `push_durations`: one value a push, each > 0.
+pub const PUSH_DURATIONS: Param<MockConfig> = vector(
+    "push_durations",
+    "s",
+    &[],
+    Length::Any,
+    (0.0, COMPONENT_MAX),
+    "pushes: duration of each (> 0)",
+    (
+        |c| c.plant.pushes.iter().map(|p| p.duration).collect(),
+        |c, v| set_pushes(c, v, 1, |p, d| p.duration = d[0]),
+    ),
+);
+
+/// `use_sim_time`: `true` is refused as [`MockError::SimTime`]; not stored.
+pub const USE_SIM_TIME: Param<MockConfig> = Param {
+    decl: ParamDecl {
         name: "use_sim_time",
         kind: ParamKind::Bool,
         unit: "",
@@ -228,7 +224,150 @@ pub const MOCK_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "accepted for launch files; the mock runs on the system clock",
         read_only: true,
+        from_robot: false,
     },
+    access: Access::Bool {
+        get: |_| false,
+        set: |_, _| {},
+    },
+};
+
+/// Every parameter of the mock estimator: the one table that
+/// [`MockConfig::from_parameters`], [`MockConfig::default`], its parameter services,
+/// `--help`, the README and `config/dcm_walking.yaml` come from. All are read-only: the plant
+/// is built once at start.
+pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
+    scalar(
+        "rate",
+        "Hz",
+        1000.0,
+        RATE_RANGE_HZ,
+        "simulation and publication rate",
+        (|c| c.rate, MockConfig::set_rate),
+    ),
+    WORLD_FRAME,
+    scalar(
+        "mass",
+        "kg",
+        36.0,
+        MASS_RANGE_KG,
+        "true plant mass m (differ from the node's m̂ to test a mass error)",
+        (|c| c.plant.mass, |c, x| c.plant.mass = x),
+    ),
+    vector(
+        "initial_com",
+        "m",
+        &[0.0, 0.0, 0.8],
+        Length::Exactly(3),
+        COMPONENTS,
+        "initial CoM position (at rest)",
+        (
+            |c| components(&c.initial_com),
+            |c, v| set_components(&mut c.initial_com, v),
+        ),
+    ),
+    vector(
+        "external_force",
+        "N",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant unknown external force ΔF on the CoM (2.25)",
+        (
+            |c| components(&c.plant.external_force),
+            |c, v| set_components(&mut c.plant.external_force, v),
+        ),
+    ),
+    PUSH_FORCES,
+    PUSH_STARTS,
+    PUSH_DURATIONS,
+    vector(
+        "position_bias",
+        "m",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant CoM position measurement bias Δx (2.21)",
+        (
+            |c| components(&c.plant.position_bias),
+            |c, v| set_components(&mut c.plant.position_bias, v),
+        ),
+    ),
+    vector(
+        "velocity_bias",
+        "m/s",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "constant CoM velocity measurement bias",
+        (
+            |c| components(&c.plant.velocity_bias),
+            |c, v| set_components(&mut c.plant.velocity_bias, v),
+        ),
+    ),
+    scalar(
+        "noise_std_position",
+        "m",
+        0.0,
+        (0.0, NOISE_STD_MAX),
+        "white position measurement noise, standard deviation per axis",
+        (
+            |c| c.plant.noise_std_position,
+            |c, x| c.plant.noise_std_position = x,
+        ),
+    ),
+    scalar(
+        "noise_std_velocity",
+        "m/s",
+        0.0,
+        (0.0, NOISE_STD_MAX),
+        "white velocity measurement noise, standard deviation per axis",
+        (
+            |c| c.plant.noise_std_velocity,
+            |c, x| c.plant.noise_std_velocity = x,
+        ),
+    ),
+    Param {
+        decl: ParamDecl {
+            name: "seed",
+            kind: ParamKind::Integer,
+            unit: "",
+            default: DefaultValue::Integer(0),
+            range: Range::Integer {
+                min: 0,
+                max: i64::MAX,
+            },
+            length: Length::Any,
+            description: "seed of the measurement noise",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Integer {
+            get: |c| i64::try_from(c.plant.seed).unwrap_or(i64::MAX),
+            set: |c, i| c.plant.seed = u64::try_from(i).unwrap_or(0),
+        },
+    },
+    scalar(
+        "force_lag",
+        "1/s",
+        0.0,
+        FORCE_LAG_RANGE,
+        "contact-force lag rate k_f of (2.27); 0: the command acts at once",
+        (
+            |c| c.plant.force_lag.unwrap_or(0.0),
+            // k_f = 0 means no lag; anything else is passed on for the plant to check.
+            |c, x| c.plant.force_lag = (x != 0.0).then_some(x),
+        ),
+    ),
+    scalar(
+        "delay",
+        "s",
+        0.0,
+        DELAY_RANGE_S,
+        "publication delay: the state published at t is the one true at t − delay",
+        (|c| c.plant.delay, |c, x| c.plant.delay = x),
+    ),
+    USE_SIM_TIME,
 ];
 
 /// Accepted true plant mass m \[kg\].
@@ -243,63 +382,38 @@ pub const NOISE_STD_MAX: f64 = 10.0;
 /// (\[N\], \[m\] or \[m/s\]): anything larger is a typo, not a disturbance.
 pub const COMPONENT_MAX: f64 = 1e6;
 
-/// Configuration of the mock estimator (its ROS parameters), validated by
-/// [`MockConfig::from_parameters`] and again by [`run`]. All vectors in the world frame.
+/// Configuration of the mock estimator (its ROS parameters, [`MOCK_PARAMETERS`]), validated
+/// by [`MockConfig::from_parameters`] and again by [`run`]. All vectors in the world frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MockConfig {
-    /// Publication and simulation rate \[Hz\] (parameter `rate`, default 1000), in
-    /// [`RATE_RANGE_HZ`].
+    /// Publication and simulation rate \[Hz\] (parameter `rate`), in [`RATE_RANGE_HZ`].
     pub rate: f64,
-    /// Frame id of the published states (parameter `world_frame`, default `world`).
+    /// Frame id of the published states (parameter `world_frame`).
     pub world_frame: String,
-    /// True plant mass m \[kg\] (parameter `mass`, default 36). A mass mismatch is this value
-    /// differing from the node's `mass` (the controller's m̂).
-    pub mass: f64,
-    /// Initial CoM position \[m\] (parameter `initial_com`, 3 values, default \[0, 0, 0.8\]);
-    /// the CoM starts at rest there.
+    /// Initial CoM position \[m\] (parameter `initial_com`); the CoM starts at rest there.
     pub initial_com: Vec3,
-    /// Constant unknown external force ΔF on the CoM \[N\] (parameter `external_force`,
-    /// 3 values, default 0), (2.25).
-    pub external_force: Vec3,
-    /// Pushes on the plant clock (parameters `push_forces` \[N\], 3 values per push,
-    /// `push_starts` \[s\] and `push_durations` \[s\], one value per push; default none).
-    pub pushes: Vec<Push>,
-    /// Constant CoM position measurement bias Δx \[m\] (parameter `position_bias`), (2.21).
-    pub position_bias: Vec3,
-    /// Constant CoM velocity measurement bias \[m/s\] (parameter `velocity_bias`).
-    pub velocity_bias: Vec3,
-    /// Position noise standard deviation per axis \[m\] (parameter `noise_std_position`).
-    pub noise_std_position: f64,
-    /// Velocity noise standard deviation per axis \[m/s\] (parameter `noise_std_velocity`).
-    pub noise_std_velocity: f64,
-    /// Seed of the measurement noise (parameter `seed`, a non-negative integer, default 0).
-    pub seed: u64,
-    /// Contact-force lag rate k_f \[1/s\] of (2.27) (parameter `force_lag`); 0 = the command
-    /// acts at once.
-    pub force_lag: f64,
-    /// Publication delay \[s\] (parameter `delay`): the state published at t is the one true at
-    /// t − delay.
-    pub delay: f64,
+    /// The plant and its measurement: true mass m \[kg\] (`mass`; a mass mismatch is this
+    /// differing from the node's m̂), force lag (`force_lag`, `None` for 0), external force
+    /// (`external_force`), pushes on the plant clock (`push_forces`, `push_starts`,
+    /// `push_durations`), biases, noise, `seed` and `delay`. Its step bounds are not
+    /// parameters: they follow `rate` ([`MockConfig::plant_params`]).
+    pub plant: PlantParams,
 }
 
 impl Default for MockConfig {
-    /// 1 kHz, frame `world`, 36 kg, CoM at rest at (0, 0, 0.8) m, no disturbance.
+    /// Every parameter at its declared default ([`MOCK_PARAMETERS`]): 1 kHz, frame `world`,
+    /// 36 kg, CoM at rest at (0, 0, 0.8) m, no disturbance.
     fn default() -> MockConfig {
-        MockConfig {
-            rate: 1000.0,
-            world_frame: "world".to_owned(),
-            mass: 36.0,
-            initial_com: Vec3::new(0.0, 0.0, 0.8),
-            external_force: Vec3::zeros(),
-            pushes: Vec::new(),
-            position_bias: Vec3::zeros(),
-            velocity_bias: Vec3::zeros(),
-            noise_std_position: 0.0,
-            noise_std_velocity: 0.0,
-            seed: 0,
-            force_lag: 0.0,
-            delay: 0.0,
-        }
+        // Each field is a parameter (or follows one): set to its declared default below.
+        let mut config = MockConfig {
+            rate: 0.0,
+            world_frame: String::new(),
+            initial_com: Vec3::zeros(),
+            plant: PlantParams::ideal(0.0),
+        };
+        // Every row's default has the row's type (checked by the tests), so this sets all.
+        let _ = param_decl::apply_defaults(MOCK_PARAMETERS, &mut config);
+        config
     }
 }
 
@@ -414,48 +528,40 @@ impl Default for MockEndpoints {
 
 impl MockConfig {
     /// Reads the configuration from ROS parameters, checked against [`MOCK_PARAMETERS`]
-    /// (unknown names, wrong types, lengths and ranges are refused), with the defaults of
-    /// [`MockConfig::default`], and validates it.
+    /// (unknown names, wrong types, lengths and ranges are refused), with the declared
+    /// defaults, and validates it.
     pub fn from_parameters(params: &Parameters) -> Result<MockConfig, MockError> {
-        if params.get("use_sim_time") == Some(&ParamValue::Bool(true)) {
+        if params.get(USE_SIM_TIME.name) == Some(&ParamValue::Bool(true)) {
             return Err(MockError::SimTime);
         }
-        if params.get("world_frame") == Some(&ParamValue::String(String::new())) {
+        if params.get(WORLD_FRAME.name) == Some(&ParamValue::String(String::new())) {
             return Err(MockError::EmptyFrame);
         }
-        for name in [
-            "initial_com",
-            "external_force",
-            "position_bias",
-            "velocity_bias",
-        ] {
-            match params.get(name) {
-                Some(ParamValue::DoubleArray(v)) if v.len() != 3 => {
-                    return Err(MockError::VectorLength { name, len: v.len() })
-                }
-                Some(ParamValue::IntegerArray(v)) if v.len() != 3 => {
-                    return Err(MockError::VectorLength { name, len: v.len() })
-                }
-                _ => {}
+        let vectors = MOCK_PARAMETERS
+            .iter()
+            .filter(|p| p.length == Length::Exactly(3));
+        for p in vectors {
+            let len = match params.get(p.name) {
+                Some(ParamValue::DoubleArray(v)) => v.len(),
+                Some(ParamValue::IntegerArray(v)) => v.len(),
+                _ => 3,
+            };
+            if len != 3 {
+                return Err(MockError::VectorLength { name: p.name, len });
             }
         }
         let checked = param_decl::check_all(MOCK_PARAMETERS, params)?;
-        let v3 = |name: &str| Vec3::from_column_slice(checked.f64s(name));
-        let config = MockConfig {
-            rate: checked.f64("rate"),
-            world_frame: checked.string("world_frame").to_owned(),
-            mass: checked.f64("mass"),
-            initial_com: v3("initial_com"),
-            external_force: v3("external_force"),
-            pushes: pushes_param(&checked)?,
-            position_bias: v3("position_bias"),
-            velocity_bias: v3("velocity_bias"),
-            noise_std_position: checked.f64("noise_std_position"),
-            noise_std_velocity: checked.f64("noise_std_velocity"),
-            seed: u64::try_from(checked.i64("seed")).unwrap_or(0),
-            force_lag: checked.f64("force_lag"),
-            delay: checked.f64("delay"),
-        };
+        check_pushes(&checked)?;
+        let mut config = MockConfig::default();
+        checked.apply(MOCK_PARAMETERS, &mut config)?;
+        if let Some(bad) = config.plant.pushes.iter().find(|p| p.duration <= 0.0) {
+            return Err(ArgsError::ParamRange {
+                name: PUSH_DURATIONS.name.to_owned(),
+                value: bad.duration.to_string(),
+                reason: "every value must be > 0 [s]".to_owned(),
+            }
+            .into());
+        }
         config.validate()?;
         Ok(config)
     }
@@ -463,40 +569,15 @@ impl MockConfig {
     /// The value of every declared parameter for this configuration, in table order (what
     /// the parameter services report).
     pub fn parameter_values(&self) -> Vec<(&'static str, ParamValue)> {
-        let v = |x: &Vec3| ParamValue::DoubleArray(vec![x.x, x.y, x.z]);
-        MOCK_PARAMETERS
-            .iter()
-            .map(|d| {
-                let value = match d.name {
-                    "rate" => ParamValue::Double(self.rate),
-                    "world_frame" => ParamValue::String(self.world_frame.clone()),
-                    "mass" => ParamValue::Double(self.mass),
-                    "initial_com" => v(&self.initial_com),
-                    "external_force" => v(&self.external_force),
-                    "push_forces" => ParamValue::DoubleArray(
-                        self.pushes
-                            .iter()
-                            .flat_map(|p| [p.force.x, p.force.y, p.force.z])
-                            .collect(),
-                    ),
-                    "push_starts" => {
-                        ParamValue::DoubleArray(self.pushes.iter().map(|p| p.start).collect())
-                    }
-                    "push_durations" => {
-                        ParamValue::DoubleArray(self.pushes.iter().map(|p| p.duration).collect())
-                    }
-                    "position_bias" => v(&self.position_bias),
-                    "velocity_bias" => v(&self.velocity_bias),
-                    "noise_std_position" => ParamValue::Double(self.noise_std_position),
-                    "noise_std_velocity" => ParamValue::Double(self.noise_std_velocity),
-                    "seed" => ParamValue::Integer(i64::try_from(self.seed).unwrap_or(i64::MAX)),
-                    "force_lag" => ParamValue::Double(self.force_lag),
-                    "delay" => ParamValue::Double(self.delay),
-                    _ => d.default.value(),
-                };
-                (d.name, value)
-            })
-            .collect()
+        param_decl::values_of(MOCK_PARAMETERS, self)
+    }
+
+    /// Sets the rate \[Hz\] and the plant's step bounds that follow it.
+    fn set_rate(&mut self, rate: f64) {
+        self.rate = rate;
+        let period = tick_period(rate);
+        self.plant.min_step = period;
+        self.plant.max_step = max_step(period);
     }
 
     /// Checks what the fields cannot state by their types (rate range, non-empty frame, and
@@ -511,28 +592,15 @@ impl MockConfig {
         Ok(())
     }
 
-    /// The plant parameters of this configuration: steps from one tick period \[s\] (which
-    /// sizes the delay buffer) up to max(0.1 s, two periods); [`run`] splits longer gaps.
+    /// The plant parameters of this configuration: [`MockConfig::plant`] with steps from one
+    /// tick period \[s\] (which sizes the delay buffer) up to max(0.1 s, two periods); [`run`]
+    /// splits longer gaps.
     pub fn plant_params(&self) -> PlantParams {
         let period = tick_period(self.rate);
         PlantParams {
-            mass: self.mass,
-            // k_f = 0 means no lag; a negative or NaN value is passed on for the plant to refuse.
-            force_lag: if self.force_lag == 0.0 {
-                None
-            } else {
-                Some(self.force_lag)
-            },
-            external_force: self.external_force,
-            pushes: self.pushes.clone(),
-            position_bias: self.position_bias,
-            velocity_bias: self.velocity_bias,
-            noise_std_position: self.noise_std_position,
-            noise_std_velocity: self.noise_std_velocity,
-            seed: self.seed,
-            delay: self.delay,
             min_step: period,
             max_step: max_step(period),
+            ..self.plant.clone()
         }
     }
 }
@@ -551,35 +619,22 @@ fn max_step(period: f64) -> f64 {
     (2.0 * period).max(0.1)
 }
 
-/// The pushes from `push_forces` (3 per push), `push_starts` and `push_durations`.
-fn pushes_param(checked: &Checked) -> Result<Vec<Push>, MockError> {
-    let forces = checked.f64s("push_forces");
-    let starts = checked.f64s("push_starts");
-    let durations = checked.f64s("push_durations");
-    if forces.len() != 3 * starts.len() || starts.len() != durations.len() {
+/// Checks that `push_forces` (3 per push), `push_starts` and `push_durations` describe the
+/// same pushes.
+fn check_pushes(checked: &Checked) -> Result<(), MockError> {
+    let len = |p: &Param<MockConfig>| match checked.values().get(p.name) {
+        Some(ParamValue::DoubleArray(v)) => v.len(),
+        _ => 0,
+    };
+    let (forces, starts, durations) = (len(&PUSH_FORCES), len(&PUSH_STARTS), len(&PUSH_DURATIONS));
+    if forces != 3 * starts || starts != durations {
         return Err(MockError::PushArrays {
-            forces: forces.len(),
-            starts: starts.len(),
-            durations: durations.len(),
+            forces,
+            starts,
+            durations,
         });
     }
-    if let Some(bad) = durations.iter().find(|d| **d <= 0.0) {
-        return Err(ArgsError::ParamRange {
-            name: "push_durations".to_owned(),
-            value: bad.to_string(),
-            reason: "every value must be > 0 [s]".to_owned(),
-        }
-        .into());
-    }
-    Ok(forces
-        .chunks_exact(3)
-        .zip(starts.iter().zip(durations))
-        .map(|(f, (start, duration))| Push {
-            force: Vec3::from_column_slice(f),
-            start: *start,
-            duration: *duration,
-        })
-        .collect())
+    Ok(())
 }
 
 /// Runs the mock estimator on its own participant with the default node name and
@@ -634,7 +689,7 @@ pub fn run_with(
         endpoints.command_topic,
         endpoints.state_topic,
         config.rate,
-        config.mass
+        config.plant.mass
     );
 
     let spinner = node
@@ -683,7 +738,7 @@ fn simulate(
         .unwrap_or_default();
     let mut clock = FixedRate::starting_at(config.rate, start)?;
     // Until the node speaks the plant holds the CoM with (0, 0, m g).
-    let mut command = Vec3::new(0.0, 0.0, config.mass * GRAVITY);
+    let mut command = Vec3::new(0.0, 0.0, config.plant.mass * GRAVITY);
     let mut report = MockReport::default();
     while !shutdown.load(Ordering::Relaxed) {
         let tick = clock.wait();
@@ -792,11 +847,17 @@ mod tests {
         assert_eq!(p.max_step, 0.666_666_666);
         assert_eq!(MockConfig::default().plant_params().max_step, 0.1);
         assert_eq!(c.plant_params().force_lag, None);
-        let lagged = MockConfig {
-            force_lag: 50.0,
-            ..MockConfig::default()
-        };
+        // force_lag 0 is no lag (None), both ways.
+        let force_lag = param_decl::find(MOCK_PARAMETERS, "force_lag").unwrap();
+        let mut lagged = MockConfig::default();
+        force_lag
+            .set(&mut lagged, &ParamValue::Double(50.0))
+            .unwrap();
         assert_eq!(lagged.plant_params().force_lag, Some(50.0));
+        assert_eq!(force_lag.get(&lagged), ParamValue::Double(50.0));
+        force_lag.set(&mut lagged, &ParamValue::Integer(0)).unwrap();
+        assert_eq!(lagged.plant.force_lag, None);
+        assert_eq!(force_lag.get(&lagged), ParamValue::Double(0.0));
         // Pieces of a split gap are never shorter than one period.
         for gap_periods in [1.0, 1.5, 2.0, 2.01, 7.3, 1000.0] {
             let gap = gap_periods * p.min_step;
@@ -811,5 +872,12 @@ mod tests {
         let c = MockConfig::from_parameters(&Parameters::default()).unwrap();
         assert_eq!(c, MockConfig::default());
         assert!(c.validate().is_ok());
+        // Every row reads and writes its declared type, and reads back its default.
+        let mut d = MockConfig::default();
+        assert!(param_decl::apply_defaults(MOCK_PARAMETERS, &mut d).is_ok());
+        for (row, (name, value)) in MOCK_PARAMETERS.iter().zip(c.parameter_values()) {
+            assert_eq!(row.access.kind(), row.kind, "{name}");
+            assert_eq!(value, row.default.value(), "{name}");
+        }
     }
 }

@@ -101,6 +101,7 @@ use crate::core::health::LoopStats;
 use super::args::{ArgsError, ParamValue};
 use super::context::{dds_context, new_node_with, ContextError, DdsConfig};
 use super::msg::RosMessage;
+use super::param_decl::{self, Param};
 use super::param_server::{
     serve_with_spinner, ParamHandler, ParamServer, ParamServerError, ParamStore,
 };
@@ -110,8 +111,9 @@ use super::rosout::{logger_name, RosoutHandle};
 
 pub use handoff::HandoffDrops;
 pub use params::{
-    parameter_names, NodeConfig, NodeTopics, RobotDescriptionError, RobotSource,
-    DEFAULT_ESTIMATE_LEAD_S, DEFAULT_NODE_NAME, NODE_PARAMETERS,
+    parameter_names, NodeConfig, NodeTopics, RobotDescriptionError, RobotDescriptionParams,
+    RobotSource, DEFAULT_ESTIMATE_LEAD_S, DEFAULT_NODE_NAME, K_XI, MASS, MAX_ESTIMATE_AGE,
+    NODE_PARAMETERS, STANCE_POSITION_TOLERANCE, STANCE_YAW_TOLERANCE,
 };
 
 /// Why the node could not start or stopped.
@@ -347,26 +349,27 @@ pub fn runtime_handler(
     mut stance: Producer<(f64, f64)>,
 ) -> impl ParamHandler {
     const BUSY: &str = "the control loop has not taken the previous changes yet; try again";
+    const TUNING: [&Param<NodeConfig>; 3] = [&MASS, &K_XI, &MAX_ESTIMATE_AGE];
+    const STANCE: [&Param<NodeConfig>; 2] = [&STANCE_POSITION_TOLERANCE, &STANCE_YAW_TOLERANCE];
+    // The values after the change, read through the table's accessors.
+    let mut next = NodeConfig::default();
     move |changes: &[(&'static str, ParamValue)],
           values: &BTreeMap<&'static str, ParamValue>|
           -> Result<(), String> {
-        let value = |name: &str| match values.get(name) {
-            Some(ParamValue::Double(x)) => *x,
-            _ => f64::NAN,
+        param_decl::apply_values(NODE_PARAMETERS, values, &mut next).map_err(|e| e.to_string())?;
+        let touches = |rows: &[&Param<NodeConfig>]| {
+            changes
+                .iter()
+                .any(|(n, _)| rows.iter().any(|row| row.name == *n))
         };
-        let touches = |names: &[&str]| changes.iter().any(|(n, _)| names.contains(n));
-        let new_tuning = touches(&["mass", "k_xi", "max_estimate_age"]).then(|| Tuning {
-            mass: value("mass"),
-            k_xi: value("k_xi"),
-            max_estimate_age: value("max_estimate_age"),
+        let c = &next.controller;
+        let new_tuning = touches(&TUNING).then_some(Tuning {
+            mass: c.mass,
+            k_xi: c.k_xi,
+            max_estimate_age: c.max_estimate_age,
         });
         let new_stance =
-            touches(&["stance_position_tolerance", "stance_yaw_tolerance"]).then(|| {
-                (
-                    value("stance_position_tolerance"),
-                    value("stance_yaw_tolerance"),
-                )
-            });
+            touches(&STANCE).then_some((c.stance_position_tolerance, c.stance_yaw_tolerance));
         if let Some(t) = &new_tuning {
             t.validate(vrp_height).map_err(|e| e.to_string())?;
             if tuning.slots() == 0 {

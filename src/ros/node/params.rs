@@ -1,12 +1,16 @@
 //! The node's parameters and topic names: [`NodeConfig`] from `--ros-args`.
 
+use std::collections::BTreeSet;
+
 use crate::core::controller::{Controller, ControllerConfig};
 use crate::core::robot::{RobotConfig, RobotError, RobotModel};
 use crate::core::types::{FootPose, Vec3};
 
 use super::NodeError;
 use crate::ros::args::{ParamValue, Parameters, RosArgs};
-use crate::ros::param_decl::{self, Checked, DefaultValue, Length, ParamDecl, ParamKind, Range};
+use crate::ros::param_decl::{
+    self, Access, DefaultValue, Length, Param, ParamDecl, ParamKind, Range,
+};
 use crate::ros::rate::{PhaseLock, RATE_RANGE_HZ};
 use crate::ros::topics;
 
@@ -126,28 +130,51 @@ pub struct NodeConfig {
     /// Where the robot's description came from, or that `run` waits for it on
     /// `/robot_description`.
     pub robot: RobotSource,
-    /// The parameters as checked against [`NODE_PARAMETERS`] (given and default values).
-    pub parameters: Checked,
+    /// The parameters that name the robot's description.
+    pub robot_description: RobotDescriptionParams,
+    /// The parameters given explicitly (not defaulted): the names of [`NODE_PARAMETERS`] rows.
+    /// A robot description sets the others of its rows ([`ParamDecl::from_robot`]).
+    pub explicit: BTreeSet<&'static str>,
+}
+
+/// The parameters that name the robot's description: `robot_description`,
+/// `robot_description_file`, `robot_description_timeout` and `robot_config_file`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotDescriptionParams {
+    /// The URDF text (`robot_description`; `None`: the parameter is empty).
+    pub urdf: Option<String>,
+    /// Path of a URDF file, read when `urdf` is `None` (`robot_description_file`).
+    pub urdf_file: Option<String>,
+    /// With neither: how long to wait at start for `/robot_description` \[s\]
+    /// (`robot_description_timeout`); 0: do not wait.
+    pub timeout: f64,
+    /// Path of the robot configuration (YAML) the URDF needs (`robot_config_file`).
+    pub config_file: Option<String>,
 }
 
 impl Default for NodeConfig {
-    /// 1000 Hz in frame `world`, [`ControllerConfig::default`], default topic names.
+    /// Every parameter at its declared default ([`NODE_PARAMETERS`]: 1000 Hz in frame
+    /// `world`, the values of [`ControllerConfig::default`]), default topic names, no robot.
     fn default() -> Self {
-        NodeConfig {
+        let mut config = NodeConfig {
             node_name: DEFAULT_NODE_NAME.into(),
             namespace: "/".into(),
-            rate: 1000.0,
-            auxiliary_rate: DEFAULT_AUXILIARY_RATE_HZ,
-            world_frame: "world".into(),
             controller: ControllerConfig::default(),
             topics: NodeTopics::default(),
+            robot: RobotSource::None,
+            explicit: BTreeSet::new(),
+            // Each of these is a parameter: set to its declared default below.
+            rate: 0.0,
+            auxiliary_rate: 0.0,
+            world_frame: String::new(),
             loop_priority: 0,
             lock_memory: false,
-            estimate_lead: DEFAULT_ESTIMATE_LEAD_S,
-            robot: RobotSource::None,
-            parameters: param_decl::check_all(NODE_PARAMETERS, &Parameters::default())
-                .expect("the declared defaults pass their own checks"),
-        }
+            estimate_lead: 0.0,
+            robot_description: RobotDescriptionParams::default(),
+        };
+        // Every row's default has the row's type (checked by the tests), so this sets all.
+        let _ = param_decl::apply_defaults(NODE_PARAMETERS, &mut config);
+        config
     }
 }
 
@@ -162,98 +189,9 @@ pub const DEFAULT_ESTIMATE_LEAD_S: f64 = 200e-6;
 /// every tick.
 pub const DEFAULT_AUXILIARY_RATE_HZ: f64 = 100.0;
 
-/// Every parameter of the node: the one table that `from_parameters`, the parameter services
-/// (`ros2 param describe/set`), `--help`, the README and `config/dcm_walking.yaml` come from.
-/// Parameters that are not read-only may be set while the node runs; they take effect at the
-/// next tick ([`crate::ros::node`]).
-pub const NODE_PARAMETERS: &[ParamDecl] = &[
-    ParamDecl {
-        name: "rate",
-        kind: ParamKind::Double,
-        unit: "Hz",
-        default: DefaultValue::Double(1000.0),
-        range: Range::Double {
-            min: RATE_RANGE_HZ.0,
-            max: RATE_RANGE_HZ.1,
-        },
-        length: Length::Any,
-        description: "control loop rate",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "auxiliary_rate",
-        kind: ParamKind::Double,
-        unit: "Hz",
-        default: DefaultValue::Double(DEFAULT_AUXILIARY_RATE_HZ),
-        range: Range::Double {
-            min: 0.0,
-            max: RATE_RANGE_HZ.1,
-        },
-        length: Length::Any,
-        description: "rate of /dcm/com, /dcm/dcm, /dcm/vrp, /dcm/contact_wrench/left and /right: \
-                      on every round(rate / auxiliary_rate)-th tick (at most every tick); 0: not \
-                      published. /dcm/setpoint and /dcm/contact_wrench go out every tick",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "world_frame",
-        kind: ParamKind::String,
-        unit: "",
-        default: DefaultValue::String("world"),
-        range: Range::NonEmpty,
-        length: Length::Any,
-        description: "frame_id of every published message, required of every plan and estimate",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "robot_description",
-        kind: ParamKind::String,
-        unit: "",
-        default: DefaultValue::String(""),
-        range: Range::Any,
-        length: Length::Any,
-        description: "URDF of the robot (as robot_state_publisher takes it); when set, mass, \
-                      vrp_height, foot_length, foot_width and the initial feet come from it \
-                      unless given explicitly (needs robot_config_file); empty: not used",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "robot_description_file",
-        kind: ParamKind::String,
-        unit: "",
-        default: DefaultValue::String(""),
-        range: Range::Any,
-        length: Length::Any,
-        description: "path of a URDF file, read when robot_description is empty",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "robot_description_timeout",
-        kind: ParamKind::Double,
-        unit: "s",
-        default: DefaultValue::Double(0.0),
-        range: Range::Double {
-            min: 0.0,
-            max: 600.0,
-        },
-        length: Length::Any,
-        description: "with neither robot_description nor robot_description_file: wait this \
-                      long at start for /robot_description (std_msgs/String, transient local, \
-                      as robot_state_publisher publishes it); 0: do not wait",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "robot_config_file",
-        kind: ParamKind::String,
-        unit: "",
-        default: DefaultValue::String(""),
-        range: Range::Any,
-        length: Length::Any,
-        description: "robot configuration (YAML) for the URDF: foot link names, nominal joint \
-                      positions, optional sole rectangle (e.g. config/robot/biped.yaml)",
-        read_only: true,
-    },
-    ParamDecl {
+/// `mass`: set while running, it reaches the loop in a [`Tuning`](crate::core::controller::Tuning).
+pub const MASS: Param<NodeConfig> = Param {
+    decl: ParamDecl {
         name: "mass",
         kind: ParamKind::Double,
         unit: "kg",
@@ -265,21 +203,17 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "mass estimate m̂ of the tracking law (2.19)",
         read_only: false,
+        from_robot: true,
     },
-    ParamDecl {
-        name: "vrp_height",
-        kind: ParamKind::Double,
-        unit: "m",
-        default: DefaultValue::Double(0.8),
-        range: Range::Double {
-            min: 0.01,
-            max: 10.0,
-        },
-        length: Length::Any,
-        description: "VRP height Δz_vrp above the eCMP; plans must use the same value",
-        read_only: true,
+    access: Access::Double {
+        get: |c| c.controller.mass,
+        set: |c, x| c.controller.mass = x,
     },
-    ParamDecl {
+};
+
+/// `k_xi`: set while running, it reaches the loop in a [`Tuning`](crate::core::controller::Tuning).
+pub const K_XI: Param<NodeConfig> = Param {
+    decl: ParamDecl {
         name: "k_xi",
         kind: ParamKind::Double,
         unit: "1/s",
@@ -291,86 +225,17 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "DCM feedback gain k_ξ of (2.16)",
         read_only: false,
+        from_robot: false,
     },
-    ParamDecl {
-        name: "initial_left_foot",
-        kind: ParamKind::DoubleArray,
-        unit: "m, rad",
-        default: DefaultValue::DoubleArray(&[0.0, 0.1, 0.0, 0.0]),
-        range: Range::Double {
-            min: -1000.0,
-            max: 1000.0,
-        },
-        length: Length::Exactly(4),
-        description: "left sole centre [x, y, z] and yaw before any plan (world frame)",
-        read_only: true,
+    access: Access::Double {
+        get: |c| c.controller.k_xi,
+        set: |c, x| c.controller.k_xi = x,
     },
-    ParamDecl {
-        name: "initial_right_foot",
-        kind: ParamKind::DoubleArray,
-        unit: "m, rad",
-        default: DefaultValue::DoubleArray(&[0.0, -0.1, 0.0, 0.0]),
-        range: Range::Double {
-            min: -1000.0,
-            max: 1000.0,
-        },
-        length: Length::Exactly(4),
-        description: "right sole centre [x, y, z] and yaw before any plan (world frame)",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "foot_length",
-        kind: ParamKind::Double,
-        unit: "m",
-        default: DefaultValue::Double(0.22),
-        range: Range::Double {
-            min: 0.01,
-            max: 2.0,
-        },
-        length: Length::Any,
-        description: "sole rectangle length (heel to toe)",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "foot_width",
-        kind: ParamKind::Double,
-        unit: "m",
-        default: DefaultValue::Double(0.12),
-        range: Range::Double {
-            min: 0.01,
-            max: 2.0,
-        },
-        length: Length::Any,
-        description: "sole rectangle width",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "friction",
-        kind: ParamKind::Double,
-        unit: "",
-        default: DefaultValue::Double(0.7),
-        range: Range::Double {
-            min: 0.01,
-            max: 10.0,
-        },
-        length: Length::Any,
-        description: "friction coefficient μ (inscribed pyramid μ/√2)",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "min_normal_force",
-        kind: ParamKind::Double,
-        unit: "N",
-        default: DefaultValue::Double(10.0),
-        range: Range::Double {
-            min: 0.0,
-            max: 100000.0,
-        },
-        length: Length::Any,
-        description: "least normal force of each loaded foot in double support",
-        read_only: true,
-    },
-    ParamDecl {
+};
+
+/// `stance_position_tolerance`: set while running, it reaches the receiving thread's plan builder.
+pub const STANCE_POSITION_TOLERANCE: Param<NodeConfig> = Param {
+    decl: ParamDecl {
         name: "stance_position_tolerance",
         kind: ParamKind::Double,
         unit: "m",
@@ -379,8 +244,17 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "how far a plan's footsteps[0..2] may be from where the feet stand",
         read_only: false,
+        from_robot: false,
     },
-    ParamDecl {
+    access: Access::Double {
+        get: |c| c.controller.stance_position_tolerance,
+        set: |c, x| c.controller.stance_position_tolerance = x,
+    },
+};
+
+/// `stance_yaw_tolerance`: set while running, it reaches the receiving thread's plan builder.
+pub const STANCE_YAW_TOLERANCE: Param<NodeConfig> = Param {
+    decl: ParamDecl {
         name: "stance_yaw_tolerance",
         kind: ParamKind::Double,
         unit: "rad",
@@ -389,8 +263,17 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "the same for yaw",
         read_only: false,
+        from_robot: false,
     },
-    ParamDecl {
+    access: Access::Double {
+        get: |c| c.controller.stance_yaw_tolerance,
+        set: |c, x| c.controller.stance_yaw_tolerance = x,
+    },
+};
+
+/// `max_estimate_age`: set while running, it reaches the loop in a [`Tuning`](crate::core::controller::Tuning).
+pub const MAX_ESTIMATE_AGE: Param<NodeConfig> = Param {
+    decl: ParamDecl {
         name: "max_estimate_age",
         kind: ParamKind::Double,
         unit: "s",
@@ -402,39 +285,17 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "a CoM estimate older than this makes the tick stale (fault mode)",
         read_only: false,
+        from_robot: false,
     },
-    ParamDecl {
-        name: "loop_priority",
-        kind: ParamKind::Integer,
-        unit: "",
-        default: DefaultValue::Integer(0),
-        range: Range::Integer { min: 0, max: 99 },
-        length: Length::Any,
-        description: "0: normal scheduler; 1-99: SCHED_FIFO priority of the loop thread",
-        read_only: true,
+    access: Access::Double {
+        get: |c| c.controller.max_estimate_age,
+        set: |c, x| c.controller.max_estimate_age = x,
     },
-    ParamDecl {
-        name: "lock_memory",
-        kind: ParamKind::Bool,
-        unit: "",
-        default: DefaultValue::Bool(false),
-        range: Range::Any,
-        length: Length::Any,
-        description: "lock the process's memory at start (mlockall: no page faults in the loop)",
-        read_only: true,
-    },
-    ParamDecl {
-        name: "estimate_lead",
-        kind: ParamKind::Double,
-        unit: "s",
-        default: DefaultValue::Double(DEFAULT_ESTIMATE_LEAD_S),
-        range: Range::Double { min: 0.0, max: 1.0 },
-        length: Length::Any,
-        description: "each tick starts this long after the newest CoM estimate arrived (the loop \
-                      locks its phase onto the estimates; less than one period); 0: free phase",
-        read_only: true,
-    },
-    ParamDecl {
+};
+
+/// `use_sim_time`: `true` is refused ([`NodeError::SimTime`]) before any other check.
+pub const USE_SIM_TIME: Param<NodeConfig> = Param {
+    decl: ParamDecl {
         name: "use_sim_time",
         kind: ParamKind::Bool,
         unit: "",
@@ -443,7 +304,352 @@ pub const NODE_PARAMETERS: &[ParamDecl] = &[
         length: Length::Any,
         description: "accepted for launch files; the node runs on the system clock",
         read_only: true,
+        from_robot: false,
     },
+    access: Access::Bool {
+        get: |_| false,
+        set: |_, _| {},
+    },
+};
+
+/// Every parameter of the node: the one table that `from_parameters`, the parameter services
+/// (`ros2 param describe/set`), `--help`, the README and `config/dcm_walking.yaml` come from.
+/// Parameters that are not read-only may be set while the node runs; they take effect at the
+/// next tick ([`crate::ros::node`]).
+pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
+    Param {
+        decl: ParamDecl {
+            name: "rate",
+            kind: ParamKind::Double,
+            unit: "Hz",
+            default: DefaultValue::Double(1000.0),
+            range: Range::Double {
+                min: RATE_RANGE_HZ.0,
+                max: RATE_RANGE_HZ.1,
+            },
+            length: Length::Any,
+            description: "control loop rate",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.rate,
+            set: |c, x| c.rate = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "auxiliary_rate",
+            kind: ParamKind::Double,
+            unit: "Hz",
+            default: DefaultValue::Double(DEFAULT_AUXILIARY_RATE_HZ),
+            range: Range::Double {
+                min: 0.0,
+                max: RATE_RANGE_HZ.1,
+            },
+            length: Length::Any,
+            description: "rate of /dcm/com, /dcm/dcm, /dcm/vrp, /dcm/contact_wrench/left and /right: \
+                          on every round(rate / auxiliary_rate)-th tick (at most every tick); 0: not \
+                          published. /dcm/setpoint and /dcm/contact_wrench go out every tick",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.auxiliary_rate,
+            set: |c, x| c.auxiliary_rate = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "world_frame",
+            kind: ParamKind::String,
+            unit: "",
+            default: DefaultValue::String("world"),
+            range: Range::NonEmpty,
+            length: Length::Any,
+            description: "frame_id of every published message, required of every plan and estimate",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::String {
+            get: |c| &c.world_frame,
+            set: |c, s| c.world_frame = s.to_owned(),
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "robot_description",
+            kind: ParamKind::String,
+            unit: "",
+            default: DefaultValue::String(""),
+            range: Range::Any,
+            length: Length::Any,
+            description: "URDF of the robot (as robot_state_publisher takes it); when set, mass, \
+                          vrp_height, foot_length, foot_width and the initial feet come from it \
+                          unless given explicitly (needs robot_config_file); empty: not used",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::String {
+            get: |c| text(&c.robot_description.urdf),
+            set: |c, s| c.robot_description.urdf = given(s),
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "robot_description_file",
+            kind: ParamKind::String,
+            unit: "",
+            default: DefaultValue::String(""),
+            range: Range::Any,
+            length: Length::Any,
+            description: "path of a URDF file, read when robot_description is empty",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::String {
+            get: |c| text(&c.robot_description.urdf_file),
+            set: |c, s| c.robot_description.urdf_file = given(s),
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "robot_description_timeout",
+            kind: ParamKind::Double,
+            unit: "s",
+            default: DefaultValue::Double(0.0),
+            range: Range::Double {
+                min: 0.0,
+                max: 600.0,
+            },
+            length: Length::Any,
+            description: "with neither robot_description nor robot_description_file: wait this \
+                          long at start for /robot_description (std_msgs/String, transient local, \
+                          as robot_state_publisher publishes it); 0: do not wait",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.robot_description.timeout,
+            set: |c, x| c.robot_description.timeout = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "robot_config_file",
+            kind: ParamKind::String,
+            unit: "",
+            default: DefaultValue::String(""),
+            range: Range::Any,
+            length: Length::Any,
+            description: "robot configuration (YAML) for the URDF: foot link names, nominal joint \
+                          positions, optional sole rectangle (e.g. config/robot/biped.yaml)",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::String {
+            get: |c| text(&c.robot_description.config_file),
+            set: |c, s| c.robot_description.config_file = given(s),
+        },
+    },
+    MASS,
+    Param {
+        decl: ParamDecl {
+            name: "vrp_height",
+            kind: ParamKind::Double,
+            unit: "m",
+            default: DefaultValue::Double(0.8),
+            range: Range::Double {
+                min: 0.01,
+                max: 10.0,
+            },
+            length: Length::Any,
+            description: "VRP height Δz_vrp above the eCMP; plans must use the same value",
+            read_only: true,
+            from_robot: true,
+        },
+        access: Access::Double {
+            get: |c| c.controller.vrp_height,
+            set: |c, x| c.controller.vrp_height = x,
+        },
+    },
+    K_XI,
+    Param {
+        decl: ParamDecl {
+            name: "initial_left_foot",
+            kind: ParamKind::DoubleArray,
+            unit: "m, rad",
+            default: DefaultValue::DoubleArray(&[0.0, 0.1, 0.0, 0.0]),
+            range: Range::Double {
+                min: -1000.0,
+                max: 1000.0,
+            },
+            length: Length::Exactly(4),
+            description: "left sole centre [x, y, z] and yaw before any plan (world frame)",
+            read_only: true,
+            from_robot: true,
+        },
+        access: Access::DoubleArray {
+            get: |c| pose_values(&c.controller.initial_left_foot),
+            set: |c, v| set_pose(&mut c.controller.initial_left_foot, v),
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "initial_right_foot",
+            kind: ParamKind::DoubleArray,
+            unit: "m, rad",
+            default: DefaultValue::DoubleArray(&[0.0, -0.1, 0.0, 0.0]),
+            range: Range::Double {
+                min: -1000.0,
+                max: 1000.0,
+            },
+            length: Length::Exactly(4),
+            description: "right sole centre [x, y, z] and yaw before any plan (world frame)",
+            read_only: true,
+            from_robot: true,
+        },
+        access: Access::DoubleArray {
+            get: |c| pose_values(&c.controller.initial_right_foot),
+            set: |c, v| set_pose(&mut c.controller.initial_right_foot, v),
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "foot_length",
+            kind: ParamKind::Double,
+            unit: "m",
+            default: DefaultValue::Double(0.22),
+            range: Range::Double {
+                min: 0.01,
+                max: 2.0,
+            },
+            length: Length::Any,
+            description: "sole rectangle length (heel to toe)",
+            read_only: true,
+            from_robot: true,
+        },
+        access: Access::Double {
+            get: |c| c.controller.foot.length,
+            set: |c, x| c.controller.foot.length = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "foot_width",
+            kind: ParamKind::Double,
+            unit: "m",
+            default: DefaultValue::Double(0.12),
+            range: Range::Double {
+                min: 0.01,
+                max: 2.0,
+            },
+            length: Length::Any,
+            description: "sole rectangle width",
+            read_only: true,
+            from_robot: true,
+        },
+        access: Access::Double {
+            get: |c| c.controller.foot.width,
+            set: |c, x| c.controller.foot.width = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "friction",
+            kind: ParamKind::Double,
+            unit: "",
+            default: DefaultValue::Double(0.7),
+            range: Range::Double {
+                min: 0.01,
+                max: 10.0,
+            },
+            length: Length::Any,
+            description: "friction coefficient μ (inscribed pyramid μ/√2)",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.controller.distribution.friction,
+            set: |c, x| c.controller.distribution.friction = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "min_normal_force",
+            kind: ParamKind::Double,
+            unit: "N",
+            default: DefaultValue::Double(10.0),
+            range: Range::Double {
+                min: 0.0,
+                max: 100000.0,
+            },
+            length: Length::Any,
+            description: "least normal force of each loaded foot in double support",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.controller.distribution.min_normal_force,
+            set: |c, x| c.controller.distribution.min_normal_force = x,
+        },
+    },
+    STANCE_POSITION_TOLERANCE,
+    STANCE_YAW_TOLERANCE,
+    MAX_ESTIMATE_AGE,
+    Param {
+        decl: ParamDecl {
+            name: "loop_priority",
+            kind: ParamKind::Integer,
+            unit: "",
+            default: DefaultValue::Integer(0),
+            range: Range::Integer { min: 0, max: 99 },
+            length: Length::Any,
+            description: "0: normal scheduler; 1-99: SCHED_FIFO priority of the loop thread",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Integer {
+            get: |c| i64::from(c.loop_priority),
+            set: |c, i| c.loop_priority = u8::try_from(i).unwrap_or(0),
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "lock_memory",
+            kind: ParamKind::Bool,
+            unit: "",
+            default: DefaultValue::Bool(false),
+            range: Range::Any,
+            length: Length::Any,
+            description: "lock the process's memory at start (mlockall: no page faults in the loop)",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Bool {
+            get: |c| c.lock_memory,
+            set: |c, b| c.lock_memory = b,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "estimate_lead",
+            kind: ParamKind::Double,
+            unit: "s",
+            default: DefaultValue::Double(DEFAULT_ESTIMATE_LEAD_S),
+            range: Range::Double { min: 0.0, max: 1.0 },
+            length: Length::Any,
+            description: "each tick starts this long after the newest CoM estimate arrived (the loop \
+                          locks its phase onto the estimates; less than one period); 0: free phase",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.estimate_lead,
+            set: |c, x| c.estimate_lead = x,
+        },
+    },
+    USE_SIM_TIME,
 ];
 
 /// Every parameter name the node declares, in table order.
@@ -451,15 +657,15 @@ pub fn parameter_names() -> Vec<&'static str> {
     param_decl::names(NODE_PARAMETERS)
 }
 
-/// The parameters whose defaults come from a robot description when one is given.
-pub const ROBOT_PARAMETERS: [&str; 6] = [
-    "mass",
-    "vrp_height",
-    "foot_length",
-    "foot_width",
-    "initial_left_foot",
-    "initial_right_foot",
-];
+/// The text of an optional string parameter (`""` for `None`).
+fn text(value: &Option<String>) -> &str {
+    value.as_deref().unwrap_or("")
+}
+
+/// An optional string parameter: `None` for the empty string.
+fn given(text: &str) -> Option<String> {
+    (!text.is_empty()).then(|| text.to_owned())
+}
 
 /// A robot description that could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -506,10 +712,14 @@ pub enum RobotDescriptionError {
     },
 }
 
-fn pose(v: &[f64]) -> FootPose {
-    FootPose {
-        position: Vec3::new(v[0], v[1], v[2]),
-        yaw: v[3],
+/// Sets `pose` from `[x, y, z, yaw]` (\[m\], \[rad\]); another length changes nothing (the
+/// declaration's length check refuses it first).
+fn set_pose(pose: &mut FootPose, v: &[f64]) {
+    if let [x, y, z, yaw] = *v {
+        *pose = FootPose {
+            position: Vec3::new(x, y, z),
+            yaw,
+        };
     }
 }
 
@@ -543,47 +753,45 @@ impl NodeConfig {
     /// ([`ControllerConfig::for_robot`]) unless given explicitly. The controller's own checks
     /// run here too, so a configuration that passes starts.
     pub fn from_parameters(params: &Parameters) -> Result<NodeConfig, NodeError> {
-        if params.get("use_sim_time") == Some(&ParamValue::Bool(true)) {
+        if params.get(USE_SIM_TIME.name) == Some(&ParamValue::Bool(true)) {
             return Err(NodeError::SimTime);
         }
         let checked = param_decl::check_all(NODE_PARAMETERS, params)?;
-        let urdf = checked.string("robot_description");
-        let file = checked.string("robot_description_file");
-        let timeout = checked.f64("robot_description_timeout");
-        let (model, robot) = if !urdf.is_empty() {
-            let model = load_model(&checked, urdf, "robot_description")?;
+        let mut config = NodeConfig::default();
+        checked.apply(NODE_PARAMETERS, &mut config)?;
+        config.explicit = checked.given_names().collect();
+        let files = &config.robot_description;
+        let (model, robot) = if let Some(urdf) = &files.urdf {
+            let model = load_model(files, urdf, "robot_description")?;
             let origin = "robot_description".to_owned();
             (Some(model), RobotSource::Loaded { origin })
-        } else if !file.is_empty() {
+        } else if let Some(file) = &files.urdf_file {
             let text = std::fs::read_to_string(file).map_err(|e| RobotDescriptionError::File {
                 param: "robot_description_file",
-                path: file.to_owned(),
+                path: file.clone(),
                 message: e.to_string(),
             })?;
-            let model = load_model(&checked, &text, file)?;
-            let origin = file.to_owned();
-            (Some(model), RobotSource::Loaded { origin })
-        } else if timeout > 0.0 {
+            let model = load_model(files, &text, file)?;
+            (
+                Some(model),
+                RobotSource::Loaded {
+                    origin: file.clone(),
+                },
+            )
+        } else if files.timeout > 0.0 {
             // Checked now so that a missing configuration is a usage error, before DDS.
-            robot_config(&checked)?;
-            let timeout_ms = (timeout * 1000.0).round() as u64;
+            robot_config(files)?;
+            let timeout_ms = (files.timeout * 1000.0).round() as u64;
             (None, RobotSource::Topic { timeout_ms })
         } else {
             (None, RobotSource::None)
         };
-        let mut config = NodeConfig {
-            rate: checked.f64("rate"),
-            auxiliary_rate: checked.f64("auxiliary_rate"),
-            world_frame: checked.string("world_frame").to_owned(),
-            loop_priority: u8::try_from(checked.i64("loop_priority")).unwrap_or(0),
-            lock_memory: checked.bool("lock_memory"),
-            estimate_lead: checked.f64("estimate_lead"),
-            robot,
-            ..NodeConfig::default()
-        };
+        config.robot = robot;
         PhaseLock::new(1.0 / config.rate, config.estimate_lead)?;
-        config.controller = controller_config(&checked, model.as_ref())?;
-        config.parameters = checked;
+        if let Some(model) = &model {
+            config.controller = config.controller_for(model);
+        }
+        Controller::new(config.controller.clone())?;
         Ok(config)
     }
 
@@ -610,38 +818,34 @@ impl NodeConfig {
         urdf: &str,
         origin: &str,
     ) -> Result<NodeConfig, NodeError> {
-        let model = load_model(&self.parameters, urdf, origin)?;
+        let model = load_model(&self.robot_description, urdf, origin)?;
         let mut config = self.clone();
-        config.controller = controller_config(&self.parameters, Some(&model))?;
+        config.controller = self.controller_for(&model);
+        Controller::new(config.controller.clone())?;
         config.robot = RobotSource::Loaded {
             origin: origin.to_owned(),
         };
         Ok(config)
     }
 
+    /// The controller configuration for `model` ([`ControllerConfig::for_robot`]) with this
+    /// configuration's parameters: every row that is not [`ParamDecl::from_robot`], and
+    /// those that are where given explicitly.
+    fn controller_for(&self, model: &RobotModel) -> ControllerConfig {
+        let mut robot = self.clone();
+        robot.controller = ControllerConfig::for_robot(model);
+        for row in NODE_PARAMETERS {
+            if !row.from_robot || self.explicit.contains(row.name) {
+                row.access.copy(self, &mut robot);
+            }
+        }
+        robot.controller
+    }
+
     /// The value of every declared parameter as the node runs with it: the given ones, the
     /// defaults, and what the robot description set.
     pub fn parameter_values(&self) -> Vec<(&'static str, ParamValue)> {
-        let c = &self.controller;
-        NODE_PARAMETERS
-            .iter()
-            .map(|d| {
-                let value = match d.name {
-                    "mass" => ParamValue::Double(c.mass),
-                    "vrp_height" => ParamValue::Double(c.vrp_height),
-                    "foot_length" => ParamValue::Double(c.foot.length),
-                    "foot_width" => ParamValue::Double(c.foot.width),
-                    "initial_left_foot" => {
-                        ParamValue::DoubleArray(pose_values(&c.initial_left_foot))
-                    }
-                    "initial_right_foot" => {
-                        ParamValue::DoubleArray(pose_values(&c.initial_right_foot))
-                    }
-                    name => self.parameters.value(name).clone(),
-                };
-                (d.name, value)
-            })
-            .collect()
+        param_decl::values_of(NODE_PARAMETERS, self)
     }
 
     /// The configuration of a node started with `args`: its name and namespace, its
@@ -658,24 +862,27 @@ impl NodeConfig {
 }
 
 /// The robot configuration named by `robot_config_file`.
-fn robot_config(checked: &Checked) -> Result<RobotConfig, RobotDescriptionError> {
-    let path = checked.string("robot_config_file");
-    if path.is_empty() {
+fn robot_config(files: &RobotDescriptionParams) -> Result<RobotConfig, RobotDescriptionError> {
+    let Some(path) = &files.config_file else {
         return Err(RobotDescriptionError::NoConfig);
-    }
+    };
     let text = std::fs::read_to_string(path).map_err(|e| RobotDescriptionError::File {
         param: "robot_config_file",
-        path: path.to_owned(),
+        path: path.clone(),
         message: e.to_string(),
     })?;
     crate::core::yaml::from_str::<RobotConfig>(&text).map_err(|e| RobotDescriptionError::Config {
-        path: path.to_owned(),
+        path: path.clone(),
         message: e.to_string(),
     })
 }
 
-fn load_model(checked: &Checked, urdf: &str, origin: &str) -> Result<RobotModel, NodeError> {
-    let config = robot_config(checked)?;
+fn load_model(
+    files: &RobotDescriptionParams,
+    urdf: &str,
+    origin: &str,
+) -> Result<RobotModel, NodeError> {
+    let config = robot_config(files)?;
     RobotModel::from_urdf_str(urdf, &config).map_err(|error| {
         RobotDescriptionError::Urdf {
             origin: origin.to_owned(),
@@ -683,42 +890,6 @@ fn load_model(checked: &Checked, urdf: &str, origin: &str) -> Result<RobotModel,
         }
         .into()
     })
-}
-
-/// The controller configuration of `checked`, with the robot-dependent values from `model`
-/// unless they were given explicitly; validated by [`Controller::new`].
-fn controller_config(
-    checked: &Checked,
-    model: Option<&RobotModel>,
-) -> Result<ControllerConfig, NodeError> {
-    let mut c = model.map_or_else(ControllerConfig::default, ControllerConfig::for_robot);
-    let from_params = |name: &str| model.is_none() || checked.given(name);
-    if from_params("mass") {
-        c.mass = checked.f64("mass");
-    }
-    if from_params("vrp_height") {
-        c.vrp_height = checked.f64("vrp_height");
-    }
-    if from_params("foot_length") {
-        c.foot.length = checked.f64("foot_length");
-    }
-    if from_params("foot_width") {
-        c.foot.width = checked.f64("foot_width");
-    }
-    if from_params("initial_left_foot") {
-        c.initial_left_foot = pose(checked.f64s("initial_left_foot"));
-    }
-    if from_params("initial_right_foot") {
-        c.initial_right_foot = pose(checked.f64s("initial_right_foot"));
-    }
-    c.k_xi = checked.f64("k_xi");
-    c.distribution.friction = checked.f64("friction");
-    c.distribution.min_normal_force = checked.f64("min_normal_force");
-    c.stance_position_tolerance = checked.f64("stance_position_tolerance");
-    c.stance_yaw_tolerance = checked.f64("stance_yaw_tolerance");
-    c.max_estimate_age = checked.f64("max_estimate_age");
-    Controller::new(c.clone())?;
-    Ok(c)
 }
 
 #[cfg(test)]
@@ -794,7 +965,11 @@ mod tests {
             let decl = param_decl::find(NODE_PARAMETERS, name).unwrap();
             assert_eq!(decl.check(&value).unwrap(), value, "{name}");
             assert_eq!(decl.default.value(), value, "{name}");
+            // Each row reads and writes its declared type.
+            assert_eq!(decl.access.kind(), decl.kind, "{name}");
         }
+        let mut d = NodeConfig::default();
+        assert!(param_decl::apply_defaults(NODE_PARAMETERS, &mut d).is_ok());
     }
 
     fn robot_files() -> (String, String) {

@@ -16,12 +16,13 @@ use std::process::ExitCode;
 
 use dcm_walking::ros::context::DdsConfig;
 use dcm_walking::ros::exe::{self, Failure};
+use dcm_walking::ros::param_decl::Param;
 use dcm_walking::ros::topics;
 use dcm_walking_tools::mock::{
     run_with, MockConfig, MockEndpoints, MockError, DEFAULT_NODE_NAME, MOCK_PARAMETERS,
 };
 
-const HELP: exe::Help<'static> = exe::Help {
+const HELP: exe::Help<'static, Param<MockConfig>> = exe::Help {
     name: "mock_estimator",
     about: "The mock CoM estimator: simulates the CoM under the contact force commanded on \
             /dcm/contact_wrench (plus gravity and the disturbances below) and publishes its \
