@@ -507,6 +507,57 @@ impl<C> Param<C> {
     }
 }
 
+fn system_clock<C>(_: &C) -> bool {
+    false
+}
+
+fn refuse_sim_time<C>(_: &mut C, _: bool) {}
+
+/// The `use_sim_time` row of an executable that runs on the system clock: accepted for
+/// launch files, `false` only (the executable refuses `true` first), not stored in `C`.
+pub const fn use_sim_time<C>(description: &'static str) -> Param<C> {
+    Param {
+        decl: ParamDecl {
+            name: "use_sim_time",
+            kind: ParamKind::Bool,
+            unit: "",
+            default: DefaultValue::Bool(false),
+            range: Range::Only(false),
+            length: Length::Any,
+            description,
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Bool {
+            get: system_clock::<C>,
+            set: refuse_sim_time::<C>,
+        },
+    }
+}
+
+/// The `world_frame` row: the `frame_id` of what the executable publishes (`description`
+/// says what), not empty, `world` by default, set at start.
+pub const fn world_frame<C>(
+    description: &'static str,
+    get: fn(&C) -> &str,
+    set: fn(&mut C, &str),
+) -> Param<C> {
+    Param {
+        decl: ParamDecl {
+            name: "world_frame",
+            kind: ParamKind::String,
+            unit: "",
+            default: DefaultValue::String("world"),
+            range: Range::NonEmpty,
+            length: Length::Any,
+            description,
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::String { get, set },
+    }
+}
+
 /// The value of every parameter of `table` in `config`, in table order.
 pub fn values_of<C>(table: &[Param<C>], config: &C) -> Vec<(&'static str, ParamValue)> {
     table.iter().map(|p| (p.name, p.get(config))).collect()

@@ -147,23 +147,11 @@ const COMPONENTS: (f64, f64) = (-COMPONENT_MAX, COMPONENT_MAX);
 const ZERO3: &[f64] = &[0.0, 0.0, 0.0];
 
 /// `world_frame`: an empty one is refused as [`MockError::EmptyFrame`].
-pub const WORLD_FRAME: Param<MockConfig> = Param {
-    decl: ParamDecl {
-        name: "world_frame",
-        kind: ParamKind::String,
-        unit: "",
-        default: DefaultValue::String("world"),
-        range: Range::NonEmpty,
-        length: Length::Any,
-        description: "frame_id of the published states",
-        read_only: true,
-        from_robot: false,
-    },
-    access: Access::String {
-        get: |c| &c.world_frame,
-        set: |c, s| c.world_frame = s.to_owned(),
-    },
-};
+pub const WORLD_FRAME: Param<MockConfig> = param_decl::world_frame(
+    "frame_id of the published states",
+    |c| &c.world_frame,
+    |c, s| c.world_frame = s.to_owned(),
+);
 
 /// `push_forces`: 3 values a push, as many pushes as `push_starts` and `push_durations`.
 pub const PUSH_FORCES: Param<MockConfig> = vector(
@@ -214,23 +202,8 @@ pub const PUSH_DURATIONS: Param<MockConfig> = vector(
 );
 
 /// `use_sim_time`: `true` is refused as [`MockError::SimTime`]; not stored.
-pub const USE_SIM_TIME: Param<MockConfig> = Param {
-    decl: ParamDecl {
-        name: "use_sim_time",
-        kind: ParamKind::Bool,
-        unit: "",
-        default: DefaultValue::Bool(false),
-        range: Range::Only(false),
-        length: Length::Any,
-        description: "accepted for launch files; the mock runs on the system clock",
-        read_only: true,
-        from_robot: false,
-    },
-    access: Access::Bool {
-        get: |_| false,
-        set: |_, _| {},
-    },
-};
+pub const USE_SIM_TIME: Param<MockConfig> =
+    param_decl::use_sim_time("accepted for launch files; the mock runs on the system clock");
 
 /// Every parameter of the mock estimator: the one table that
 /// [`MockConfig::from_parameters`], [`MockConfig::default`], its parameter services,

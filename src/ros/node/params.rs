@@ -294,23 +294,8 @@ pub const MAX_ESTIMATE_AGE: Param<NodeConfig> = Param {
 };
 
 /// `use_sim_time`: `true` is refused ([`NodeError::SimTime`]) before any other check.
-pub const USE_SIM_TIME: Param<NodeConfig> = Param {
-    decl: ParamDecl {
-        name: "use_sim_time",
-        kind: ParamKind::Bool,
-        unit: "",
-        default: DefaultValue::Bool(false),
-        range: Range::Only(false),
-        length: Length::Any,
-        description: "accepted for launch files; the node runs on the system clock",
-        read_only: true,
-        from_robot: false,
-    },
-    access: Access::Bool {
-        get: |_| false,
-        set: |_, _| {},
-    },
-};
+pub const USE_SIM_TIME: Param<NodeConfig> =
+    param_decl::use_sim_time("accepted for launch files; the node runs on the system clock");
 
 /// Every parameter of the node: the one table that `from_parameters`, the parameter services
 /// (`ros2 param describe/set`), `--help`, the README and `config/dcm_walking.yaml` come from.
@@ -359,23 +344,11 @@ pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
             set: |c, x| c.auxiliary_rate = x,
         },
     },
-    Param {
-        decl: ParamDecl {
-            name: "world_frame",
-            kind: ParamKind::String,
-            unit: "",
-            default: DefaultValue::String("world"),
-            range: Range::NonEmpty,
-            length: Length::Any,
-            description: "frame_id of every published message, required of every plan and estimate",
-            read_only: true,
-            from_robot: false,
-        },
-        access: Access::String {
-            get: |c| &c.world_frame,
-            set: |c, s| c.world_frame = s.to_owned(),
-        },
-    },
+    param_decl::world_frame(
+        "frame_id of every published message, required of every plan and estimate",
+        |c| &c.world_frame,
+        |c, s| c.world_frame = s.to_owned(),
+    ),
     Param {
         decl: ParamDecl {
             name: "robot_description",
