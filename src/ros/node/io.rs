@@ -5,23 +5,22 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use ros2_client::{Node, Subscription};
-use rtrb::{Consumer, Producer};
 
 use crate::core::contact::FootWrenchResult;
 use crate::core::controller::{
-    ComEstimate, ControllerError, ControllerState, GuardAction, PlanBuilder, PlanReference,
-    PreparedPlan, Setpoint,
+    ComEstimate, ControllerError, ControllerState, PlanBuilder, PlanReference, PreparedPlan,
+    Setpoint,
 };
-use crate::core::guard::FeedbackMode;
 use crate::core::types::{FootContact, FootPose, Side, Vec3, Wrench};
 
-use super::control::{LoopEvent, Snapshot};
 use super::diagnostics::{diagnostics, DiagnosticsState};
+use super::handoff::{InboundAnswer, InboundRings, LoopEvent, OutboundRings, Received};
 use super::{NodeConfig, NodeTopics, TopicStats};
+use crate::ros::codes::{contact_to_u8, feedback_to_u8, guard_to_u8, side_to_u8, state_to_u8};
 use crate::ros::markers::{marker_period, markers, PlanPreview, PreviewSelector};
 use crate::ros::msg::{
-    self, contact_to_u8, side_to_u8, ComState, DiagnosticArray, FootstepPlan, Header, MarkerArray,
-    PlanStatus, PointStamped, Time, WrenchStamped,
+    self, ComState, DiagnosticArray, FootstepPlan, Header, MarkerArray, PlanStatus, PointStamped,
+    Time, WrenchStamped,
 };
 use crate::ros::plan_msg::{plan_from_msg, PlanMsgError};
 use crate::ros::qos::{
@@ -143,17 +142,6 @@ impl Outputs {
     }
 }
 
-/// A plan answer decided on the receiving thread (invalid plans), for the publishing thread.
-#[derive(Debug)]
-pub struct InboundAnswer {
-    /// The plan's id (0 when the message could not be decoded).
-    pub plan_id: u32,
-    /// Why it was rejected.
-    pub reason: String,
-    /// When.
-    pub stamp: Time,
-}
-
 /// Why a plan message is answered `REJECTED` by the receiving thread.
 #[derive(Debug, thiserror::Error)]
 enum PlanRejection {
@@ -169,36 +157,6 @@ enum PlanRejection {
     /// The message could not be decoded.
     #[error("plan message could not be decoded: {0}")]
     Undecodable(ros2_client::ReadError),
-}
-
-/// The ends of the rings the receiving thread uses.
-#[derive(Debug)]
-pub struct InboundRings {
-    /// Estimates to the loop, with when they were received.
-    pub estimates: Producer<Received>,
-    /// Prepared plans to the loop.
-    pub plans: Producer<Box<PreparedPlan>>,
-    /// Plans coming back from the loop (accepted: holding the replaced trajectory).
-    pub spent: Consumer<Box<PreparedPlan>>,
-    /// The standing reference (or why no plan can start) whenever it changes.
-    pub reference: Consumer<Result<PlanReference, ControllerError>>,
-    /// Rejections to the publishing thread.
-    pub answers: Producer<InboundAnswer>,
-    /// Previews (footholds, paths) of the prepared plans to the publishing thread, each
-    /// pushed before its plan goes to the loop.
-    pub previews: Producer<Box<PlanPreview>>,
-    /// Stance tolerances (position \[m\], yaw \[rad\]) set through the parameter services.
-    pub stance_tolerances: Consumer<(f64, f64)>,
-}
-
-/// A CoM estimate and when the receiving thread had it (monotonic clock), for the loop's
-/// [`PhaseLock`](crate::ros::rate::PhaseLock).
-#[derive(Clone, Copy, Debug)]
-pub struct Received {
-    /// The estimate.
-    pub estimate: ComEstimate,
-    /// When it was received and converted.
-    pub at: Instant,
 }
 
 /// What the receiving thread counted.
@@ -402,23 +360,6 @@ pub fn estimate_from_msg(
     })
 }
 
-/// The ends of the rings the publishing thread uses.
-#[derive(Debug)]
-pub struct OutboundRings {
-    /// Setpoints from the loop, with their stamps.
-    pub setpoints: Consumer<(Setpoint, Time)>,
-    /// Plan events from the loop.
-    pub events: Consumer<LoopEvent>,
-    /// Statistics from the loop, about once a second.
-    pub snapshots: Consumer<Box<Snapshot>>,
-    /// Snapshot boxes back to the loop, for reuse.
-    pub snapshot_returns: Producer<Box<Snapshot>>,
-    /// Rejections from the receiving thread.
-    pub answers: Consumer<InboundAnswer>,
-    /// Previews of the prepared plans from the receiving thread (for the markers).
-    pub previews: Consumer<Box<PlanPreview>>,
-}
-
 /// The publishing thread: woken (unparked) by the loop after each tick, publishes what the
 /// rings hold, oldest first: every setpoint on `/dcm/setpoint` and `/dcm/contact_wrench`, the
 /// per-value topics of every [`NodeConfig::auxiliary_period`]-th one (`auxiliary_rate`,
@@ -587,31 +528,6 @@ fn wrench(stamp: Time, frame: &str, w: &Wrench) -> WrenchStamped {
     }
 }
 
-fn state_to_u8(state: ControllerState) -> u8 {
-    match state {
-        ControllerState::WaitingForEstimate => msg::Setpoint::STATE_WAITING_FOR_ESTIMATE,
-        ControllerState::Standing => msg::Setpoint::STATE_STANDING,
-        ControllerState::Walking => msg::Setpoint::STATE_WALKING,
-    }
-}
-
-fn feedback_to_u8(mode: FeedbackMode) -> u8 {
-    match mode {
-        FeedbackMode::Closed => msg::Setpoint::FEEDBACK_CLOSED,
-        FeedbackMode::Fault => msg::Setpoint::FEEDBACK_FAULT,
-        FeedbackMode::Recovering => msg::Setpoint::FEEDBACK_RECOVERING,
-    }
-}
-
-fn guard_to_u8(action: GuardAction) -> u8 {
-    match action {
-        GuardAction::Passed => msg::Setpoint::GUARD_PASSED,
-        GuardAction::Clamped => msg::Setpoint::GUARD_CLAMPED,
-        GuardAction::FeedForward => msg::Setpoint::GUARD_FEED_FORWARD,
-        GuardAction::Held => msg::Setpoint::GUARD_HELD,
-    }
-}
-
 fn foot_wrench(
     contact: FootContact,
     result: &FootWrenchResult,
@@ -686,6 +602,8 @@ fn publish_auxiliary(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::controller::GuardAction;
+    use crate::core::guard::FeedbackMode;
 
     #[test]
     fn estimates_map_onto_the_controller_clock() {
