@@ -13,7 +13,7 @@
 //! * the descriptors of `ros2 param describe` ([`ParamDecl::descriptor`]) and the checks of a
 //!   `ros2 param set` ([`ParamDecl::check`]),
 //! * the `--help` text ([`help_table`]),
-//! * the README's parameter tables ([`markdown_table`]) and `config/dcm_walking.yaml`
+//! * the parameter tables of docs/interfaces.md ([`markdown_table`]) and `config/dcm_walking.yaml`
 //!   ([`params_file`]); `tests/ros_params.rs` checks that both equal what the tables generate.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -655,7 +655,7 @@ fn escape_cell(text: &str) -> String {
     text.replace('|', "\\|")
 }
 
-/// The README table of `decls`: name, type, unit, default, range, whether it may change at
+/// The docs/interfaces.md table of `decls`: name, type, unit, default, range, whether it may change at
 /// run time, description.
 pub fn markdown_table<D: AsRef<ParamDecl>>(decls: &[D]) -> String {
     let mut out = String::from(

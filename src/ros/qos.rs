@@ -37,7 +37,7 @@
 //! reliable subscriber — a loaded `ros2 topic echo`, a recorder that polls late — limits the
 //! writer for **all** its readers once 8192 samples wait for its acknowledgement; and a
 //! reliable subscriber killed without leaving stays matched until its lease ends (50 s), so
-//! the streams stop for everyone from 8.2 s after its death until then (README, known
+//! the streams stop for everyone from 8.2 s after its death until then (docs/interfaces.md, known
 //! defect; `tests/ros_faults.rs`). A reader that cannot keep up should subscribe best effort:
 //! it then never holds the writer back. The streams keep [`STREAM_DEPTH`] = 100 samples for
 //! late repairs.

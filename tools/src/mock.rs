@@ -207,7 +207,7 @@ pub const USE_SIM_TIME: Param<MockConfig> =
 
 /// Every parameter of the mock estimator: the one table that
 /// [`MockConfig::from_parameters`], [`MockConfig::default`], its parameter services,
-/// `--help`, the README and `config/dcm_walking.yaml` come from. All are read-only: the plant
+/// `--help`, the tables of docs/interfaces.md and `config/dcm_walking.yaml` come from. All are read-only: the plant
 /// is built once at start.
 pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
     scalar(

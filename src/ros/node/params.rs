@@ -298,7 +298,7 @@ pub const USE_SIM_TIME: Param<NodeConfig> =
     param_decl::use_sim_time("accepted for launch files; the node runs on the system clock");
 
 /// Every parameter of the node: the one table that `from_parameters`, the parameter services
-/// (`ros2 param describe/set`), `--help`, the README and `config/dcm_walking.yaml` come from.
+/// (`ros2 param describe/set`), `--help`, the tables of docs/interfaces.md and `config/dcm_walking.yaml` come from.
 /// Parameters that are not read-only may be set while the node runs; they take effect at the
 /// next tick ([`crate::ros::node`]).
 pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
@@ -720,7 +720,7 @@ pub enum RobotSource {
 impl NodeConfig {
     /// The configuration from ROS parameters, checked against [`NODE_PARAMETERS`] (unknown
     /// names, wrong types and out-of-range values are errors; missing ones take their
-    /// defaults; see the README or `--help` for the table). With a robot description
+    /// defaults; see docs/interfaces.md or `--help` for the table). With a robot description
     /// (`robot_description` or `robot_description_file`, plus `robot_config_file`) the
     /// mass, Δz_vrp, sole size and initial feet come from the URDF
     /// ([`ControllerConfig::for_robot`]) unless given explicitly. The controller's own checks
