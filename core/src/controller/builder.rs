@@ -59,6 +59,25 @@ const NO_OFFSET: f64 = 1e-12;
 /// Phases, shares and poses equal within this.
 const SAME_PHASE: f64 = 1e-9;
 
+/// A plan's Δz_vrp \[m\] equals the controller's when they differ by at most this fraction
+/// of max(Δz_vrp, 1 m) (relative). Both are the same decimal number sent twice (plan file or
+/// message, and the configuration): 1e-9 absorbs any rounding on the way (f64 rounding is
+/// ~1e-16 relative) and is far below any height difference that would change ω noticeably.
+const VRP_HEIGHT_TOLERANCE: f64 = 1e-9;
+
+/// A replacement's timing and VRP parameters (Δt_DS \[s\], α, α_HT, heel / toe offsets
+/// \[m\]) equal the walked plan's when they differ by at most this fraction of
+/// max(|walked value|, 1) (relative). A replacement repeats the walked plan's numbers, so only
+/// rounding may differ; 1e-12 allows a few thousand ulps and refuses any real change.
+const REPLAN_PARAMETER_TOLERANCE: f64 = 1e-12;
+
+/// A shortfall \[m\] of the blended VRP from its required margin up to this counts as none.
+/// Where the plan itself comes closer to the edge than [`REPLAN_SUPPORT_MARGIN`], the required
+/// margin is the plan's own distance, which the blended VRP meets only up to the rounding of
+/// the blend and of the polygon distances (far below 1 nm); 1e-9 m keeps such joins feasible
+/// and is physically nothing.
+const SUPPORT_MARGIN_TOLERANCE: f64 = 1e-9;
+
 /// What a prepared plan was prepared for. (Its size does not matter: it lives in a
 /// [`PreparedPlan`], which is boxed to cross threads.)
 #[allow(clippy::large_enum_variant)]
@@ -236,7 +255,7 @@ impl PlanBuilder {
         if plan.start == StartMode::Seed {
             return Err(ControllerError::SeedStart);
         }
-        let height_tolerance = 1e-9 * self.vrp_height.max(1.0);
+        let height_tolerance = VRP_HEIGHT_TOLERANCE * self.vrp_height.max(1.0);
         if (plan.vrp_height - self.vrp_height).abs() > height_tolerance {
             return Err(ControllerError::VrpHeightMismatch {
                 plan: plan.vrp_height,
@@ -355,7 +374,7 @@ impl PlanBuilder {
                     plan.toe_offset,
                 ),
             ] {
-                if used && (w - p).abs() > 1e-12 * w.abs().max(1.0) {
+                if used && (w - p).abs() > REPLAN_PARAMETER_TOLERANCE * w.abs().max(1.0) {
                     return Err(ControllerError::ReplanParameter {
                         field,
                         walked: w,
@@ -730,7 +749,7 @@ fn support_margin(
         let margin = polygon.signed_distance(&(s.vrp - lift));
         worst = worst.max(required - margin);
     }
-    if worst <= 1e-9 {
+    if worst <= SUPPORT_MARGIN_TOLERANCE {
         Ok(())
     } else {
         Err(worst)
