@@ -379,6 +379,36 @@ impl PlanError {
     pub(crate) fn field(footstep: Option<usize>) -> impl Fn(InvalidValue) -> PlanError {
         move |value| PlanError::Invalid { footstep, value }
     }
+
+    /// The same error with its footstep index counted from footstep `offset` on: index i
+    /// becomes i − `offset` (0 for an index below `offset`). For a plan validated with
+    /// `offset` footholds in front of the ones its sender listed (a replacement's equivalent
+    /// plan begins with the walked footholds it keeps), so that the error names the sender's
+    /// own footstep. Errors without a footstep index are returned unchanged.
+    pub fn renumbered(mut self, offset: usize) -> PlanError {
+        match &mut self {
+            PlanError::Invalid {
+                footstep: Some(footstep),
+                ..
+            }
+            | PlanError::SidesNotAlternating { footstep, .. }
+            | PlanError::DoubleSupportTooLong { footstep, .. }
+            | PlanError::StepTooLong { footstep, .. }
+            | PlanError::StepTooHigh { footstep, .. }
+            | PlanError::TurnTooLarge { footstep, .. } => {
+                *footstep = footstep.saturating_sub(offset);
+            }
+            PlanError::Invalid { footstep: None, .. }
+            | PlanError::Parse { .. }
+            | PlanError::TooFewFootsteps { .. }
+            | PlanError::TooManyFootsteps { .. }
+            | PlanError::InitialComTooFar { .. }
+            | PlanError::NeedsCurrentStance
+            | PlanError::StartStateWithSeedStart
+            | PlanError::InvalidStartState { .. } => {}
+        }
+        self
+    }
 }
 
 impl Clone for Plan {
@@ -756,6 +786,34 @@ footsteps:
         assert_eq!(plan.heel_to_toe_ratio, 0.5);
         assert_eq!(plan.heel_offset, 0.06);
         assert_eq!(plan.toe_offset, 0.08);
+    }
+
+    #[test]
+    fn renumbered_counts_footstep_indices_from_the_offset() {
+        let long = PlanError::StepTooLong {
+            footstep: 5,
+            distance: 1.0,
+            limit: 0.8,
+        };
+        assert_eq!(
+            long.clone().renumbered(3),
+            PlanError::StepTooLong {
+                footstep: 2,
+                distance: 1.0,
+                limit: 0.8,
+            }
+        );
+        assert_eq!(long.clone().renumbered(0), long);
+        let value = check::positive("duration", -1.0).unwrap_err();
+        let invalid = |footstep| PlanError::Invalid { footstep, value };
+        // Below the offset (a kept foothold): 0.
+        assert_eq!(invalid(Some(1)).renumbered(3), invalid(Some(0)));
+        assert_eq!(invalid(None).renumbered(3), invalid(None));
+        let few = PlanError::TooFewFootsteps {
+            found: 1,
+            required: 2,
+        };
+        assert_eq!(few.clone().renumbered(3), few);
     }
 
     #[test]

@@ -24,9 +24,7 @@ use super::Controller;
 use super::{Blend, ControllerConfig, ControllerError, PlanReference, Walk};
 use crate::check::non_negative;
 use crate::contact::{FootGeometry, SupportPolygon};
-use crate::plan::{
-    EndingMode, Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode,
-};
+use crate::plan::{EndingMode, Footstep, Plan, PlanLimits, StanceForm, StartMode, SupportMode};
 use crate::planner::{SegmentKind, SegmentPhase, StartState, Trajectory};
 use crate::types::{
     heading_difference, Feet, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3,
@@ -630,7 +628,7 @@ fn join_keeping(
     plan.footsteps.extend_from_slice(&steps.footsteps);
     let own = footsteps.len();
     plan.validate(ctx.limits)
-        .map_err(|e| ControllerError::Plan(renumbered(e, own)))?;
+        .map_err(|e| ControllerError::Plan(e.renumbered(own)))?;
     into.trajectory.rebuild_checked(plan, Some(&start))?;
     let omega = into.trajectory.omega();
     let t_new = switch - origin;
@@ -753,61 +751,6 @@ fn support_margin(
         Ok(())
     } else {
         Err(worst)
-    }
-}
-
-/// A validation error of an equivalent plan, its footstep indices counted in the new steps
-/// (the first `kept` footholds are the walked ones).
-fn renumbered(error: PlanError, kept: usize) -> PlanError {
-    let shift = |i: usize| i.saturating_sub(kept);
-    match error {
-        PlanError::Invalid { footstep, value } => PlanError::Invalid {
-            footstep: footstep.map(shift),
-            value,
-        },
-        PlanError::SidesNotAlternating { footstep, side } => PlanError::SidesNotAlternating {
-            footstep: shift(footstep),
-            side,
-        },
-        PlanError::DoubleSupportTooLong {
-            footstep,
-            duration,
-            window,
-            part,
-        } => PlanError::DoubleSupportTooLong {
-            footstep: shift(footstep),
-            duration,
-            window,
-            part,
-        },
-        PlanError::StepTooLong {
-            footstep,
-            distance,
-            limit,
-        } => PlanError::StepTooLong {
-            footstep: shift(footstep),
-            distance,
-            limit,
-        },
-        PlanError::StepTooHigh {
-            footstep,
-            height,
-            limit,
-        } => PlanError::StepTooHigh {
-            footstep: shift(footstep),
-            height,
-            limit,
-        },
-        PlanError::TurnTooLarge {
-            footstep,
-            turn,
-            limit,
-        } => PlanError::TurnTooLarge {
-            footstep: shift(footstep),
-            turn,
-            limit,
-        },
-        other => other,
     }
 }
 
