@@ -12,8 +12,8 @@ use dcm_walking_core::analysis::{AnalysisParams, GainAnalysis, StaticDisturbance
 use dcm_walking_core::check::InvalidValue;
 use dcm_walking_core::contact::FootGeometry;
 use dcm_walking_core::controller::{
-    ComEstimate, Controller, ControllerConfig, ControllerError, ControllerState, PlanEvent,
-    PlanReference, Setpoint, TickEvents,
+    ComEstimate, Controller, ControllerConfig, ControllerState, PlanEvent, PlanReference,
+    PlanRefusal, Setpoint, TickEvents,
 };
 use dcm_walking_core::plan::{Plan, PlanError, StanceForm, StartMode};
 use dcm_walking_core::planner::{StartState, Trajectory};
@@ -508,9 +508,9 @@ fn assert_twins(a: &mut Controller, b: &mut Controller, from: f64, n: usize, com
     }
 }
 
-fn stance_mismatch(index: usize, side: Side) -> impl Fn(&ControllerError) -> bool {
+fn stance_mismatch(index: usize, side: Side) -> impl Fn(&PlanRefusal) -> bool {
     move |e| {
-        matches!(e, ControllerError::StanceMismatch { index: i, side: s, .. }
+        matches!(e, PlanRefusal::StanceMismatch { index: i, side: s, .. }
             if *i == index && *s == side.as_str())
     }
 }
@@ -525,7 +525,7 @@ fn twins() -> (Controller, Controller, Vec3) {
 }
 
 /// What a rejection must look like.
-type Expected = Box<dyn Fn(&ControllerError) -> bool>;
+type Expected = Box<dyn Fn(&PlanRefusal) -> bool>;
 
 #[test]
 fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
@@ -533,10 +533,7 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
     let good = plan("walk");
 
     // Before any estimate.
-    assert_eq!(
-        a.submit_plan(&good, 1, 0.0),
-        Err(ControllerError::NoEstimate)
-    );
+    assert_eq!(a.submit_plan(&good, 1, 0.0), Err(PlanRefusal::NoEstimate));
     assert_eq!(a.state(), ControllerState::WaitingForEstimate);
     assert_twins(&mut a, &mut b, 0.0, 5, com);
     assert_eq!(a.state(), ControllerState::Standing);
@@ -559,7 +556,7 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
             Box::new(|e| {
                 matches!(
                     e,
-                    ControllerError::Plan(PlanError::Invalid {
+                    PlanRefusal::Plan(PlanError::Invalid {
                         footstep: Some(3),
                         value: InvalidValue {
                             field: "duration",
@@ -569,7 +566,7 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
                 )
             }),
         ),
-        (seed, Box::new(|e| *e == ControllerError::SeedStart)),
+        (seed, Box::new(|e| *e == PlanRefusal::SeedStart)),
         // footsteps[0] is the left foot, footsteps[1] the right one.
         (
             shifted(0, Vec3::new(0.03, 0.0, 0.0), 0.0),
@@ -586,7 +583,7 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
         (
             higher,
             Box::new(|e| {
-                *e == ControllerError::VrpHeightMismatch {
+                *e == PlanRefusal::VrpHeightMismatch {
                     plan: 0.85,
                     controller: 0.8,
                 }
@@ -601,10 +598,7 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
     }
     for now in [f64::NAN, f64::INFINITY] {
         let err = a.submit_plan(&good, 30, now).expect_err("non-finite time");
-        assert!(
-            matches!(err, ControllerError::NonFiniteTime { .. }),
-            "{err:?}"
-        );
+        assert!(matches!(err, PlanRefusal::NonFiniteTime { .. }), "{err:?}");
         assert_twins(&mut a, &mut b, 0.8, 1, com);
     }
     // Within the stance tolerance (2 cm): accepted.
@@ -618,7 +612,7 @@ fn rejected_plans_change_nothing_and_a_valid_plan_still_walks() {
     let err = a
         .submit_plan(&good, 21, now + 0.5)
         .expect_err("stance while walking");
-    assert_eq!(err, ControllerError::StanceWhileWalking { active: 20 });
+    assert_eq!(err, PlanRefusal::StanceWhileWalking { active: 20 });
     assert_twins(&mut a, &mut b, now + 3.0 * DT, 20, com);
     assert_eq!(a.state(), ControllerState::Walking);
     assert_eq!(a.setpoint().plan_id, 20);
@@ -780,7 +774,7 @@ fn a_plan_is_reported_by_its_first_tick_and_none_is_taken_before_it() {
     // one start to report).
     assert_eq!(
         c.plan_reference(),
-        Err(ControllerError::NotYetStarted),
+        Err(PlanRefusal::NotYetStarted),
         "plan reference before the first tick"
     );
     let mut current = stand.clone();
@@ -788,7 +782,7 @@ fn a_plan_is_reported_by_its_first_tick_and_none_is_taken_before_it() {
     current.footsteps.clear();
     assert_eq!(
         c.submit_plan(&current, 8, 0.0),
-        Err(ControllerError::NotYetStarted)
+        Err(PlanRefusal::NotYetStarted)
     );
     assert_eq!(c.walk().plan_id(), 7);
     let sp = *c.tick(DT, Some(&rest_estimate(DT, com)));
@@ -856,7 +850,7 @@ fn one_tick_reports_replaced_started_and_finished_together() {
     // No second replacement before the tick that reports this one.
     assert_eq!(
         lp.controller.submit_plan(&stop, 3, lp.now()),
-        Err(ControllerError::NotYetStarted)
+        Err(PlanRefusal::NotYetStarted)
     );
     // The loop stalls past the end of the stop's walk: the next tick reports all three.
     let later = lp.controller.walk().end_time() + 0.1;
@@ -1156,7 +1150,7 @@ fn heel_to_toe_offsets_off_the_sole_are_rejected() {
         let err = a.submit_plan(&p, 1, 0.01).expect_err("off the sole");
         assert_eq!(
             err,
-            ControllerError::FootOffsetOffSole {
+            PlanRefusal::FootOffsetOffSole {
                 field,
                 value: 0.12,
                 half_length: 0.11

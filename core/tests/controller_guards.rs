@@ -23,8 +23,8 @@ use alloc_support::{bare_solve_allocations, counted};
 use controller_support::{plan, standing_com, Loop, DT};
 use dcm_walking_core::contact::{DistributionMethod, SupportPolygon};
 use dcm_walking_core::controller::{
-    ComEstimate, Controller, ControllerConfig, ControllerError, ControllerState, GuardAction,
-    PlanBuilder, PlanEvent, PlanReference, Setpoint, TickEvents,
+    ComEstimate, Controller, ControllerConfig, ControllerState, GuardAction, PlanBuilder,
+    PlanEvent, PlanReference, PlanRefusal, Setpoint, TickEvents,
 };
 use dcm_walking_core::guard::{
     EstimateContext, EstimateRejection, EstimateRejections, FeedbackMode, OutputCheck,
@@ -914,13 +914,12 @@ fn the_example_walks_in_ideal_closed_loop_need_no_guard_intervention() {
     // margin. Measured (signed distance of the eCMP to the polygon boundary, smallest over the
     // walk): walk 0.060 m, double 0.060 m, heel_to_toe 0.029 m, single support 0.060 m inside;
     // heel_to_toe on the edges 1.5e-3 m outside (within the margin). 0 interventions in all.
-    let refused = Controller::new(ControllerConfig::default())
-        .and_then(|mut c| {
-            c.tick(0.0, Some(&rest(0.0, standing_com(c.config()))));
-            c.submit_plan(&plan("single_seed"), 1, 0.0)
-        })
+    let mut c = Controller::new(ControllerConfig::default()).expect("controller");
+    c.tick(0.0, Some(&rest(0.0, standing_com(c.config()))));
+    let refused = c
+        .submit_plan(&plan("single_seed"), 1, 0.0)
         .expect_err("seed start");
-    assert_eq!(refused, ControllerError::SeedStart);
+    assert_eq!(refused, PlanRefusal::SeedStart);
     let mut single = plan("walk");
     single.support = SupportMode::Single;
     single.footsteps.truncate(5);
@@ -1305,11 +1304,11 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
     assert_eq!(a.feedback().mode(), FeedbackMode::Fault);
     assert_eq!(
         a.submit_plan(&walk, 1, now),
-        Err(ControllerError::EstimateFault)
+        Err(PlanRefusal::EstimateFault)
     );
     assert_eq!(
         a.accept(&mut prepared, now),
-        Err(ControllerError::EstimateFault)
+        Err(PlanRefusal::EstimateFault)
     );
     for _ in 0..49 {
         now = tick(&mut a, &mut b, &mut k, false);
@@ -1317,7 +1316,7 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
     assert_eq!(a.feedback().mode(), FeedbackMode::Fault);
     assert_eq!(
         a.submit_plan(&walk, 2, now),
-        Err(ControllerError::EstimateFault)
+        Err(PlanRefusal::EstimateFault)
     );
     let faulted: usize = 50;
     let mut recovering: usize = 0;
@@ -1330,11 +1329,11 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
         assert_eq!(a.feedback().mode(), FeedbackMode::Recovering);
         assert_eq!(
             a.submit_plan(&walk, 3, now),
-            Err(ControllerError::EstimateFault)
+            Err(PlanRefusal::EstimateFault)
         );
         assert_eq!(
             a.accept(&mut prepared, now),
-            Err(ControllerError::EstimateFault)
+            Err(PlanRefusal::EstimateFault)
         );
         assert_eq!(a.state(), ControllerState::Standing);
         assert!(
@@ -1447,11 +1446,11 @@ fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
     // Nothing is taken before the tick that starts plan 1.
     assert_eq!(
         lp.controller.plan_reference(),
-        Err(ControllerError::NotYetStarted)
+        Err(PlanRefusal::NotYetStarted)
     );
     assert_eq!(
         lp.controller.accept(&mut old, now),
-        Err(ControllerError::NotYetStarted)
+        Err(PlanRefusal::NotYetStarted)
     );
     step(&mut lp, &mut b);
     assert!(matches!(
@@ -1467,7 +1466,7 @@ fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
             let now = lp.now();
             assert_eq!(
                 lp.controller.accept(&mut old, now),
-                Err(ControllerError::StanceChanged)
+                Err(PlanRefusal::StanceChanged)
             );
         }
     }
@@ -1476,7 +1475,7 @@ fn a_plan_prepared_for_a_stance_the_robot_has_left_is_refused() {
         let now = lp.now();
         assert_eq!(
             lp.controller.accept(&mut old, now),
-            Err(ControllerError::StanceChanged)
+            Err(PlanRefusal::StanceChanged)
         );
     }
     step(&mut lp, &mut b);
@@ -1607,12 +1606,12 @@ fn accepting_a_plan_and_replacing_a_setpoint_allocate_nothing() {
     assert_eq!(n, 0, "accept allocated {n} times");
     // Before the tick that starts plan 1, and after it (planned for the stance it left).
     let (n, busy) = counted(|| lp.controller.accept(&mut stale, now));
-    assert_eq!(busy, Err(ControllerError::NotYetStarted));
+    assert_eq!(busy, Err(PlanRefusal::NotYetStarted));
     assert_eq!(n, 0, "a refused accept allocated {n} times");
     lp.tick();
     let now = lp.now();
     let (n, busy) = counted(|| lp.controller.accept(&mut stale, now));
-    assert_eq!(busy, Err(ControllerError::StanceChanged));
+    assert_eq!(busy, Err(PlanRefusal::StanceChanged));
     assert_eq!(n, 0, "a refused accept allocated {n} times");
 
     // A single-support tick 0.1 s into a single support: an estimate offset by 8 cm from the

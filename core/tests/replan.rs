@@ -23,9 +23,7 @@ mod controller_support;
 
 use controller_support::{Loop, DT};
 use dcm_walking_core::contact::SupportPolygon;
-use dcm_walking_core::controller::{
-    Controller, ControllerError, ControllerState, PlanEvent, Setpoint,
-};
+use dcm_walking_core::controller::{Controller, ControllerState, PlanEvent, PlanRefusal, Setpoint};
 use dcm_walking_core::plan::{
     EndingMode, Footstep, Plan, PlanError, StanceForm, StartMode, SupportMode,
 };
@@ -187,7 +185,7 @@ fn assert_same_state(a: &TrajectorySample, b: &TrajectorySample, tol: f64, what:
 /// What one random replacement did.
 enum Outcome {
     Accepted,
-    Refused(ControllerError),
+    Refused(PlanRefusal),
 }
 
 /// Walks a random plan, replaces it at a random instant with random steps, and checks the
@@ -215,7 +213,7 @@ fn replace_once(rng: &mut u64, support: SupportMode) -> Outcome {
             .submit_plan(&plan, 2, now)
             .expect_err("walk ending");
         assert!(
-            matches!(err, ControllerError::WalkEnding | ControllerError::Plan(_)),
+            matches!(err, PlanRefusal::WalkEnding | PlanRefusal::Plan(_)),
             "{err:?}"
         );
         return Outcome::Refused(err);
@@ -496,7 +494,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     };
     assert_eq!(
         lp.controller.submit_plan(&included, 2, now),
-        Err(ControllerError::StanceWhileWalking { active: 1 })
+        Err(PlanRefusal::StanceWhileWalking { active: 1 })
     );
     let other_timing = Plan {
         double_support_duration: 0.25,
@@ -504,7 +502,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     };
     assert!(matches!(
         lp.controller.submit_plan(&other_timing, 2, now),
-        Err(ControllerError::ReplanParameter {
+        Err(PlanRefusal::ReplanParameter {
             field: "double_support_duration",
             ..
         })
@@ -517,7 +515,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     assert!(
         matches!(
             err,
-            Err(ControllerError::Plan(PlanError::StepTooLong {
+            Err(PlanRefusal::Plan(PlanError::StepTooLong {
                 footstep: 0,
                 ..
             }))
@@ -530,7 +528,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     }
     assert!(matches!(
         lp.controller.submit_plan(&same_side, 2, now),
-        Err(ControllerError::Plan(PlanError::SidesNotAlternating {
+        Err(PlanRefusal::Plan(PlanError::SidesNotAlternating {
             footstep: 0,
             ..
         }))
@@ -561,7 +559,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     };
     assert_eq!(
         standing.controller.submit_plan(&stop, 3, standing.now()),
-        Err(ControllerError::NothingToStop)
+        Err(PlanRefusal::NothingToStop)
     );
 }
 

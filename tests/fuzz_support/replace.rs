@@ -4,9 +4,7 @@
 
 use std::sync::OnceLock;
 
-use dcm_walking::core::controller::{
-    ControllerError, PlanBuilder, PlanReference, PreparedPlan, Walk,
-};
+use dcm_walking::core::controller::{PlanBuilder, PlanReference, PlanRefusal, PreparedPlan, Walk};
 use dcm_walking::core::plan::{Plan, SupportMode};
 use dcm_walking::core::{TrajectorySample, Vec3};
 
@@ -84,7 +82,7 @@ pub fn check_replacement(
     plan_id: u32,
     which: u32,
     at: f64,
-) -> Result<(), ControllerError> {
+) -> Result<(), PlanRefusal> {
     let walks = walks();
     let walk = &walks[which as usize % walks.len()];
     let switch = walk.origin() - 0.1 + at * (walk.end_time() - walk.origin() + 0.2);

@@ -44,8 +44,8 @@ use crate::core::analysis::{
 };
 use crate::core::check::{finite_vec, in_range, positive, InvalidValue};
 use crate::core::controller::{
-    ComEstimate, Controller, ControllerConfig, ControllerError, ControllerState, GuardAction,
-    PlanEvent,
+    ComEstimate, ConfigError, Controller, ControllerConfig, ControllerState, GuardAction,
+    PlanEvent, PlanRefusal,
 };
 use crate::core::guard::{EstimateLimits, FeedbackMode};
 use crate::core::plan::{Plan, PlanError};
@@ -155,9 +155,12 @@ pub enum SimulationError {
     /// The plan cannot be planned.
     #[error("invalid plan: {0}")]
     Plan(#[from] PlanError),
-    /// The controller refused its configuration or the plan (the reason says which rule).
+    /// The controller refused its configuration (the reason says which rule).
     #[error("controller: {0}")]
-    Controller(#[from] ControllerError),
+    Config(#[from] ConfigError),
+    /// The controller refused the plan (the reason says which rule).
+    #[error("controller: {0}")]
+    Refused(#[from] PlanRefusal),
     /// The plant refused its parameters or a step.
     #[error("plant: {0}")]
     Plant(#[from] PlantError),

@@ -21,10 +21,12 @@
 use super::walk::EdgeContacts;
 #[cfg(doc)]
 use super::Controller;
-use super::{Blend, ControllerConfig, ControllerError, PlanReference, Walk};
+use super::{Blend, ConfigError, ControllerConfig, PlanReference, PlanRefusal, Walk};
 use crate::check::non_negative;
 use crate::contact::{FootGeometry, SupportPolygon};
-use crate::plan::{EndingMode, Footstep, Plan, PlanLimits, StanceForm, StartMode, SupportMode};
+use crate::plan::{
+    EndingMode, Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode,
+};
 use crate::planner::{SegmentKind, SegmentPhase, StartState, Trajectory};
 use crate::types::{
     heading_difference, Feet, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3,
@@ -148,7 +150,7 @@ const SHADOWS: usize = 8;
 impl PlanBuilder {
     /// A builder for the controller configuration `config` (validated by
     /// [`Controller::new`]).
-    pub fn new(config: &ControllerConfig) -> Result<PlanBuilder, ControllerError> {
+    pub fn new(config: &ControllerConfig) -> Result<PlanBuilder, ConfigError> {
         let mut builder = PlanBuilder {
             vrp_height: config.vrp_height,
             foot: config.foot,
@@ -166,7 +168,7 @@ impl PlanBuilder {
 
     /// A walk (standing on the initial stance, ticket 0, plan id 0) whose buffers hold the
     /// largest accepted plan (up to [`RESERVED_FOOTSTEPS`]).
-    pub(super) fn new_walk(&self) -> Result<Walk, ControllerError> {
+    pub(super) fn new_walk(&self) -> Result<Walk, PlanError> {
         let standing = standing_sample(
             &FootPose {
                 position: Vec3::new(0.0, 0.1, 0.0),
@@ -206,7 +208,7 @@ impl PlanBuilder {
         plan_id: u32,
         reference: &PlanReference,
         switch: f64,
-    ) -> Result<PreparedPlan, ControllerError> {
+    ) -> Result<PreparedPlan, PlanRefusal> {
         let walk = match *reference {
             PlanReference::Standing { .. } => None,
             PlanReference::Walking {
@@ -216,7 +218,7 @@ impl PlanBuilder {
                 ..
             } => {
                 let Some(k) = self.shadows.iter().position(|w| w.ticket == ticket) else {
-                    return Err(ControllerError::StanceChanged);
+                    return Err(PlanRefusal::StanceChanged);
                 };
                 // Older walks can no longer be referenced.
                 self.shadows.drain(..k);
@@ -243,19 +245,19 @@ impl PlanBuilder {
         reference: &PlanReference,
         walk: Option<&Walk>,
         switch: f64,
-    ) -> Result<PreparedPlan, ControllerError> {
+    ) -> Result<PreparedPlan, PlanRefusal> {
         if let (Some(walk), StanceForm::Included) = (walk, plan.stance) {
-            return Err(ControllerError::StanceWhileWalking {
+            return Err(PlanRefusal::StanceWhileWalking {
                 active: walk.plan_id,
             });
         }
         plan.validate(&self.plan_limits)?;
         if plan.start == StartMode::Seed {
-            return Err(ControllerError::SeedStart);
+            return Err(PlanRefusal::SeedStart);
         }
         let height_tolerance = VRP_HEIGHT_TOLERANCE * self.vrp_height.max(1.0);
         if (plan.vrp_height - self.vrp_height).abs() > height_tolerance {
-            return Err(ControllerError::VrpHeightMismatch {
+            return Err(PlanRefusal::VrpHeightMismatch {
                 plan: plan.vrp_height,
                 controller: self.vrp_height,
             });
@@ -272,7 +274,7 @@ impl PlanBuilder {
                     ticket: *ticket,
                     switch,
                 }),
-            (PlanReference::Walking { .. }, None) => Err(ControllerError::StanceChanged),
+            (PlanReference::Walking { .. }, None) => Err(PlanRefusal::StanceChanged),
         };
         match result {
             Ok(base) => {
@@ -295,7 +297,7 @@ impl PlanBuilder {
         plan: &Plan,
         rest: &TrajectorySample,
         into: &mut Walk,
-    ) -> Result<Prepared, ControllerError> {
+    ) -> Result<Prepared, PlanRefusal> {
         match plan.stance {
             StanceForm::Included => {
                 self.check_stance(plan, rest)?;
@@ -303,7 +305,7 @@ impl PlanBuilder {
                 into.plan.initial_com = rest.com_position;
             }
             StanceForm::Current if plan.footsteps.is_empty() => {
-                return Err(ControllerError::NothingToStop)
+                return Err(PlanRefusal::NothingToStop)
             }
             StanceForm::Current => {
                 with_stance(plan, rest, &mut into.plan);
@@ -328,11 +330,11 @@ impl PlanBuilder {
         walk: &Walk,
         switch: f64,
         into: &mut Walk,
-    ) -> Result<(), ControllerError> {
+    ) -> Result<(), PlanRefusal> {
         let walked = &walk.plan;
         if !plan.footsteps.is_empty() {
             if plan.support != walked.support {
-                return Err(ControllerError::ReplanParameter {
+                return Err(PlanRefusal::ReplanParameter {
                     field: "support",
                     walked: f64::from(walked.support as u8),
                     plan: f64::from(plan.support as u8),
@@ -373,7 +375,7 @@ impl PlanBuilder {
                 ),
             ] {
                 if used && (w - p).abs() > REPLAN_PARAMETER_TOLERANCE * w.abs().max(1.0) {
-                    return Err(ControllerError::ReplanParameter {
+                    return Err(PlanRefusal::ReplanParameter {
                         field,
                         walked: w,
                         plan: p,
@@ -403,11 +405,7 @@ impl PlanBuilder {
 
     /// How far \[m\] and \[rad\] a plan's stance footholds may be from where the feet stand,
     /// from the next plan on. Both must be finite and ≥ 0; on error nothing changes.
-    pub fn set_stance_tolerances(
-        &mut self,
-        position: f64,
-        yaw: f64,
-    ) -> Result<(), ControllerError> {
+    pub fn set_stance_tolerances(&mut self, position: f64, yaw: f64) -> Result<(), ConfigError> {
         non_negative("stance_position_tolerance", position)?;
         non_negative("stance_yaw_tolerance", yaw)?;
         self.stance_position_tolerance = position;
@@ -422,7 +420,7 @@ impl PlanBuilder {
 
     /// For a `heel_to_toe` plan: refuses heel / toe offsets beyond L/2 (VRP off the sole) and
     /// says whether the heel and the toe point are inside the sole (then modelled `Flat`).
-    fn edge_contacts(&self, plan: &Plan) -> Result<EdgeContacts, ControllerError> {
+    fn edge_contacts(&self, plan: &Plan) -> Result<EdgeContacts, PlanRefusal> {
         let mut edges = EdgeContacts::default();
         if plan.support != SupportMode::HeelToToe {
             return Ok(edges);
@@ -433,7 +431,7 @@ impl PlanBuilder {
             (&mut edges.flat_toe, "toe_offset", plan.toe_offset),
         ] {
             if value > half_length + OFFSET_ROUNDING {
-                return Err(ControllerError::FootOffsetOffSole {
+                return Err(PlanRefusal::FootOffsetOffSole {
                     field,
                     value,
                     half_length,
@@ -444,23 +442,19 @@ impl PlanBuilder {
         Ok(edges)
     }
 
-    fn check_stance(
-        &self,
-        plan: &Plan,
-        standing: &TrajectorySample,
-    ) -> Result<(), ControllerError> {
+    fn check_stance(&self, plan: &Plan, standing: &TrajectorySample) -> Result<(), PlanRefusal> {
         let [first, second, ..] = plan.footsteps.as_slice() else {
-            return Err(ControllerError::StanceSides);
+            return Err(PlanRefusal::StanceSides);
         };
         if first.side == second.side {
-            return Err(ControllerError::StanceSides);
+            return Err(PlanRefusal::StanceSides);
         }
         for (index, step) in [(0, first), (1, second)] {
             let stands = standing.foot(step.side);
             let distance = (step.position - stands.position).norm();
             let yaw_error = heading_difference(stands.yaw, step.yaw).abs();
             if distance > self.stance_position_tolerance || yaw_error > self.stance_yaw_tolerance {
-                return Err(ControllerError::StanceMismatch {
+                return Err(PlanRefusal::StanceMismatch {
                     index,
                     side: step.side.as_str(),
                     distance,
@@ -544,13 +538,13 @@ pub(crate) fn join(
     switch: f64,
     into: &mut Walk,
     ctx: &JoinContext<'_>,
-) -> Result<(), ControllerError> {
+) -> Result<(), PlanRefusal> {
     let t_old = switch - old.origin;
     if !(t_old >= 0.0 && t_old < old.trajectory.duration()) {
-        return Err(ControllerError::WalkEnding);
+        return Err(PlanRefusal::WalkEnding);
     }
     let Some(segment) = old.trajectory.segment_at(t_old) else {
-        return Err(ControllerError::WalkEnding);
+        return Err(PlanRefusal::WalkEnding);
     };
     // The footholds already begun: through `kept`; the trajectory may start `anchor`
     // footholds later (the footholds before it no longer shape anything ahead).
@@ -558,11 +552,11 @@ pub(crate) fn join(
         SegmentPhase::SingleSupport { support } => (support + 1, support.saturating_sub(1)),
         SegmentPhase::DoubleSupport { leading, .. } => (leading, leading.saturating_sub(2)),
         SegmentPhase::InitialTransfer { to, .. } => (to, 0),
-        SegmentPhase::Standing { .. } => return Err(ControllerError::WalkEnding),
+        SegmentPhase::Standing { .. } => return Err(PlanRefusal::WalkEnding),
     };
     let last = old.plan.footsteps.len() - 1;
     if kept > last {
-        return Err(ControllerError::WalkEnding);
+        return Err(PlanRefusal::WalkEnding);
     }
     let walked = old.sample(switch);
     let stop = steps.footsteps.is_empty();
@@ -571,7 +565,7 @@ pub(crate) fn join(
         match join_keeping(old, steps, switch, &walked, kept, anchor, into, ctx) {
             Ok(()) => return Ok(()),
             // A stop ends the walk at the next stance it can: keep one more walked foothold.
-            Err(ControllerError::JoinInfeasible { .. } | ControllerError::JoinPhase)
+            Err(PlanRefusal::JoinInfeasible { .. } | PlanRefusal::JoinPhase)
                 if stop && kept < last =>
             {
                 kept += 1;
@@ -593,7 +587,7 @@ fn join_keeping(
     anchor: usize,
     into: &mut Walk,
     ctx: &JoinContext<'_>,
-) -> Result<(), ControllerError> {
+) -> Result<(), PlanRefusal> {
     let footsteps = old.plan.footsteps.get(anchor..=kept).unwrap_or(&[]);
     let lift = Vec3::new(0.0, 0.0, old.plan.vrp_height);
     let (start, origin) = if anchor == 0 {
@@ -602,7 +596,7 @@ fn join_keeping(
         // The trajectory starts with a transfer onto `anchor + 1` ending where that foothold's
         // walked phase begins; it lies before `switch` and is never sampled.
         let (Some(a), Some(b)) = (footsteps.first(), footsteps.get(1)) else {
-            return Err(ControllerError::WalkEnding);
+            return Err(PlanRefusal::WalkEnding);
         };
         let Some(t_support) = old
             .trajectory
@@ -611,7 +605,7 @@ fn join_keeping(
             .find(|p| p.footstep == anchor + 1)
             .map(|p| p.t0)
         else {
-            return Err(ControllerError::WalkEnding);
+            return Err(PlanRefusal::WalkEnding);
         };
         (
             StartState::at_rest(0.5 * (a.position + b.position) + lift),
@@ -628,7 +622,7 @@ fn join_keeping(
     plan.footsteps.extend_from_slice(&steps.footsteps);
     let own = footsteps.len();
     plan.validate(ctx.limits)
-        .map_err(|e| ControllerError::Plan(e.renumbered(own)))?;
+        .map_err(|e| PlanRefusal::Plan(e.renumbered(own)))?;
     into.trajectory.rebuild_checked(plan, Some(&start))?;
     let omega = into.trajectory.omega();
     let t_new = switch - origin;
@@ -666,7 +660,7 @@ fn join_keeping(
             Err(excess) => best = best.max(-excess),
         }
     }
-    Err(ControllerError::JoinInfeasible {
+    Err(PlanRefusal::JoinInfeasible {
         excess: if best.is_finite() {
             -best
         } else {
@@ -680,7 +674,7 @@ fn same_phase(
     walked: &TrajectorySample,
     eq: &TrajectorySample,
     base: usize,
-) -> Result<(), ControllerError> {
+) -> Result<(), PlanRefusal> {
     let phase_equal = |a: &SupportPhase, b: &SupportPhase| {
         a.left == b.left
             && a.right == b.right
@@ -705,7 +699,7 @@ fn same_phase(
     {
         Ok(())
     } else {
-        Err(ControllerError::JoinPhase)
+        Err(PlanRefusal::JoinPhase)
     }
 }
 

@@ -1,7 +1,7 @@
 //! The controller's configuration ([`ControllerConfig`]) and the part of it that may change
 //! while it runs ([`Tuning`]).
 
-use super::ControllerError;
+use super::ConfigError;
 #[cfg(doc)]
 use super::{Controller, Setpoint};
 use crate::check::non_negative;
@@ -138,7 +138,7 @@ impl Tuning {
 
     /// Checks the values as [`Controller::new`] does, for a controller with VRP height
     /// `vrp_height` \[m\], and returns the tracking law they give.
-    pub fn validate(&self, vrp_height: f64) -> Result<TrackingLaw, ControllerError> {
+    pub fn validate(&self, vrp_height: f64) -> Result<TrackingLaw, ConfigError> {
         non_negative("max_estimate_age", self.max_estimate_age)?;
         Ok(TrackingLaw::new(TrackingParams {
             mass: self.mass,

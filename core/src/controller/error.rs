@@ -1,15 +1,20 @@
-//! Why the controller refused a configuration or a plan.
+//! Why the controller refused something: its configuration or tuning ([`ConfigError`],
+//! returned by [`Controller::new`], [`Controller::retune`], [`Tuning::validate`],
+//! [`PlanBuilder::new`] and [`PlanBuilder::set_stance_tolerances`]), or a plan offered to it
+//! ([`PlanRefusal`], returned by [`PlanBuilder::prepare`], [`Controller::accept`],
+//! [`Controller::submit_plan`] and [`Controller::plan_reference`]). The node publishes a
+//! refusal's text as the plan status reason.
 
 #[cfg(doc)]
-use super::ControllerConfig;
+use super::{Controller, ControllerConfig, PlanBuilder, Tuning};
 use crate::check::InvalidValue;
 use crate::contact::ContactError;
 use crate::plan::PlanError;
 use crate::tracking::TrackingError;
 
-/// Why a configuration or a plan was refused.
+/// Why a configuration ([`ControllerConfig`]) or a tuning ([`Tuning`]) was refused.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
-pub enum ControllerError {
+pub enum ConfigError {
     /// A field of [`ControllerConfig`] is out of range or not finite.
     #[error(transparent)]
     Invalid(#[from] InvalidValue),
@@ -19,6 +24,16 @@ pub enum ControllerError {
     /// The contact distributor refused its parameters.
     #[error(transparent)]
     Contact(#[from] ContactError),
+    /// The plan a [`PlanBuilder`] builds its spare walks from (standing on the initial
+    /// stance, Δz_vrp of the configuration) cannot be planned: a Δz_vrp that
+    /// [`Controller::new`] would refuse, given to [`PlanBuilder::new`] directly.
+    #[error("plan rejected: {0}")]
+    Plan(#[from] PlanError),
+}
+
+/// Why a plan was refused when it was offered (prepared or handed over); nothing changed.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum PlanRefusal {
     /// The plan is invalid.
     #[error("plan rejected: {0}")]
     Plan(#[from] PlanError),

@@ -37,7 +37,7 @@
 //! the walk starts from the desired state. These rules are docs/theory.md §5.1 D18–D19.
 //!
 //! Heel-to-toe contacts: a `heel_to_toe` plan whose `heel_offset` or `toe_offset` exceeds
-//! half the sole length L/2 is rejected ([`ControllerError::FootOffsetOffSole`]): its VRP
+//! half the sole length L/2 is rejected ([`PlanRefusal::FootOffsetOffSole`]): its VRP
 //! would leave the sole. The planner labels the DS windows' trailing foot `Toe` and the
 //! leading one `Heel`, which the distributor models as line contacts on the sole edges
 //! (±L/2). A heel (toe) point inside the sole (offset < L/2 − 1 mm,
@@ -50,7 +50,7 @@
 //! ([`Setpoint::events`], [`TickEvents`]): nothing is queued, so nothing can be lost or
 //! reported late. A walk's start is reported by its first tick (with the `Replaced` of the
 //! walk it replaced, if any, and its `Finished` if it is already over); until that tick no
-//! other plan can take its place ([`ControllerError::NotYetStarted`]), which bounds the events
+//! other plan can take its place ([`PlanRefusal::NotYetStarted`]), which bounds the events
 //! of one tick by [`TickEvents::CAPACITY`].
 //!
 //! Time: a non-finite `now` is refused by [`Controller::submit_plan`] and ignored by
@@ -69,7 +69,7 @@ pub use builder::{
     PlanBuilder, PreparedPlan, EDGE_CONTACT_TOLERANCE, REPLAN_SUPPORT_MARGIN, RESERVED_FOOTSTEPS,
 };
 pub use config::{ControllerConfig, Tuning};
-pub use error::ControllerError;
+pub use error::{ConfigError, PlanRefusal};
 pub use setpoint::{GuardAction, PlanEvent, Setpoint, TickEvents};
 pub use walk::{Blend, Walk};
 
@@ -209,7 +209,7 @@ impl std::fmt::Debug for Controller {
 
 impl Controller {
     /// Validates the configuration and allocates everything the ticks need.
-    pub fn new(config: ControllerConfig) -> Result<Controller, ControllerError> {
+    pub fn new(config: ControllerConfig) -> Result<Controller, ConfigError> {
         for (field, value) in [
             (
                 "stance_position_tolerance",
@@ -375,7 +375,7 @@ impl Controller {
     /// Changes m̂, k_ξ and the maximum estimate age from the next tick on. Validated as
     /// [`Controller::new`] validates them ([`Tuning::validate`]); on error nothing changes.
     /// Allocation-free, O(1): callable on the control thread between ticks.
-    pub fn retune(&mut self, tuning: &Tuning) -> Result<(), ControllerError> {
+    pub fn retune(&mut self, tuning: &Tuning) -> Result<(), ConfigError> {
         let tracking = tuning.validate(self.config.vrp_height)?;
         self.tracking = tracking;
         self.config.mass = tuning.mass;
@@ -388,14 +388,9 @@ impl Controller {
     /// [`Controller::accept`] on this thread. On success the plan starts at once: from the
     /// current desired state while standing; while walking it replaces every step not yet
     /// begun from `now` on (docs/theory.md §2.5). On error nothing changes.
-    pub fn submit_plan(
-        &mut self,
-        plan: &Plan,
-        plan_id: u32,
-        now: f64,
-    ) -> Result<(), ControllerError> {
+    pub fn submit_plan(&mut self, plan: &Plan, plan_id: u32, now: f64) -> Result<(), PlanRefusal> {
         if !now.is_finite() {
-            return Err(ControllerError::NonFiniteTime { value: now });
+            return Err(PlanRefusal::NonFiniteTime { value: now });
         }
         let reference = self.plan_reference()?;
         let walk = match reference {
@@ -420,16 +415,14 @@ impl Controller {
     /// yet, a replacement being switched in, a walk not yet started by a tick, or standing in
     /// the fault mode). It changes only when the walk, the state, the feedback mode or
     /// whether the walk has started does.
-    pub fn plan_reference(&self) -> Result<PlanReference, ControllerError> {
+    pub fn plan_reference(&self) -> Result<PlanReference, PlanRefusal> {
         match self.mode {
-            Mode::WaitingForEstimate => Err(ControllerError::NoEstimate),
-            Mode::Walking { .. } if self.pending.is_some() => {
-                Err(ControllerError::ReplacementPending)
-            }
+            Mode::WaitingForEstimate => Err(PlanRefusal::NoEstimate),
+            Mode::Walking { .. } if self.pending.is_some() => Err(PlanRefusal::ReplacementPending),
             Mode::Walking {
                 unreported: Some(_),
                 ..
-            } => Err(ControllerError::NotYetStarted),
+            } => Err(PlanRefusal::NotYetStarted),
             Mode::Walking { .. } => Ok(PlanReference::Walking {
                 ticket: self.walk.ticket,
                 plan_id: self.walk.plan_id,
@@ -437,7 +430,7 @@ impl Controller {
                 blend: self.walk.blend,
             }),
             Mode::Standing { .. } if self.blend.mode() != FeedbackMode::Closed => {
-                Err(ControllerError::EstimateFault)
+                Err(PlanRefusal::EstimateFault)
             }
             Mode::Standing { rest, .. } => Ok(PlanReference::Standing { rest }),
         }
@@ -456,13 +449,13 @@ impl Controller {
     /// A plan prepared while standing starts at once; a replacement is switched in by the
     /// first tick at or after its switch time. Refused (nothing changes) while waiting for an
     /// estimate; when the plan was prepared for another stance or walk than the current one
-    /// ([`ControllerError::StanceChanged`]); standing in the fault mode; while another
+    /// ([`PlanRefusal::StanceChanged`]); standing in the fault mode; while another
     /// replacement waits; before the tick that starts the plan accepted last
-    /// ([`ControllerError::NotYetStarted`]); or after a replacement's switch time. It reports
+    /// ([`PlanRefusal::NotYetStarted`]); or after a replacement's switch time. It reports
     /// no event: the tick that starts the walk does.
-    pub fn accept(&mut self, prepared: &mut PreparedPlan, now: f64) -> Result<(), ControllerError> {
+    pub fn accept(&mut self, prepared: &mut PreparedPlan, now: f64) -> Result<(), PlanRefusal> {
         if !now.is_finite() {
-            return Err(ControllerError::NonFiniteTime { value: now });
+            return Err(PlanRefusal::NonFiniteTime { value: now });
         }
         let reference = self.plan_reference()?;
         match (&prepared.base, reference) {
@@ -490,7 +483,7 @@ impl Controller {
                 },
             ) if *ticket == current => {
                 if now > *switch {
-                    return Err(ControllerError::ReplanLate {
+                    return Err(PlanRefusal::ReplanLate {
                         late: now - *switch,
                     });
                 }
@@ -498,7 +491,7 @@ impl Controller {
                 self.pending = Some(*switch);
                 Ok(())
             }
-            _ => Err(ControllerError::StanceChanged),
+            _ => Err(PlanRefusal::StanceChanged),
         }
     }
 

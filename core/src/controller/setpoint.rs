@@ -3,7 +3,7 @@
 
 use super::ControllerState;
 #[cfg(doc)]
-use super::{Controller, ControllerConfig, ControllerError};
+use super::{Controller, ControllerConfig, PlanRefusal};
 use crate::contact::Distribution;
 use crate::guard::FeedbackMode;
 #[cfg(doc)]
@@ -76,7 +76,7 @@ pub struct Setpoint {
 /// previous tick: in [`Controller::accept`] or [`Controller::submit_plan`] calls in between
 /// (which report nothing themselves: the next tick reports what they changed) and in the tick
 /// itself. A walk's start is reported by its first tick, and until then no plan is taken
-/// ([`ControllerError::NotYetStarted`]). Hence:
+/// ([`PlanRefusal::NotYetStarted`]). Hence:
 /// * `Started`: at most one. A walk becomes current only by `accept` while standing or by
 ///   switching in a replacement (in the tick, or in `submit_plan`), and after either no other
 ///   plan is taken before the first tick of that walk, which reports it.

@@ -58,7 +58,7 @@ fn an_old_estimate_is_flagged_stale_and_counted() {
     };
     assert!(matches!(
         Controller::new(bad),
-        Err(ControllerError::Invalid(InvalidValue {
+        Err(ConfigError::Invalid(InvalidValue {
             field: "max_estimate_age",
             rule: crate::check::Rule::Finite,
             ..

@@ -12,8 +12,8 @@ use rtrb::{Consumer, Producer, RingBuffer};
 
 use crate::core::contact::DistributorStats;
 use crate::core::controller::{
-    Controller, ControllerError, ControllerState, PlanBuilder, PlanEvent, PlanReference,
-    PreparedPlan, Setpoint, Tuning,
+    Controller, ControllerState, PlanBuilder, PlanEvent, PlanReference, PlanRefusal, PreparedPlan,
+    Setpoint, Tuning,
 };
 use crate::core::guard::{EstimateRejections, FeedbackMode, OutputViolation};
 use crate::core::health::LoopStats;
@@ -39,7 +39,7 @@ pub enum LoopEvent {
         /// The plan's id.
         plan_id: u32,
         /// Why.
-        error: ControllerError,
+        error: PlanRefusal,
         /// When.
         stamp: Time,
     },
@@ -133,7 +133,7 @@ struct LoopRings {
     estimates: Consumer<Received>,
     plans: Consumer<Box<PreparedPlan>>,
     spent: Producer<Box<PreparedPlan>>,
-    reference: Producer<Result<PlanReference, ControllerError>>,
+    reference: Producer<Result<PlanReference, PlanRefusal>>,
     setpoints: Producer<(Setpoint, Time)>,
     events: Producer<LoopEvent>,
     snapshots: Producer<Box<Snapshot>>,

@@ -9,7 +9,7 @@ use rtrb::{Consumer, Producer};
 
 use crate::core::contact::FootWrenchResult;
 use crate::core::controller::{
-    ComEstimate, ControllerError, ControllerState, GuardAction, PlanBuilder, PlanReference,
+    ComEstimate, ControllerState, GuardAction, PlanBuilder, PlanReference, PlanRefusal,
     PreparedPlan, Setpoint,
 };
 use crate::core::guard::FeedbackMode;
@@ -162,7 +162,7 @@ enum PlanRejection {
     Invalid(#[from] PlanMsgError),
     /// The controller's rules refuse the plan.
     #[error(transparent)]
-    Refused(#[from] ControllerError),
+    Refused(#[from] PlanRefusal),
     /// The loop is not taking plans fast enough.
     #[error("plan rejected: {0} plans are already waiting for the control loop")]
     Backlog(usize),
@@ -181,7 +181,7 @@ pub struct InboundRings {
     /// Plans coming back from the loop (accepted: holding the replaced trajectory).
     pub spent: Consumer<Box<PreparedPlan>>,
     /// The standing reference (or why no plan can start) whenever it changes.
-    pub reference: Consumer<Result<PlanReference, ControllerError>>,
+    pub reference: Consumer<Result<PlanReference, PlanRefusal>>,
     /// Rejections to the publishing thread.
     pub answers: Producer<InboundAnswer>,
     /// Previews (footholds, paths) of the prepared plans to the publishing thread, each
@@ -241,7 +241,7 @@ pub fn inbound(
     shutdown: &AtomicBool,
 ) -> InboundCounts {
     let mut counts = InboundCounts::default();
-    let mut reference: Result<PlanReference, ControllerError> = Err(ControllerError::NoEstimate);
+    let mut reference: Result<PlanReference, PlanRefusal> = Err(PlanRefusal::NoEstimate);
     let lead = replan_lead(config.rate);
     let mut events = mio::Events::with_capacity(2);
     while !shutdown.load(Ordering::Relaxed) {
@@ -367,7 +367,7 @@ fn prepare(
     builder: &mut PlanBuilder,
     message: &FootstepPlan,
     config: &NodeConfig,
-    reference: &Result<PlanReference, ControllerError>,
+    reference: &Result<PlanReference, PlanRefusal>,
     switch: f64,
 ) -> Result<Box<PreparedPlan>, PlanRejection> {
     // Converted here, validated once by the builder with the controller's limits.
@@ -750,7 +750,7 @@ mod tests {
                 (1.0, Ok(prepared)) => assert_eq!(prepared.plan_id(), 4),
                 (
                     0.8,
-                    Err(PlanRejection::Refused(ControllerError::Plan(PlanError::StepTooLong {
+                    Err(PlanRejection::Refused(PlanRefusal::Plan(PlanError::StepTooLong {
                         footstep: 4,
                         limit,
                         ..

@@ -93,7 +93,7 @@ use ros2_client::{Node, NodeOptions};
 use rtrb::{Producer, RingBuffer};
 
 use crate::core::contact::DistributorStats;
-use crate::core::controller::{Controller, ControllerError, ControllerState, PlanBuilder, Tuning};
+use crate::core::controller::{ConfigError, Controller, ControllerState, PlanBuilder, Tuning};
 use crate::core::guard::EstimateRejections;
 use crate::core::health::LoopStats;
 
@@ -120,7 +120,7 @@ pub enum NodeError {
     Args(#[from] ArgsError),
     /// The controller refused its configuration.
     #[error(transparent)]
-    Controller(#[from] ControllerError),
+    Controller(#[from] ConfigError),
     /// The loop rate is invalid.
     #[error(transparent)]
     Rate(#[from] RateError),
