@@ -411,6 +411,33 @@ impl PlanError {
     }
 }
 
+impl Default for Plan {
+    /// The plan-file defaults where a field has one (`stance: included`, Δt_DS = 0.2 s,
+    /// α = 0.5, α_HT = 0.5, heel / toe offsets 0.06 / 0.08 m); for the fields a plan file must
+    /// give, the simplest plan of the example biped: `support: single` (no DS windows, so no
+    /// window parameter matters), `start: rest`, `ending: between_feet`, Δz_vrp = 0.8 m (the
+    /// default controller's, [`crate::controller::ControllerConfig::default`]) and
+    /// `initial_com` (0, 0, 0.8) m, at rest Δz_vrp above the world origin. No footsteps: the
+    /// default plan is not valid until at least two are given (`Plan { footsteps,
+    /// ..Plan::default() }`).
+    fn default() -> Plan {
+        Plan {
+            support: SupportMode::Single,
+            start: StartMode::Rest,
+            ending: EndingMode::BetweenFeet,
+            stance: StanceForm::default(),
+            vrp_height: 0.8,
+            double_support_duration: default_double_support_duration(),
+            double_support_ratio: default_double_support_ratio(),
+            heel_to_toe_ratio: default_heel_to_toe_ratio(),
+            heel_offset: default_heel_offset(),
+            toe_offset: default_toe_offset(),
+            initial_com: Vec3::new(0.0, 0.0, 0.8),
+            footsteps: Vec::new(),
+        }
+    }
+}
+
 impl Clone for Plan {
     fn clone(&self) -> Plan {
         Plan {
@@ -814,6 +841,33 @@ footsteps:
             required: 2,
         };
         assert_eq!(few.clone().renumbered(3), few);
+    }
+
+    #[test]
+    fn the_default_plan_has_the_plan_file_defaults() {
+        let text = "
+support: single
+start: rest
+ending: between_feet
+vrp_height: 0.8
+initial_com: [0.0, 0.0, 0.8]
+footsteps:
+  - {side: left,  position: [0.0,  0.1, 0.0], yaw: 0.0, duration: 0.6}
+  - {side: right, position: [0.0, -0.1, 0.0], yaw: 0.0, duration: 0.6}
+";
+        let parsed = Plan::from_yaml_str(text).expect("plan");
+        let footsteps = parsed.footsteps.clone();
+        assert_eq!(
+            Plan {
+                footsteps,
+                ..Plan::default()
+            },
+            parsed
+        );
+        assert!(matches!(
+            Plan::default().validate(&PlanLimits::default()),
+            Err(PlanError::TooFewFootsteps { found: 0, .. })
+        ));
     }
 
     #[test]

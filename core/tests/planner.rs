@@ -42,14 +42,6 @@ fn base_plan(support: SupportMode, start: StartMode, ending: EndingMode) -> Plan
         support,
         start,
         ending,
-        stance: Default::default(),
-        vrp_height: 0.8,
-        double_support_duration: 0.2,
-        double_support_ratio: 0.5,
-        heel_to_toe_ratio: 0.5,
-        heel_offset: 0.06,
-        toe_offset: 0.08,
-        initial_com: Vec3::new(0.0, 0.0, 0.8),
         footsteps: vec![
             step(Side::Left, 0.0, 0.1, 0.0, 0.0, 0.7),
             step(Side::Right, 0.0, -0.1, 0.0, 0.0, 0.7),
@@ -57,6 +49,7 @@ fn base_plan(support: SupportMode, start: StartMode, ending: EndingMode) -> Plan
             step(Side::Right, 0.4, -0.1, 0.0, 0.0, 0.7),
             step(Side::Left, 0.4, 0.1, 0.0, 0.0, 0.8),
         ],
+        ..Plan::default()
     }
 }
 

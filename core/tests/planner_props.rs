@@ -95,7 +95,6 @@ fn plan_strategy() -> impl Strategy<Value = Plan> {
                     } else {
                         EndingMode::BetweenFeet
                     },
-                    stance: Default::default(),
                     vrp_height: h,
                     double_support_duration: ds,
                     double_support_ratio: alpha,
@@ -104,6 +103,7 @@ fn plan_strategy() -> impl Strategy<Value = Plan> {
                     toe_offset: toe,
                     initial_com: mid + Vec3::new(com.0, com.1, h + com.2),
                     footsteps,
+                    ..Plan::default()
                 }
             },
         )

@@ -24,9 +24,7 @@ mod controller_support;
 use controller_support::{Loop, DT};
 use dcm_walking_core::contact::SupportPolygon;
 use dcm_walking_core::controller::{Controller, ControllerState, PlanEvent, PlanRefusal, Setpoint};
-use dcm_walking_core::plan::{
-    EndingMode, Footstep, Plan, PlanError, StanceForm, StartMode, SupportMode,
-};
+use dcm_walking_core::plan::{Footstep, Plan, PlanError, StanceForm, SupportMode};
 use dcm_walking_core::plant::splitmix64;
 use dcm_walking_core::{Feet, FootContact, Side, TrajectorySample, Vec3};
 
@@ -38,17 +36,8 @@ fn uniform(rng: &mut u64, lo: f64, hi: f64) -> f64 {
 fn plan_with(support: SupportMode, footsteps: Vec<Footstep>) -> Plan {
     Plan {
         support,
-        start: StartMode::Rest,
-        ending: EndingMode::BetweenFeet,
-        stance: StanceForm::Included,
-        vrp_height: 0.8,
-        double_support_duration: 0.2,
-        double_support_ratio: 0.5,
-        heel_to_toe_ratio: 0.5,
-        heel_offset: 0.06,
-        toe_offset: 0.08,
-        initial_com: Vec3::new(0.0, 0.0, 0.8),
         footsteps,
+        ..Plan::default()
     }
 }
 

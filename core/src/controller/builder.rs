@@ -24,9 +24,7 @@ use super::Controller;
 use super::{Blend, ConfigError, ControllerConfig, PlanReference, PlanRefusal, Walk};
 use crate::check::non_negative;
 use crate::contact::{FootGeometry, SupportPolygon};
-use crate::plan::{
-    EndingMode, Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode,
-};
+use crate::plan::{Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode};
 use crate::planner::{SegmentKind, SegmentPhase, StartState, Trajectory};
 use crate::types::{
     heading_difference, Feet, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3,
@@ -505,13 +503,7 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
     };
     Plan {
         support: SupportMode::Double,
-        start: StartMode::Rest,
-        ending: EndingMode::BetweenFeet,
-        stance: StanceForm::Included,
         vrp_height,
-        double_support_duration: 0.2,
-        double_support_ratio: 0.5,
-        heel_to_toe_ratio: 0.5,
         heel_offset: 0.0,
         toe_offset: 0.0,
         initial_com: standing.com_position,
@@ -519,6 +511,7 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
             foot(Side::Left, &standing.left_foot),
             foot(Side::Right, &standing.right_foot),
         ],
+        ..Plan::default()
     }
 }
 
