@@ -22,7 +22,7 @@ pub use distribution::{
     Distribution, DistributionMethod, DistributionParams, DistributorStats, FootWrenchResult,
 };
 pub use polygon::{ContactPoints, SupportPolygon, MAX_POLYGON_VERTICES};
-pub use zmp::{center_of_pressure, net_zmp, zmp_from_com_motion, MIN_NORMAL_FORCE_FOR_COP};
+pub use zmp::{center_of_pressure, MIN_NORMAL_FORCE_FOR_COP};
 
 use crate::check::{positive, InvalidValue};
 use crate::types::{FootContact, FootPose, Vec3};
@@ -41,16 +41,8 @@ pub enum ContactError {
         /// The normal force \[N\].
         normal_force: f64,
     },
-    /// The ZMP of CoM motion (P1) is undefined: z̈_G + g ≤ 0 (falling faster than gravity).
-    #[error(
-        "vertical CoM acceleration {vertical_acceleration} m/s² gives z̈ + g ≤ 0: ZMP undefined"
-    )]
-    NoGravityLoad {
-        /// The vertical CoM acceleration z̈_G [m/s²].
-        vertical_acceleration: f64,
-    },
-    /// The CoM is not above a plane or contact point it must be above: the ZMP plane of (P1),
-    /// or the VHP or a contact point of the VHP projection (docs/theory.md §1).
+    /// The CoM is not above a plane or contact point it must be above: the VHP or a contact
+    /// point of the VHP projection (docs/theory.md §1).
     #[error("CoM height {com_height} m is not above the point at height {point_height} m")]
     ComNotAbove {
         /// CoM height z_G \[m\].
