@@ -310,9 +310,341 @@ fn links_with_inertial(xml: &str) -> Result<BTreeSet<String>, RobotError> {
     }
 }
 
+/// The links by name: unique names, finite numbers (inertial origin, mass and inertia,
+/// collision origins and box sizes), positive masses where an `<inertial>` is present.
+fn read_links<'a>(
+    robot: &'a urdf_rs::Robot,
+    with_inertial: &BTreeSet<String>,
+) -> Result<BTreeMap<&'a str, &'a urdf_rs::Link>, RobotError> {
+    let mut links: BTreeMap<&str, &urdf_rs::Link> = BTreeMap::new();
+    for link in &robot.links {
+        if links.insert(link.name.as_str(), link).is_some() {
+            return Err(RobotError::DuplicateLink {
+                link: link.name.clone(),
+            });
+        }
+        if with_inertial.contains(&link.name) {
+            let inertial = &link.inertial;
+            let what = format!("link `{}` inertial", link.name);
+            check_pose(&what, &inertial.origin)?;
+            let i = &inertial.inertia;
+            check_finite(
+                || format!("{what} mass/inertia"),
+                &[
+                    inertial.mass.value,
+                    i.ixx,
+                    i.ixy,
+                    i.ixz,
+                    i.iyy,
+                    i.iyz,
+                    i.izz,
+                ],
+            )?;
+            if inertial.mass.value <= 0.0 {
+                return Err(RobotError::NonPositiveMass {
+                    link: link.name.clone(),
+                    mass: inertial.mass.value,
+                });
+            }
+        }
+        for (k, collision) in link.collision.iter().enumerate() {
+            let what = format!("link `{}` collision {k}", link.name);
+            check_pose(&what, &collision.origin)?;
+            if let urdf_rs::Geometry::Box { size } = &collision.geometry {
+                check_finite(|| format!("{what} box size"), &size.0)?;
+            }
+        }
+    }
+    Ok(links)
+}
+
+/// The joints of a URDF, arranged for the kinematics.
+struct Joints<'a> {
+    /// Every joint by name.
+    by_name: BTreeMap<&'a str, &'a urdf_rs::Joint>,
+    /// The joint whose child each link is: child link → joint name.
+    parent_of: BTreeMap<&'a str, &'a str>,
+    /// The joints leaving each link: parent link → its joints.
+    children: BTreeMap<&'a str, Vec<JointInfo<'a>>>,
+}
+
+/// The joints: unique names, known links, finite numbers, at most one parent per link,
+/// an `<inertial>` on every child of a movable joint, usable axes.
+fn read_joints<'a>(
+    robot: &'a urdf_rs::Robot,
+    links: &BTreeMap<&str, &urdf_rs::Link>,
+    with_inertial: &BTreeSet<String>,
+) -> Result<Joints<'a>, RobotError> {
+    let mut joints = Joints {
+        by_name: BTreeMap::new(),
+        parent_of: BTreeMap::new(),
+        children: BTreeMap::new(),
+    };
+    for joint in &robot.joints {
+        let name = joint.name.as_str();
+        if joints.by_name.insert(name, joint).is_some() {
+            return Err(RobotError::DuplicateJoint {
+                joint: joint.name.clone(),
+            });
+        }
+        for (role, link) in [("parent", &joint.parent.link), ("child", &joint.child.link)] {
+            if !links.contains_key(link.as_str()) {
+                return Err(RobotError::UnknownJointLink {
+                    joint: joint.name.clone(),
+                    role,
+                    link: link.clone(),
+                });
+            }
+        }
+        let what = format!("joint `{name}`");
+        check_pose(&what, &joint.origin)?;
+        check_finite(|| format!("{what} axis"), &joint.axis.xyz.0)?;
+        if joint.limit.lower.is_nan() || joint.limit.upper.is_nan() {
+            return Err(RobotError::NonFinite {
+                field: format!("{what} limit"),
+                value: f64::NAN,
+            });
+        }
+        let child = joint.child.link.as_str();
+        if joints.parent_of.insert(child, name).is_some() {
+            return Err(RobotError::KinematicLoop {
+                link: child.to_owned(),
+            });
+        }
+        let movable = !matches!(joint.joint_type, urdf_rs::JointType::Fixed);
+        if movable && !with_inertial.contains(child) {
+            return Err(RobotError::MissingInertial {
+                link: child.to_owned(),
+                joint: joint.name.clone(),
+            });
+        }
+        let motion = joint_motion(joint)?;
+        joints
+            .children
+            .entry(joint.parent.link.as_str())
+            .or_default()
+            .push(JointInfo {
+                name,
+                child,
+                origin: pose_to_isometry(&joint.origin),
+                motion,
+            });
+    }
+    Ok(joints)
+}
+
+/// How `joint` moves its child by its one coordinate; a revolute, continuous or prismatic
+/// joint needs a non-zero axis.
+fn joint_motion(joint: &urdf_rs::Joint) -> Result<Motion, RobotError> {
+    let axis = || {
+        Unit::try_new(Vec3::from(joint.axis.xyz.0), 1e-12).ok_or_else(|| RobotError::ZeroAxis {
+            joint: joint.name.clone(),
+        })
+    };
+    Ok(match joint.joint_type {
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Motion::Rotate(axis()?),
+        urdf_rs::JointType::Prismatic => Motion::Translate(axis()?),
+        _ => Motion::None,
+    })
+}
+
+/// The configured nominal positions: of known single-DoF joints, finite, inside the limits.
+fn check_nominal_positions(
+    config: &RobotConfig,
+    joints_by_name: &BTreeMap<&str, &urdf_rs::Joint>,
+) -> Result<(), RobotError> {
+    for (joint_name, &q) in &config.nominal_joint_positions {
+        let joint =
+            joints_by_name
+                .get(joint_name.as_str())
+                .ok_or_else(|| RobotError::UnknownJoint {
+                    joint: joint_name.clone(),
+                })?;
+        check_finite(|| format!("nominal position of joint `{joint_name}`"), &[q])?;
+        match joint.joint_type {
+            urdf_rs::JointType::Continuous => {}
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
+                let (lower, upper) = (joint.limit.lower, joint.limit.upper);
+                // urdf-rs gives absent limits as 0..0 before URDF 1.2: only a real
+                // interval is enforced.
+                if lower < upper && !(lower..=upper).contains(&q) {
+                    return Err(RobotError::OutsideLimits {
+                        joint: joint_name.clone(),
+                        value: q,
+                        lower,
+                        upper,
+                    });
+                }
+            }
+            _ => {
+                return Err(RobotError::NotSingleDof {
+                    joint: joint_name.clone(),
+                })
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The one link that is no joint's child (one tree: exactly one root).
+fn root_link<'a>(
+    robot: &urdf_rs::Robot,
+    links: &BTreeMap<&'a str, &urdf_rs::Link>,
+    parent_of: &BTreeMap<&str, &str>,
+) -> Result<&'a str, RobotError> {
+    let roots: Vec<&str> = links
+        .keys()
+        .copied()
+        .filter(|l| !parent_of.contains_key(l))
+        .collect();
+    match roots.as_slice() {
+        [root] => Ok(*root),
+        [] => Err(RobotError::KinematicLoop {
+            link: robot
+                .links
+                .first()
+                .map(|l| l.name.clone())
+                .unwrap_or_default(),
+        }),
+        _ => Err(RobotError::SeveralRoots {
+            roots: roots.iter().map(|s| (*s).to_owned()).collect(),
+        }),
+    }
+}
+
+/// The pose of every link in the root-link frame at the nominal configuration, from the root
+/// (iterative, so deep chains cannot overflow); a link not reached is cut off by a loop.
+fn forward_kinematics(
+    root: &str,
+    children: &BTreeMap<&str, Vec<JointInfo<'_>>>,
+    config: &RobotConfig,
+    links: &BTreeMap<&str, &urdf_rs::Link>,
+) -> Result<BTreeMap<String, Isometry3<f64>>, RobotError> {
+    let mut link_poses: BTreeMap<String, Isometry3<f64>> = BTreeMap::new();
+    let mut stack: Vec<(&str, Isometry3<f64>)> = vec![(root, Isometry3::identity())];
+    while let Some((link, pose)) = stack.pop() {
+        link_poses.insert(link.to_owned(), pose);
+        for joint in children.get(link).map(Vec::as_slice).unwrap_or(&[]) {
+            let q = config
+                .nominal_joint_positions
+                .get(joint.name)
+                .copied()
+                .unwrap_or(0.0);
+            let joint_motion = match joint.motion {
+                Motion::None => Isometry3::identity(),
+                Motion::Rotate(axis) => Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&axis, q),
+                ),
+                Motion::Translate(axis) => Isometry3::from_parts(
+                    Translation3::from(axis.into_inner() * q),
+                    UnitQuaternion::identity(),
+                ),
+            };
+            stack.push((joint.child, pose * joint.origin * joint_motion));
+        }
+    }
+    if let Some(unreached) = links.keys().find(|l| !link_poses.contains_key(**l)) {
+        return Err(RobotError::KinematicLoop {
+            link: (*unreached).to_owned(),
+        });
+    }
+    Ok(link_poses)
+}
+
+/// Total mass m = Σ m_i \[kg\] and CoM c = Σ m_i p_i / m \[m\] (root-link frame), p_i = T_i ·
+/// (inertial origin), over the links with an `<inertial>`; m must be positive.
+fn mass_and_com(
+    root: &str,
+    links: &BTreeMap<&str, &urdf_rs::Link>,
+    link_poses: &BTreeMap<String, Isometry3<f64>>,
+    with_inertial: &BTreeSet<String>,
+) -> Result<(f64, Vec3), RobotError> {
+    let mut mass = 0.0;
+    let mut weighted = Vec3::zeros();
+    for (name, pose) in link_poses {
+        if !with_inertial.contains(name) {
+            continue;
+        }
+        if let Some(link) = links.get(name.as_str()) {
+            let m = link.inertial.mass.value;
+            let p = pose * nalgebra::Point3::from(Vec3::from(link.inertial.origin.xyz.0));
+            mass += m;
+            weighted += p.coords * m;
+        }
+    }
+    if mass <= 0.0 {
+        return Err(RobotError::NonPositiveMass {
+            link: root.to_owned(),
+            mass,
+        });
+    }
+    Ok((mass, weighted / mass))
+}
+
+/// The sole frame of foot `side` on link `link_name` (root-link frame): the configured sole
+/// rectangle at its offset, or else the bottom face of the link's first box collision.
+fn sole_frame(
+    side: Side,
+    link_name: &String,
+    links: &BTreeMap<&str, &urdf_rs::Link>,
+    link_poses: &BTreeMap<String, Isometry3<f64>>,
+    config: &RobotConfig,
+) -> Result<SoleFrame, RobotError> {
+    let (Some(link), Some(pose)) = (links.get(link_name.as_str()), link_poses.get(link_name))
+    else {
+        return Err(RobotError::UnknownFootLink {
+            side,
+            link: link_name.clone(),
+        });
+    };
+    let (sole_in_link, length, width) = match &config.sole {
+        Some(s) => {
+            check_finite(
+                || "sole configuration".to_owned(),
+                &[s.length, s.width, s.offset.x, s.offset.y, s.offset.z],
+            )?;
+            (
+                Isometry3::translation(s.offset.x, s.offset.y, s.offset.z),
+                s.length,
+                s.width,
+            )
+        }
+        None => {
+            let found = link.collision.iter().find_map(|c| match &c.geometry {
+                urdf_rs::Geometry::Box { size } => Some((c, size.0)),
+                _ => None,
+            });
+            let (collision, [sx, sy, sz]) = found.ok_or_else(|| RobotError::NoSoleGeometry {
+                side,
+                link: link_name.clone(),
+            })?;
+            // The centre of the box's bottom (−z) face, in the box's own axes.
+            let bottom = Isometry3::translation(0.0, 0.0, -0.5 * sz);
+            (pose_to_isometry(&collision.origin) * bottom, sx, sy)
+        }
+    };
+    positive("length", length)
+        .and(positive("width", width))
+        .map_err(RobotError::InvalidSole)?;
+    let frame = pose * sole_in_link;
+    Ok(SoleFrame {
+        position: frame.translation.vector,
+        rotation: frame.rotation.to_rotation_matrix(),
+        length,
+        width,
+    })
+}
+
 impl RobotModel {
     /// Builds the model from URDF text and the configuration. Validates everything once;
     /// any problem gives a [`RobotError`] and no model.
+    ///
+    /// Checked in this order, the first problem found being the error: the XML; the links
+    /// (unique, finite, positive masses); the joints (unique, known links, finite, one parent
+    /// per link, inertials on moved links, non-zero axes); the nominal joint positions; one
+    /// root and every link reached from it; a positive total mass; the two soles; a CoM above
+    /// them.
     pub fn from_urdf_str(xml: &str, config: &RobotConfig) -> Result<RobotModel, RobotError> {
         let robot = urdf_rs::read_from_string(xml).map_err(|e| RobotError::MalformedXml {
             message: e.to_string(),
@@ -321,270 +653,13 @@ impl RobotModel {
         if robot.links.is_empty() {
             return Err(RobotError::MissingLink);
         }
-
-        // Links: unique names, finite numbers, positive masses where an inertial is present.
-        let mut links: BTreeMap<&str, &urdf_rs::Link> = BTreeMap::new();
-        for link in &robot.links {
-            if links.insert(link.name.as_str(), link).is_some() {
-                return Err(RobotError::DuplicateLink {
-                    link: link.name.clone(),
-                });
-            }
-            if with_inertial.contains(&link.name) {
-                let inertial = &link.inertial;
-                let what = format!("link `{}` inertial", link.name);
-                check_pose(&what, &inertial.origin)?;
-                let i = &inertial.inertia;
-                check_finite(
-                    || format!("{what} mass/inertia"),
-                    &[
-                        inertial.mass.value,
-                        i.ixx,
-                        i.ixy,
-                        i.ixz,
-                        i.iyy,
-                        i.iyz,
-                        i.izz,
-                    ],
-                )?;
-                if inertial.mass.value <= 0.0 {
-                    return Err(RobotError::NonPositiveMass {
-                        link: link.name.clone(),
-                        mass: inertial.mass.value,
-                    });
-                }
-            }
-            for (k, collision) in link.collision.iter().enumerate() {
-                let what = format!("link `{}` collision {k}", link.name);
-                check_pose(&what, &collision.origin)?;
-                if let urdf_rs::Geometry::Box { size } = &collision.geometry {
-                    check_finite(|| format!("{what} box size"), &size.0)?;
-                }
-            }
-        }
-
-        // Joints: unique names, known links, finite numbers, usable axes.
-        let mut joints_by_name: BTreeMap<&str, &urdf_rs::Joint> = BTreeMap::new();
-        let mut parent_of: BTreeMap<&str, &str> = BTreeMap::new(); // child link -> joint
-        let mut children: BTreeMap<&str, Vec<JointInfo<'_>>> = BTreeMap::new();
-        for joint in &robot.joints {
-            let name = joint.name.as_str();
-            if joints_by_name.insert(name, joint).is_some() {
-                return Err(RobotError::DuplicateJoint {
-                    joint: joint.name.clone(),
-                });
-            }
-            for (role, link) in [("parent", &joint.parent.link), ("child", &joint.child.link)] {
-                if !links.contains_key(link.as_str()) {
-                    return Err(RobotError::UnknownJointLink {
-                        joint: joint.name.clone(),
-                        role,
-                        link: link.clone(),
-                    });
-                }
-            }
-            let what = format!("joint `{name}`");
-            check_pose(&what, &joint.origin)?;
-            check_finite(|| format!("{what} axis"), &joint.axis.xyz.0)?;
-            if joint.limit.lower.is_nan() || joint.limit.upper.is_nan() {
-                return Err(RobotError::NonFinite {
-                    field: format!("{what} limit"),
-                    value: f64::NAN,
-                });
-            }
-            let child = joint.child.link.as_str();
-            if parent_of.insert(child, name).is_some() {
-                return Err(RobotError::KinematicLoop {
-                    link: child.to_owned(),
-                });
-            }
-            let movable = !matches!(joint.joint_type, urdf_rs::JointType::Fixed);
-            if movable && !with_inertial.contains(child) {
-                return Err(RobotError::MissingInertial {
-                    link: child.to_owned(),
-                    joint: joint.name.clone(),
-                });
-            }
-            let axis = || {
-                Unit::try_new(Vec3::from(joint.axis.xyz.0), 1e-12).ok_or_else(|| {
-                    RobotError::ZeroAxis {
-                        joint: joint.name.clone(),
-                    }
-                })
-            };
-            let motion = match joint.joint_type {
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                    Motion::Rotate(axis()?)
-                }
-                urdf_rs::JointType::Prismatic => Motion::Translate(axis()?),
-                _ => Motion::None,
-            };
-            children
-                .entry(joint.parent.link.as_str())
-                .or_default()
-                .push(JointInfo {
-                    name,
-                    child,
-                    origin: pose_to_isometry(&joint.origin),
-                    motion,
-                });
-        }
-
-        // Nominal positions: known single-DoF joints, finite, inside limits.
-        for (joint_name, &q) in &config.nominal_joint_positions {
-            let joint = joints_by_name.get(joint_name.as_str()).ok_or_else(|| {
-                RobotError::UnknownJoint {
-                    joint: joint_name.clone(),
-                }
-            })?;
-            check_finite(|| format!("nominal position of joint `{joint_name}`"), &[q])?;
-            match joint.joint_type {
-                urdf_rs::JointType::Continuous => {}
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
-                    let (lower, upper) = (joint.limit.lower, joint.limit.upper);
-                    // urdf-rs gives absent limits as 0..0 before URDF 1.2: only a real
-                    // interval is enforced.
-                    if lower < upper && !(lower..=upper).contains(&q) {
-                        return Err(RobotError::OutsideLimits {
-                            joint: joint_name.clone(),
-                            value: q,
-                            lower,
-                            upper,
-                        });
-                    }
-                }
-                _ => {
-                    return Err(RobotError::NotSingleDof {
-                        joint: joint_name.clone(),
-                    })
-                }
-            }
-        }
-
-        // One tree: exactly one root, every link reachable from it.
-        let roots: Vec<&str> = links
-            .keys()
-            .copied()
-            .filter(|l| !parent_of.contains_key(l))
-            .collect();
-        let root = match roots.as_slice() {
-            [root] => *root,
-            [] => {
-                return Err(RobotError::KinematicLoop {
-                    link: robot
-                        .links
-                        .first()
-                        .map(|l| l.name.clone())
-                        .unwrap_or_default(),
-                })
-            }
-            _ => {
-                return Err(RobotError::SeveralRoots {
-                    roots: roots.iter().map(|s| (*s).to_owned()).collect(),
-                })
-            }
-        };
-
-        // Forward kinematics from the root (iterative, so deep chains cannot overflow).
-        let mut link_poses: BTreeMap<String, Isometry3<f64>> = BTreeMap::new();
-        let mut stack: Vec<(&str, Isometry3<f64>)> = vec![(root, Isometry3::identity())];
-        while let Some((link, pose)) = stack.pop() {
-            link_poses.insert(link.to_owned(), pose);
-            for joint in children.get(link).map(Vec::as_slice).unwrap_or(&[]) {
-                let q = config
-                    .nominal_joint_positions
-                    .get(joint.name)
-                    .copied()
-                    .unwrap_or(0.0);
-                let joint_motion = match joint.motion {
-                    Motion::None => Isometry3::identity(),
-                    Motion::Rotate(axis) => Isometry3::from_parts(
-                        Translation3::identity(),
-                        UnitQuaternion::from_axis_angle(&axis, q),
-                    ),
-                    Motion::Translate(axis) => Isometry3::from_parts(
-                        Translation3::from(axis.into_inner() * q),
-                        UnitQuaternion::identity(),
-                    ),
-                };
-                stack.push((joint.child, pose * joint.origin * joint_motion));
-            }
-        }
-        if let Some(unreached) = links.keys().find(|l| !link_poses.contains_key(**l)) {
-            return Err(RobotError::KinematicLoop {
-                link: (*unreached).to_owned(),
-            });
-        }
-
-        // Mass and CoM: m = Σ m_i, c = Σ m_i p_i / m, p_i = T_i · (inertial origin).
-        let mut mass = 0.0;
-        let mut weighted = Vec3::zeros();
-        for (name, pose) in &link_poses {
-            if !with_inertial.contains(name) {
-                continue;
-            }
-            if let Some(link) = links.get(name.as_str()) {
-                let m = link.inertial.mass.value;
-                let p = pose * nalgebra::Point3::from(Vec3::from(link.inertial.origin.xyz.0));
-                mass += m;
-                weighted += p.coords * m;
-            }
-        }
-        if mass <= 0.0 {
-            return Err(RobotError::NonPositiveMass {
-                link: root.to_owned(),
-                mass,
-            });
-        }
-        let com = weighted / mass;
-
-        let sole = |side: Side, link_name: &String| -> Result<SoleFrame, RobotError> {
-            let (Some(link), Some(pose)) =
-                (links.get(link_name.as_str()), link_poses.get(link_name))
-            else {
-                return Err(RobotError::UnknownFootLink {
-                    side,
-                    link: link_name.clone(),
-                });
-            };
-            let (sole_in_link, length, width) = match &config.sole {
-                Some(s) => {
-                    check_finite(
-                        || "sole configuration".to_owned(),
-                        &[s.length, s.width, s.offset.x, s.offset.y, s.offset.z],
-                    )?;
-                    (
-                        Isometry3::translation(s.offset.x, s.offset.y, s.offset.z),
-                        s.length,
-                        s.width,
-                    )
-                }
-                None => {
-                    let found = link.collision.iter().find_map(|c| match &c.geometry {
-                        urdf_rs::Geometry::Box { size } => Some((c, size.0)),
-                        _ => None,
-                    });
-                    let (collision, [sx, sy, sz]) =
-                        found.ok_or_else(|| RobotError::NoSoleGeometry {
-                            side,
-                            link: link_name.clone(),
-                        })?;
-                    // The centre of the box's bottom (−z) face, in the box's own axes.
-                    let bottom = Isometry3::translation(0.0, 0.0, -0.5 * sz);
-                    (pose_to_isometry(&collision.origin) * bottom, sx, sy)
-                }
-            };
-            positive("length", length)
-                .and(positive("width", width))
-                .map_err(RobotError::InvalidSole)?;
-            let frame = pose * sole_in_link;
-            Ok(SoleFrame {
-                position: frame.translation.vector,
-                rotation: frame.rotation.to_rotation_matrix(),
-                length,
-                width,
-            })
-        };
+        let links = read_links(&robot, &with_inertial)?;
+        let joints = read_joints(&robot, &links, &with_inertial)?;
+        check_nominal_positions(config, &joints.by_name)?;
+        let root = root_link(&robot, &links, &joints.parent_of)?;
+        let link_poses = forward_kinematics(root, &joints.children, config, &links)?;
+        let (mass, com) = mass_and_com(root, &links, &link_poses, &with_inertial)?;
+        let sole = |side, link: &String| sole_frame(side, link, &links, &link_poses, config);
         let left_sole = sole(Side::Left, &config.left_foot_link)?;
         let right_sole = sole(Side::Right, &config.right_foot_link)?;
 
