@@ -100,6 +100,21 @@ pub enum EstimateRejection {
     },
 }
 
+impl EstimateRejection {
+    /// The reason's name, as in [`EstimateRejections::by_reason`]: "non_finite",
+    /// "far_from_desired", "far_from_support", "too_fast", "out_of_order" or "from_the_future".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            EstimateRejection::NonFinite { .. } => "non_finite",
+            EstimateRejection::FarFromDesired { .. } => "far_from_desired",
+            EstimateRejection::FarFromSupport { .. } => "far_from_support",
+            EstimateRejection::TooFast { .. } => "too_fast",
+            EstimateRejection::OutOfOrder { .. } => "out_of_order",
+            EstimateRejection::FromTheFuture { .. } => "from_the_future",
+        }
+    }
+}
+
 /// Estimates rejected since start, by reason.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct EstimateRejections {
@@ -428,6 +443,18 @@ pub enum FeedbackMode {
     Fault,
     /// Good estimates returned: the feedback fades back in.
     Recovering,
+}
+
+impl FeedbackMode {
+    /// Lower-case name, as in the diagnostics and the simulation CSV: "closed", "fault" or
+    /// "recovering".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            FeedbackMode::Closed => "closed",
+            FeedbackMode::Fault => "fault",
+            FeedbackMode::Recovering => "recovering",
+        }
+    }
 }
 
 /// Rates of the feedback fades of the fault mode.

@@ -206,6 +206,18 @@ pub enum Level {
     Error,
 }
 
+impl Level {
+    /// Lower-case name of the `diagnostic_msgs/DiagnosticStatus` level: "ok", "warn" or
+    /// "error".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Level::Ok => "ok",
+            Level::Warn => "warn",
+            Level::Error => "error",
+        }
+    }
+}
+
 /// Monotonic counters the health rules compare across one period.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct HealthCounters {
@@ -266,6 +278,22 @@ pub enum Reason {
         /// The counters' increase over the period.
         new: HealthCounters,
     },
+}
+
+impl Reason {
+    /// The reason's name, without its data (the [`fmt::Display`] text carries that):
+    /// "running", "waiting_for_estimate", "estimate_fault", "recovering",
+    /// "guard_interventions" or "degraded".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Reason::Running => "running",
+            Reason::WaitingForEstimate => "waiting_for_estimate",
+            Reason::EstimateFault { .. } => "estimate_fault",
+            Reason::Recovering => "recovering",
+            Reason::GuardInterventions { .. } => "guard_interventions",
+            Reason::Degraded { .. } => "degraded",
+        }
+    }
 }
 
 impl fmt::Display for Reason {

@@ -49,6 +49,17 @@ pub enum SupportMode {
     HeelToToe,
 }
 
+impl SupportMode {
+    /// The plan-file name: "single", "double" or "heel_to_toe".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            SupportMode::Single => "single",
+            SupportMode::Double => "double",
+            SupportMode::HeelToToe => "heel_to_toe",
+        }
+    }
+}
+
 /// How the plan begins (docs/theory.md §2.2.5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -62,6 +73,16 @@ pub enum StartMode {
     Seed,
 }
 
+impl StartMode {
+    /// The plan-file name: "rest" or "seed".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            StartMode::Rest => "rest",
+            StartMode::Seed => "seed",
+        }
+    }
+}
+
 /// Where the robot comes to rest (docs/theory.md §2.2.1, §5.1 D2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -70,6 +91,16 @@ pub enum EndingMode {
     BetweenFeet,
     /// At rest over the last foothold (as in the seed: ξ_eos,N−1 = r_vrp,N).
     LastFoot,
+}
+
+impl EndingMode {
+    /// The plan-file name: "between_feet" or "last_foot".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            EndingMode::BetweenFeet => "between_feet",
+            EndingMode::LastFoot => "last_foot",
+        }
+    }
 }
 
 /// What a plan's footsteps list (docs/theory.md §2.5).
@@ -86,6 +117,16 @@ pub enum StanceForm {
     /// (walking: the new steps replace every step not yet begun). No footsteps at all while
     /// walking is a stop request. Needs the robot's state, so the offline planner refuses it.
     Current,
+}
+
+impl StanceForm {
+    /// The plan-file name: "included" or "current".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            StanceForm::Included => "included",
+            StanceForm::Current => "current",
+        }
+    }
 }
 
 /// One foothold of the plan.

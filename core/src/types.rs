@@ -83,7 +83,7 @@ impl Side {
     }
 
     /// Lower-case name, as in plan files and messages ("left" / "right").
-    pub fn as_str(self) -> &'static str {
+    pub const fn as_str(self) -> &'static str {
         match self {
             Side::Left => "left",
             Side::Right => "right",
@@ -274,6 +274,16 @@ pub enum FootContact {
 }
 
 impl FootContact {
+    /// Lower-case name, as serialized ("swing", "flat", "heel", "toe").
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            FootContact::Swing => "swing",
+            FootContact::Flat => "flat",
+            FootContact::Heel => "heel",
+            FootContact::Toe => "toe",
+        }
+    }
+
     /// True when the foot can carry load.
     pub fn is_loaded(self) -> bool {
         !matches!(self, FootContact::Swing)

@@ -102,6 +102,19 @@ pub enum ControllerState {
     Walking,
 }
 
+impl ControllerState {
+    /// Snake-case name, as the diagnostics' `state` value: "waiting_for_estimate",
+    /// "standing" or "walking". (The node's state log writes the first as "waiting for an
+    /// estimate" and the simulation CSV as "waiting".)
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            ControllerState::WaitingForEstimate => "waiting_for_estimate",
+            ControllerState::Standing => "standing",
+            ControllerState::Walking => "walking",
+        }
+    }
+}
+
 /// A CoM state estimate, world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ComEstimate {

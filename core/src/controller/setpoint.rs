@@ -157,3 +157,16 @@ pub enum GuardAction {
     /// Everything failed; the last setpoint that passed is repeated.
     Held,
 }
+
+impl GuardAction {
+    /// Snake-case name, as in the simulation CSV: "passed", "clamped", "feed_forward" or
+    /// "held".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            GuardAction::Passed => "passed",
+            GuardAction::Clamped => "clamped",
+            GuardAction::FeedForward => "feed_forward",
+            GuardAction::Held => "held",
+        }
+    }
+}
