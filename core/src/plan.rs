@@ -836,19 +836,24 @@ footsteps:
         assert!((plan.omega() - (9.81f64 / 0.8).sqrt()).abs() < 1e-15);
     }
 
-    #[test]
-    fn optional_fields_take_their_documented_defaults() {
-        let text = "
+    /// A plan file with only the required fields.
+    const MINIMAL: &str = "
 support: single
-start: seed
-ending: last_foot
+start: rest
+ending: between_feet
 vrp_height: 0.8
 initial_com: [0.0, 0.0, 0.8]
 footsteps:
   - {side: left,  position: [0.0,  0.1, 0.0], yaw: 0.0, duration: 0.6}
   - {side: right, position: [0.2, -0.1, 0.0], yaw: 0.0, duration: 0.6}
 ";
-        let plan = Plan::from_yaml_str(text).expect("plan");
+
+    #[test]
+    fn optional_fields_take_their_documented_defaults() {
+        let text = MINIMAL
+            .replace("start: rest", "start: seed")
+            .replace("ending: between_feet", "ending: last_foot");
+        let plan = Plan::from_yaml_str(&text).expect("plan");
         assert_eq!(plan.double_support_duration, 0.2);
         assert_eq!(plan.double_support_ratio, 0.5);
         assert_eq!(plan.heel_to_toe_ratio, 0.5);
@@ -886,17 +891,7 @@ footsteps:
 
     #[test]
     fn the_default_plan_has_the_plan_file_defaults() {
-        let text = "
-support: single
-start: rest
-ending: between_feet
-vrp_height: 0.8
-initial_com: [0.0, 0.0, 0.8]
-footsteps:
-  - {side: left,  position: [0.0,  0.1, 0.0], yaw: 0.0, duration: 0.6}
-  - {side: right, position: [0.0, -0.1, 0.0], yaw: 0.0, duration: 0.6}
-";
-        let parsed = Plan::from_yaml_str(text).expect("plan");
+        let parsed = Plan::from_yaml_str(MINIMAL).expect("plan");
         let footsteps = parsed.footsteps.clone();
         assert_eq!(
             Plan {

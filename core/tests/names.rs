@@ -7,12 +7,16 @@ use dcm_walking_core::health::{HealthCounters, Level, Reason};
 use dcm_walking_core::plan::{EndingMode, StanceForm, StartMode, SupportMode};
 use dcm_walking_core::{FootContact, Side};
 
-/// The YAML (plan-file) spelling of a serialized enum value.
-fn yaml_name<T: serde::Serialize>(value: &T) -> String {
-    dcm_walking_core::yaml::to_string(value)
-        .expect("serialises")
-        .trim()
-        .to_owned()
+/// Each value's `as_str` (given as `as_str`) is its name, and so is its YAML (plan-file)
+/// serialization.
+fn check_serialized<T: serde::Serialize + Copy>(
+    names: &[(T, &str)],
+    as_str: fn(T) -> &'static str,
+) {
+    for &(value, name) in names {
+        let yaml = dcm_walking_core::yaml::to_string(&value).expect("serialises");
+        assert_eq!((as_str(value), yaml.trim()), (name, name));
+    }
 }
 
 #[test]
@@ -49,39 +53,47 @@ fn controller_and_guard_names_are_those_of_the_diagnostics_and_the_csv() {
 
 #[test]
 fn plan_file_names_are_the_serialized_ones() {
-    for (value, name) in [
-        (SupportMode::Single, "single"),
-        (SupportMode::Double, "double"),
-        (SupportMode::HeelToToe, "heel_to_toe"),
-    ] {
-        assert_eq!((value.as_str(), yaml_name(&value).as_str()), (name, name));
-    }
-    for (value, name) in [(StartMode::Rest, "rest"), (StartMode::Seed, "seed")] {
-        assert_eq!((value.as_str(), yaml_name(&value).as_str()), (name, name));
-    }
-    for (value, name) in [
-        (EndingMode::BetweenFeet, "between_feet"),
-        (EndingMode::LastFoot, "last_foot"),
-    ] {
-        assert_eq!((value.as_str(), yaml_name(&value).as_str()), (name, name));
-    }
-    for (value, name) in [
-        (StanceForm::Included, "included"),
-        (StanceForm::Current, "current"),
-    ] {
-        assert_eq!((value.as_str(), yaml_name(&value).as_str()), (name, name));
-    }
-    for (value, name) in [(Side::Left, "left"), (Side::Right, "right")] {
-        assert_eq!((value.as_str(), yaml_name(&value).as_str()), (name, name));
-    }
-    for (value, name) in [
-        (FootContact::Swing, "swing"),
-        (FootContact::Flat, "flat"),
-        (FootContact::Heel, "heel"),
-        (FootContact::Toe, "toe"),
-    ] {
-        assert_eq!((value.as_str(), yaml_name(&value).as_str()), (name, name));
-    }
+    use SupportMode::{Double, HeelToToe, Single};
+    check_serialized(
+        &[
+            (Single, "single"),
+            (Double, "double"),
+            (HeelToToe, "heel_to_toe"),
+        ],
+        SupportMode::as_str,
+    );
+    check_serialized(
+        &[(StartMode::Rest, "rest"), (StartMode::Seed, "seed")],
+        StartMode::as_str,
+    );
+    check_serialized(
+        &[
+            (EndingMode::BetweenFeet, "between_feet"),
+            (EndingMode::LastFoot, "last_foot"),
+        ],
+        EndingMode::as_str,
+    );
+    check_serialized(
+        &[
+            (StanceForm::Included, "included"),
+            (StanceForm::Current, "current"),
+        ],
+        StanceForm::as_str,
+    );
+    check_serialized(
+        &[(Side::Left, "left"), (Side::Right, "right")],
+        Side::as_str,
+    );
+    use FootContact::{Flat, Heel, Swing, Toe};
+    check_serialized(
+        &[
+            (Swing, "swing"),
+            (Flat, "flat"),
+            (Heel, "heel"),
+            (Toe, "toe"),
+        ],
+        FootContact::as_str,
+    );
 }
 
 #[test]
