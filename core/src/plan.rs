@@ -49,6 +49,17 @@ pub enum SupportMode {
     HeelToToe,
 }
 
+impl SupportMode {
+    /// The plan-file name: "single", "double" or "heel_to_toe".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            SupportMode::Single => "single",
+            SupportMode::Double => "double",
+            SupportMode::HeelToToe => "heel_to_toe",
+        }
+    }
+}
+
 /// How the plan begins (docs/theory.md §2.2.5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -62,6 +73,16 @@ pub enum StartMode {
     Seed,
 }
 
+impl StartMode {
+    /// The plan-file name: "rest" or "seed".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            StartMode::Rest => "rest",
+            StartMode::Seed => "seed",
+        }
+    }
+}
+
 /// Where the robot comes to rest (docs/theory.md §2.2.1, §5.1 D2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -70,6 +91,16 @@ pub enum EndingMode {
     BetweenFeet,
     /// At rest over the last foothold (as in the seed: ξ_eos,N−1 = r_vrp,N).
     LastFoot,
+}
+
+impl EndingMode {
+    /// The plan-file name: "between_feet" or "last_foot".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            EndingMode::BetweenFeet => "between_feet",
+            EndingMode::LastFoot => "last_foot",
+        }
+    }
 }
 
 /// What a plan's footsteps list (docs/theory.md §2.5).
@@ -86,6 +117,16 @@ pub enum StanceForm {
     /// (walking: the new steps replace every step not yet begun). No footsteps at all while
     /// walking is a stop request. Needs the robot's state, so the offline planner refuses it.
     Current,
+}
+
+impl StanceForm {
+    /// The plan-file name: "included" or "current".
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            StanceForm::Included => "included",
+            StanceForm::Current => "current",
+        }
+    }
 }
 
 /// One foothold of the plan.
@@ -378,6 +419,63 @@ impl PlanError {
     /// Wraps a field check of footstep `footstep` (`None`: a plan-level field).
     pub(crate) fn field(footstep: Option<usize>) -> impl Fn(InvalidValue) -> PlanError {
         move |value| PlanError::Invalid { footstep, value }
+    }
+
+    /// The same error with its footstep index counted from footstep `offset` on: index i
+    /// becomes i − `offset` (0 for an index below `offset`). For a plan validated with
+    /// `offset` footholds in front of the ones its sender listed (a replacement's equivalent
+    /// plan begins with the walked footholds it keeps), so that the error names the sender's
+    /// own footstep. Errors without a footstep index are returned unchanged.
+    pub fn renumbered(mut self, offset: usize) -> PlanError {
+        match &mut self {
+            PlanError::Invalid {
+                footstep: Some(footstep),
+                ..
+            }
+            | PlanError::SidesNotAlternating { footstep, .. }
+            | PlanError::DoubleSupportTooLong { footstep, .. }
+            | PlanError::StepTooLong { footstep, .. }
+            | PlanError::StepTooHigh { footstep, .. }
+            | PlanError::TurnTooLarge { footstep, .. } => {
+                *footstep = footstep.saturating_sub(offset);
+            }
+            PlanError::Invalid { footstep: None, .. }
+            | PlanError::Parse { .. }
+            | PlanError::TooFewFootsteps { .. }
+            | PlanError::TooManyFootsteps { .. }
+            | PlanError::InitialComTooFar { .. }
+            | PlanError::NeedsCurrentStance
+            | PlanError::StartStateWithSeedStart
+            | PlanError::InvalidStartState { .. } => {}
+        }
+        self
+    }
+}
+
+impl Default for Plan {
+    /// The plan-file defaults where a field has one (`stance: included`, Δt_DS = 0.2 s,
+    /// α = 0.5, α_HT = 0.5, heel / toe offsets 0.06 / 0.08 m); for the fields a plan file must
+    /// give, the simplest plan of the example biped: `support: single` (no DS windows, so no
+    /// window parameter matters), `start: rest`, `ending: between_feet`, Δz_vrp = 0.8 m (the
+    /// default controller's, [`crate::controller::ControllerConfig::default`]) and
+    /// `initial_com` (0, 0, 0.8) m, at rest Δz_vrp above the world origin. No footsteps: the
+    /// default plan is not valid until at least two are given (`Plan { footsteps,
+    /// ..Plan::default() }`).
+    fn default() -> Plan {
+        Plan {
+            support: SupportMode::Single,
+            start: StartMode::Rest,
+            ending: EndingMode::BetweenFeet,
+            stance: StanceForm::default(),
+            vrp_height: 0.8,
+            double_support_duration: default_double_support_duration(),
+            double_support_ratio: default_double_support_ratio(),
+            heel_to_toe_ratio: default_heel_to_toe_ratio(),
+            heel_offset: default_heel_offset(),
+            toe_offset: default_toe_offset(),
+            initial_com: Vec3::new(0.0, 0.0, 0.8),
+            footsteps: Vec::new(),
+        }
     }
 }
 
@@ -738,24 +836,74 @@ footsteps:
         assert!((plan.omega() - (9.81f64 / 0.8).sqrt()).abs() < 1e-15);
     }
 
-    #[test]
-    fn optional_fields_take_their_documented_defaults() {
-        let text = "
+    /// A plan file with only the required fields.
+    const MINIMAL: &str = "
 support: single
-start: seed
-ending: last_foot
+start: rest
+ending: between_feet
 vrp_height: 0.8
 initial_com: [0.0, 0.0, 0.8]
 footsteps:
   - {side: left,  position: [0.0,  0.1, 0.0], yaw: 0.0, duration: 0.6}
   - {side: right, position: [0.2, -0.1, 0.0], yaw: 0.0, duration: 0.6}
 ";
-        let plan = Plan::from_yaml_str(text).expect("plan");
+
+    #[test]
+    fn optional_fields_take_their_documented_defaults() {
+        let text = MINIMAL
+            .replace("start: rest", "start: seed")
+            .replace("ending: between_feet", "ending: last_foot");
+        let plan = Plan::from_yaml_str(&text).expect("plan");
         assert_eq!(plan.double_support_duration, 0.2);
         assert_eq!(plan.double_support_ratio, 0.5);
         assert_eq!(plan.heel_to_toe_ratio, 0.5);
         assert_eq!(plan.heel_offset, 0.06);
         assert_eq!(plan.toe_offset, 0.08);
+    }
+
+    #[test]
+    fn renumbered_counts_footstep_indices_from_the_offset() {
+        let long = PlanError::StepTooLong {
+            footstep: 5,
+            distance: 1.0,
+            limit: 0.8,
+        };
+        assert_eq!(
+            long.clone().renumbered(3),
+            PlanError::StepTooLong {
+                footstep: 2,
+                distance: 1.0,
+                limit: 0.8,
+            }
+        );
+        assert_eq!(long.clone().renumbered(0), long);
+        let value = check::positive("duration", -1.0).unwrap_err();
+        let invalid = |footstep| PlanError::Invalid { footstep, value };
+        // Below the offset (a kept foothold): 0.
+        assert_eq!(invalid(Some(1)).renumbered(3), invalid(Some(0)));
+        assert_eq!(invalid(None).renumbered(3), invalid(None));
+        let few = PlanError::TooFewFootsteps {
+            found: 1,
+            required: 2,
+        };
+        assert_eq!(few.clone().renumbered(3), few);
+    }
+
+    #[test]
+    fn the_default_plan_has_the_plan_file_defaults() {
+        let parsed = Plan::from_yaml_str(MINIMAL).expect("plan");
+        let footsteps = parsed.footsteps.clone();
+        assert_eq!(
+            Plan {
+                footsteps,
+                ..Plan::default()
+            },
+            parsed
+        );
+        assert!(matches!(
+            Plan::default().validate(&PlanLimits::default()),
+            Err(PlanError::TooFewFootsteps { found: 0, .. })
+        ));
     }
 
     #[test]

@@ -23,12 +23,8 @@ mod controller_support;
 
 use controller_support::{Loop, DT};
 use dcm_walking_core::contact::SupportPolygon;
-use dcm_walking_core::controller::{
-    Controller, ControllerError, ControllerState, PlanEvent, Setpoint,
-};
-use dcm_walking_core::plan::{
-    EndingMode, Footstep, Plan, PlanError, StanceForm, StartMode, SupportMode,
-};
+use dcm_walking_core::controller::{Controller, ControllerState, PlanEvent, PlanRefusal, Setpoint};
+use dcm_walking_core::plan::{Footstep, Plan, PlanError, StanceForm, SupportMode};
 use dcm_walking_core::plant::splitmix64;
 use dcm_walking_core::{Feet, FootContact, Side, TrajectorySample, Vec3};
 
@@ -40,17 +36,8 @@ fn uniform(rng: &mut u64, lo: f64, hi: f64) -> f64 {
 fn plan_with(support: SupportMode, footsteps: Vec<Footstep>) -> Plan {
     Plan {
         support,
-        start: StartMode::Rest,
-        ending: EndingMode::BetweenFeet,
-        stance: StanceForm::Included,
-        vrp_height: 0.8,
-        double_support_duration: 0.2,
-        double_support_ratio: 0.5,
-        heel_to_toe_ratio: 0.5,
-        heel_offset: 0.06,
-        toe_offset: 0.08,
-        initial_com: Vec3::new(0.0, 0.0, 0.8),
         footsteps,
+        ..Plan::default()
     }
 }
 
@@ -187,7 +174,7 @@ fn assert_same_state(a: &TrajectorySample, b: &TrajectorySample, tol: f64, what:
 /// What one random replacement did.
 enum Outcome {
     Accepted,
-    Refused(ControllerError),
+    Refused(PlanRefusal),
 }
 
 /// Walks a random plan, replaces it at a random instant with random steps, and checks the
@@ -215,7 +202,7 @@ fn replace_once(rng: &mut u64, support: SupportMode) -> Outcome {
             .submit_plan(&plan, 2, now)
             .expect_err("walk ending");
         assert!(
-            matches!(err, ControllerError::WalkEnding | ControllerError::Plan(_)),
+            matches!(err, PlanRefusal::WalkEnding | PlanRefusal::Plan(_)),
             "{err:?}"
         );
         return Outcome::Refused(err);
@@ -496,7 +483,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     };
     assert_eq!(
         lp.controller.submit_plan(&included, 2, now),
-        Err(ControllerError::StanceWhileWalking { active: 1 })
+        Err(PlanRefusal::StanceWhileWalking { active: 1 })
     );
     let other_timing = Plan {
         double_support_duration: 0.25,
@@ -504,7 +491,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     };
     assert!(matches!(
         lp.controller.submit_plan(&other_timing, 2, now),
-        Err(ControllerError::ReplanParameter {
+        Err(PlanRefusal::ReplanParameter {
             field: "double_support_duration",
             ..
         })
@@ -517,7 +504,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     assert!(
         matches!(
             err,
-            Err(ControllerError::Plan(PlanError::StepTooLong {
+            Err(PlanRefusal::Plan(PlanError::StepTooLong {
                 footstep: 0,
                 ..
             }))
@@ -530,7 +517,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     }
     assert!(matches!(
         lp.controller.submit_plan(&same_side, 2, now),
-        Err(ControllerError::Plan(PlanError::SidesNotAlternating {
+        Err(PlanRefusal::Plan(PlanError::SidesNotAlternating {
             footstep: 0,
             ..
         }))
@@ -561,7 +548,7 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     };
     assert_eq!(
         standing.controller.submit_plan(&stop, 3, standing.now()),
-        Err(ControllerError::NothingToStop)
+        Err(PlanRefusal::NothingToStop)
     );
 }
 

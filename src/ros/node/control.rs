@@ -11,7 +11,7 @@ use std::time::Instant;
 use rtrb::{Consumer, Producer};
 
 use crate::core::controller::{
-    Controller, ControllerError, ControllerState, PlanBuilder, PlanEvent, PlanReference, Setpoint,
+    Controller, ControllerState, PlanBuilder, PlanEvent, PlanReference, PlanRefusal, Setpoint,
     Tuning,
 };
 use crate::core::health::LoopStats;
@@ -318,7 +318,7 @@ fn pass_on(
     controller: &Controller,
     setpoint: &Setpoint,
     stamp: Time,
-    gate: &mut Result<PlanReference, ControllerError>,
+    gate: &mut Result<PlanReference, PlanRefusal>,
     rings: &mut LoopRings,
     counts: &mut LoopCounts,
 ) {

@@ -20,8 +20,8 @@ use rtrb::{Consumer, Producer, RingBuffer};
 
 use crate::core::contact::DistributorStats;
 use crate::core::controller::{
-    ComEstimate, Controller, ControllerError, ControllerState, PlanReference, PreparedPlan,
-    Setpoint, Tuning,
+    ComEstimate, Controller, ControllerState, PlanReference, PlanRefusal, PreparedPlan, Setpoint,
+    Tuning,
 };
 use crate::core::guard::{EstimateRejections, FeedbackMode, OutputViolation};
 use crate::core::health::LoopStats;
@@ -43,7 +43,7 @@ pub enum LoopEvent {
         /// The plan's id.
         plan_id: u32,
         /// Why.
-        error: ControllerError,
+        error: PlanRefusal,
         /// When.
         stamp: Time,
     },
@@ -211,7 +211,7 @@ pub struct LoopRings {
     /// Plans back to the receiving thread, to be recycled there.
     pub spent: Producer<Box<PreparedPlan>>,
     /// The standing reference (or why no plan can start) whenever it changes.
-    pub reference: Producer<Result<PlanReference, ControllerError>>,
+    pub reference: Producer<Result<PlanReference, PlanRefusal>>,
     /// Setpoints to the publishing thread, with their stamps.
     pub setpoints: Producer<(Setpoint, Time)>,
     /// Plan events to the publishing thread.
@@ -236,7 +236,7 @@ pub struct InboundRings {
     /// Plans coming back from the loop (accepted: holding the replaced trajectory).
     pub spent: Consumer<Box<PreparedPlan>>,
     /// The standing reference (or why no plan can start) whenever it changes.
-    pub reference: Consumer<Result<PlanReference, ControllerError>>,
+    pub reference: Consumer<Result<PlanReference, PlanRefusal>>,
     /// Rejections to the publishing thread.
     pub answers: Producer<InboundAnswer>,
     /// Previews (footholds, paths) of the prepared plans to the publishing thread, each

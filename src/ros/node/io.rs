@@ -8,8 +8,7 @@ use ros2_client::{Node, Subscription};
 
 use crate::core::contact::FootWrenchResult;
 use crate::core::controller::{
-    ComEstimate, ControllerError, ControllerState, PlanBuilder, PlanReference, PreparedPlan,
-    Setpoint,
+    ComEstimate, ControllerState, PlanBuilder, PlanReference, PlanRefusal, PreparedPlan, Setpoint,
 };
 use crate::core::types::{FootContact, FootPose, Side, Vec3, Wrench};
 
@@ -150,7 +149,7 @@ enum PlanRejection {
     Invalid(#[from] PlanMsgError),
     /// The controller's rules refuse the plan.
     #[error(transparent)]
-    Refused(#[from] ControllerError),
+    Refused(#[from] PlanRefusal),
     /// The loop is not taking plans fast enough.
     #[error("plan rejected: {0} plans are already waiting for the control loop")]
     Backlog(usize),
@@ -199,7 +198,7 @@ pub fn inbound(
     shutdown: &AtomicBool,
 ) -> InboundCounts {
     let mut counts = InboundCounts::default();
-    let mut reference: Result<PlanReference, ControllerError> = Err(ControllerError::NoEstimate);
+    let mut reference: Result<PlanReference, PlanRefusal> = Err(PlanRefusal::NoEstimate);
     let lead = replan_lead(config.rate);
     let mut events = mio::Events::with_capacity(2);
     while !shutdown.load(Ordering::Relaxed) {
@@ -325,7 +324,7 @@ fn prepare(
     builder: &mut PlanBuilder,
     message: &FootstepPlan,
     config: &NodeConfig,
-    reference: &Result<PlanReference, ControllerError>,
+    reference: &Result<PlanReference, PlanRefusal>,
     switch: f64,
 ) -> Result<Box<PreparedPlan>, PlanRejection> {
     // Converted here, validated once by the builder with the controller's limits.
@@ -668,7 +667,7 @@ mod tests {
                 (1.0, Ok(prepared)) => assert_eq!(prepared.plan_id(), 4),
                 (
                     0.8,
-                    Err(PlanRejection::Refused(ControllerError::Plan(PlanError::StepTooLong {
+                    Err(PlanRejection::Refused(PlanRefusal::Plan(PlanError::StepTooLong {
                         footstep: 4,
                         limit,
                         ..
