@@ -536,15 +536,6 @@ const CSV_HEADER: &str = "t,com_x,com_y,com_z,dcm_x,dcm_y,dcm_z,vrp_x,vrp_y,vrp_
 com_vx,com_vy,com_vz,dcm_vx,dcm_vy,dcm_vz,left_contact,right_contact,transfer_from,\
 transfer_progress,footstep_index";
 
-fn contact_name(c: FootContact) -> &'static str {
-    match c {
-        FootContact::Swing => "swing",
-        FootContact::Flat => "flat",
-        FootContact::Heel => "heel",
-        FootContact::Toe => "toe",
-    }
-}
-
 fn write_csv_row(out: &mut String, s: &TrajectorySample) {
     use std::fmt::Write as _;
     let v = |out: &mut String, x: &nalgebra::Vector3<f64>| {
@@ -559,8 +550,8 @@ fn write_csv_row(out: &mut String, s: &TrajectorySample) {
     let _ = write!(
         out,
         "{},{},",
-        contact_name(s.phase.left),
-        contact_name(s.phase.right)
+        FootContact::as_str(s.phase.left),
+        FootContact::as_str(s.phase.right)
     );
     match s.phase.transfer {
         Some(t) => {

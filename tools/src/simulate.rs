@@ -422,34 +422,6 @@ dcm_x,dcm_y,dcm_z,dcm_d_x,dcm_d_y,dcm_d_z,dcm_err_x,dcm_err_y,dcm_err_z,\
 dcm_est_x,dcm_est_y,dcm_est_z,vrp_x,vrp_y,vrp_z,vrp_d_x,vrp_d_y,vrp_d_z,\
 force_x,force_y,force_z,plant_force_x,plant_force_y,plant_force_z,feedback,guard,estimate";
 
-/// CSV name of a controller state.
-pub fn state_name(state: ControllerState) -> &'static str {
-    match state {
-        ControllerState::WaitingForEstimate => "waiting",
-        ControllerState::Standing => "standing",
-        ControllerState::Walking => "walking",
-    }
-}
-
-/// CSV name of a feedback mode.
-pub fn feedback_name(mode: FeedbackMode) -> &'static str {
-    match mode {
-        FeedbackMode::Closed => "closed",
-        FeedbackMode::Fault => "fault",
-        FeedbackMode::Recovering => "recovering",
-    }
-}
-
-/// CSV name of an output-guard action.
-pub fn guard_name(action: GuardAction) -> &'static str {
-    match action {
-        GuardAction::Passed => "passed",
-        GuardAction::Clamped => "clamped",
-        GuardAction::FeedForward => "feed_forward",
-        GuardAction::Held => "held",
-    }
-}
-
 /// Sampling step \[s\] of the picture's curves.
 const PLOT_STEP: f64 = 0.01;
 
@@ -505,7 +477,7 @@ impl Simulation {
                 out,
                 "{:.6},{},{}",
                 s.time,
-                state_name(s.state),
+                s.state.as_str(),
                 s.desired.footstep_index
             );
             v(&mut out, &s.com_position);
@@ -524,8 +496,8 @@ impl Simulation {
             let _ = writeln!(
                 out,
                 ",{},{},{}",
-                feedback_name(s.feedback),
-                guard_name(s.guard),
+                s.feedback.as_str(),
+                s.guard.as_str(),
                 if s.estimate_rejected {
                     "rejected"
                 } else {

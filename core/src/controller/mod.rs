@@ -103,9 +103,8 @@ pub enum ControllerState {
 }
 
 impl ControllerState {
-    /// Snake-case name, as the diagnostics' `state` value: "waiting_for_estimate",
-    /// "standing" or "walking". (The node's state log writes the first as "waiting for an
-    /// estimate" and the simulation CSV as "waiting".)
+    /// Snake-case name: "waiting_for_estimate", "standing" or "walking" (the diagnostics'
+    /// `state` value, the node's state log and the simulation CSV).
     pub const fn as_str(self) -> &'static str {
         match self {
             ControllerState::WaitingForEstimate => "waiting_for_estimate",

@@ -10,7 +10,6 @@
 //! longest tick's work \[µs\]).
 
 use crate::core::controller::ControllerState;
-use crate::core::guard::FeedbackMode;
 use crate::core::health::{assess, HealthCounters, HealthInput};
 use crate::ros::codes::level_to_u8;
 use crate::ros::msg::{DiagnosticArray, DiagnosticStatus, Header, KeyValue};
@@ -79,24 +78,8 @@ fn timing_values(config: &NodeConfig, s: &Snapshot) -> Vec<KeyValue> {
     let t = s.timing.total();
     let w = s.timing.window().summary();
     vec![
-        kv(
-            "state",
-            match s.state {
-                ControllerState::WaitingForEstimate => "waiting_for_estimate",
-                ControllerState::Standing => "standing",
-                ControllerState::Walking => "walking",
-            }
-            .to_owned(),
-        ),
-        kv(
-            "feedback",
-            match s.feedback {
-                FeedbackMode::Closed => "closed",
-                FeedbackMode::Fault => "fault",
-                FeedbackMode::Recovering => "recovering",
-            }
-            .to_owned(),
-        ),
+        kv("state", s.state.as_str().to_owned()),
+        kv("feedback", s.feedback.as_str().to_owned()),
         kv("rate_hz", config.rate.to_string()),
         kv("ticks", t.ticks.to_string()),
         kv("overruns", t.overruns.to_string()),

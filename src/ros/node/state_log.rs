@@ -19,14 +19,14 @@ impl StateLog {
         let held = s.guard == GuardAction::Held;
         let now = (s.state, s.feedback, held);
         let Some((state, feedback, was_held)) = self.last.replace(now) else {
-            log::info!("first CoM estimate: controller {}", state_name(s.state));
+            log::info!("first CoM estimate: controller {}", s.state.as_str());
             return;
         };
         if state != s.state {
             log::info!(
                 "controller {} -> {} (plan {})",
-                state_name(state),
-                state_name(s.state),
+                state.as_str(),
+                s.state.as_str(),
                 s.plan_id
             );
         }
@@ -51,13 +51,5 @@ impl StateLog {
                 log::warn!("the output guard passes setpoints again");
             }
         }
-    }
-}
-
-fn state_name(state: ControllerState) -> &'static str {
-    match state {
-        ControllerState::WaitingForEstimate => "waiting for an estimate",
-        ControllerState::Standing => "standing",
-        ControllerState::Walking => "walking",
     }
 }

@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use crate::core::contact::DistributionMethod;
 use crate::core::controller::{ComEstimate, Controller, ControllerConfig, PlanEvent, Setpoint};
-use crate::core::plan::{EndingMode, Footstep, Plan, StanceForm, StartMode, SupportMode};
+use crate::core::plan::{Footstep, Plan, SupportMode};
 use crate::core::plant::{ComPlant, PlantParams};
 use crate::core::{Side, Vec3};
 
@@ -110,21 +110,12 @@ fn footstep_duration(k: usize, n: usize) -> f64 {
 /// The generated plans' settings around their `footsteps`: start at rest, end between the
 /// feet, stance included, 0.2 s double support.
 fn rest_plan(support: SupportMode, footsteps: Vec<Footstep>) -> Plan {
-    // NOTE(lead): the one 12-field `Plan` literal of the tools crate; to become
-    // `Plan { support, footsteps, ..Plan::default() }` once core has `Default`.
     Plan {
         support,
-        start: StartMode::Rest,
-        ending: EndingMode::BetweenFeet,
-        stance: StanceForm::Included,
         vrp_height: VRP_HEIGHT,
-        double_support_duration: 0.2,
-        double_support_ratio: 0.5,
-        heel_to_toe_ratio: 0.5,
-        heel_offset: 0.06,
-        toe_offset: 0.08,
         initial_com: Vec3::new(0.0, 0.0, VRP_HEIGHT),
         footsteps,
+        ..Plan::default()
     }
 }
 
