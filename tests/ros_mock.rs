@@ -615,7 +615,7 @@ fn over_dds_a_constant_external_force_gives_the_static_error_of_2_26() {
     let mock_report = mock.stop();
     let node_report = node.stop();
     assert_eq!(mock_report.commands_rejected, 0);
-    assert_eq!(node_report.distribution_errors, 0);
+    assert_eq!(node_report.controller.distribution_errors, 0);
 
     let t0 = run[0].header.stamp.as_secs_f64();
     let end = run.last().unwrap().header.stamp.as_secs_f64();

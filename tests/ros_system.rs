@@ -95,7 +95,7 @@ fn node_walks_a_plan_to_the_end_at_the_configured_rate() {
     assert!(last.com_position.y.abs() < 0.01, "{last:?}");
     let node = report.node.as_ref().unwrap();
     assert_eq!((node.plans_accepted, node.plans_rejected), (1, 0));
-    assert_eq!(node.distribution_errors, 0);
+    assert_eq!(node.controller.distribution_errors, 0);
     assert!(
         node.publishers.iter().all(|t| t.stats.failed == 0),
         "{node}"
@@ -290,7 +290,10 @@ fn setpoints_are_flagged_stale_when_the_estimator_stops() {
     drop(context);
 
     let report = running.stop();
-    assert!(report.stale_ticks >= later.len() as u64, "{report}");
+    assert!(
+        report.controller.stale_ticks >= later.len() as u64,
+        "{report}"
+    );
     assert_eq!(
         report.final_state,
         dcm_walking::core::controller::ControllerState::Standing

@@ -20,6 +20,7 @@
 
 use std::fmt;
 
+use crate::controller::ControllerStats;
 use crate::guard::FeedbackMode;
 
 /// Bins of 1 µs below this \[µs\].
@@ -233,6 +234,21 @@ pub struct HealthCounters {
     pub estimate_rejections: u64,
     /// Setpoints the output guard replaced.
     pub guard_interventions: u64,
+}
+
+impl HealthCounters {
+    /// The counters the rules read: the loop's `overruns`, the node's `lost_sends`, and the
+    /// rest from the controller's `stats`.
+    pub fn new(overruns: u64, lost_sends: u64, stats: &ControllerStats) -> HealthCounters {
+        HealthCounters {
+            overruns,
+            lost_sends,
+            solver_fallbacks: stats.distribution.fallbacks,
+            stale_ticks: stats.stale_ticks,
+            estimate_rejections: stats.estimate_rejections.total(),
+            guard_interventions: stats.guard_interventions,
+        }
+    }
 }
 
 /// The state the health rules look at.

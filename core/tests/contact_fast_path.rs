@@ -794,7 +794,7 @@ fn walk_and_compare(plan: &Plan) -> Tally {
         (tally.closed_form, tally.active_set, tally.clarabel)
     );
     assert_eq!(s.fallbacks, 0);
-    assert_eq!(lp.controller.distribution_errors(), 0);
+    assert_eq!(lp.controller.stats().distribution_errors, 0);
     tally
 }
 

@@ -491,7 +491,7 @@ fn observable(c: &Controller) -> String {
         c.state(),
         c.setpoint(),
         c.distributor().stats(),
-        c.distribution_errors()
+        c.stats().distribution_errors
     )
 }
 
@@ -935,7 +935,7 @@ fn foot_wrenches_sum_to_the_contact_force_and_cops_stay_on_the_soles_every_tick(
         "moment about the CoM {worst_torque} N·m"
     );
     assert!(single > 1000 && double > 1000, "{single} / {double}");
-    assert_eq!(lp.controller.distribution_errors(), 0);
+    assert_eq!(lp.controller.stats().distribution_errors, 0);
     assert_eq!(lp.controller.distributor().stats().fallbacks, 0);
 }
 
@@ -1110,7 +1110,7 @@ fn every_accepted_example_plan_hands_the_load_over_without_jumps_or_saturation()
             h.switch_jump >= f_min - 1e-6,
             "{name}: the f_min step must be seen"
         );
-        assert_eq!(lp.controller.distribution_errors(), 0);
+        assert_eq!(lp.controller.stats().distribution_errors, 0);
         assert_eq!(lp.controller.distributor().stats().fallbacks, 0);
     }
 }

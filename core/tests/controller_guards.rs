@@ -101,11 +101,11 @@ fn observable(c: &Controller) -> String {
         c.setpoint(),
         c.feedback(),
         c.distributor().stats(),
-        c.guard_interventions(),
-        c.guard_holds(),
+        c.stats().guard_interventions,
+        c.stats().guard_holds,
         c.last_violation(),
-        c.stale_ticks(),
-        c.distribution_errors(),
+        c.stats().stale_ticks,
+        c.stats().distribution_errors,
     )
 }
 
@@ -219,7 +219,7 @@ fn an_estimate_at_x_1e308_is_rejected_and_is_as_if_none_had_come() {
             "far_from_desired" => expected.far_from_desired += 1,
             _ => expected.too_fast += 1,
         }
-        assert_eq!(*a.estimate_rejections(), expected, "case {i}: {e:?}");
+        assert_eq!(a.stats().estimate_rejections, expected, "case {i}: {e:?}");
         assert!(
             matches!(
                 (a.last_rejection(), *reason),
@@ -344,7 +344,7 @@ fn a_walk_with_absurd_estimates_at_random_ticks_publishes_finite_setpoints_and_f
             tick_with(&mut lp, Some(&good)).1
         };
         assert_eq!(
-            *lp.controller.estimate_rejections(),
+            lp.controller.stats().estimate_rejections,
             expected,
             "tick {i}: {e:?} must be rejected as {reason}"
         );
@@ -375,8 +375,8 @@ fn a_walk_with_absurd_estimates_at_random_ticks_publishes_finite_setpoints_and_f
         ]
     );
     assert_eq!(lp.controller.state(), ControllerState::Standing);
-    assert_eq!(lp.controller.guard_interventions(), 0);
-    assert_eq!(lp.controller.feedback().faults(), 0);
+    assert_eq!(lp.controller.stats().guard_interventions, 0);
+    assert_eq!(lp.controller.stats().faults, 0);
 }
 
 #[test]
@@ -490,7 +490,11 @@ fn each_rejection_reason_is_counted_through_the_tick() {
         a.tick(now, Some(&e));
         b.tick(now, None);
         count(&mut expected, reason);
-        assert_eq!(*a.estimate_rejections(), expected, "case {i} ({reason})");
+        assert_eq!(
+            a.stats().estimate_rejections,
+            expected,
+            "case {i} ({reason})"
+        );
         let got = a.last_rejection().expect("a rejection");
         assert!(is(got), "case {i} ({reason}): {got:?}");
         if *reason == "out_of_order" {
@@ -523,7 +527,11 @@ fn each_rejection_reason_is_counted_through_the_tick() {
         a.tick(now, Some(e));
         b.tick(now, Some(e));
         assert_eq!(observable(&a), observable(&b), "boundary {i}");
-        assert_eq!(*a.estimate_rejections(), expected, "boundary {i}: {e:?}");
+        assert_eq!(
+            a.stats().estimate_rejections,
+            expected,
+            "boundary {i}: {e:?}"
+        );
         last_used = e.time;
         assert!(
             (a.setpoint().estimate_age - (now - last_used)).abs() < 1e-15,
@@ -535,7 +543,7 @@ fn each_rejection_reason_is_counted_through_the_tick() {
     now += DT;
     a.tick(now, Some(&rest(now, com)));
     expected.out_of_order += 1;
-    assert_eq!(*a.estimate_rejections(), expected);
+    assert_eq!(a.stats().estimate_rejections, expected);
     assert!(
         a.setpoint().estimate_age < 0.0,
         "the future estimate is in use"
@@ -665,7 +673,7 @@ fn random_estimates_during_a_walk(events: &[(usize, Corruption)]) -> Result<(), 
         }
     }
     let mut outage_until = 0;
-    let mut mirror = *lp.controller.estimate_rejections();
+    let mut mirror = lp.controller.stats().estimate_rejections;
     let (mut replaced, mut held) = (0u64, 0u64);
     let mut last_published: Option<Setpoint> = None;
     let mut finished = false;
@@ -683,9 +691,9 @@ fn random_estimates_during_a_walk(events: &[(usize, Corruption)]) -> Result<(), 
         if let Some(e) = given {
             last_given = e;
         }
-        let before = *lp.controller.estimate_rejections();
+        let before = lp.controller.stats().estimate_rejections;
         let (_, sp) = tick_with(&mut lp, given.as_ref());
-        let after = *lp.controller.estimate_rejections();
+        let after = lp.controller.stats().estimate_rejections;
         finished |= sp
             .events
             .iter()
@@ -758,8 +766,8 @@ fn random_estimates_during_a_walk(events: &[(usize, Corruption)]) -> Result<(), 
             replaced += 1;
         }
     }
-    prop_assert_eq!(lp.controller.guard_interventions(), replaced);
-    prop_assert_eq!(lp.controller.guard_holds(), held);
+    prop_assert_eq!(lp.controller.stats().guard_interventions, replaced);
+    prop_assert_eq!(lp.controller.stats().guard_holds, held);
     // The walk ends by time whatever the estimates were.
     prop_assert!(finished, "the walk did not finish");
     prop_assert_eq!(lp.controller.state(), ControllerState::Standing);
@@ -824,7 +832,11 @@ fn an_accepted_estimate_that_pushes_the_ecmp_out_of_the_support_is_clamped_onto_
         now += DT;
         let e = rest(now, com + offset);
         let sp = *c.tick(now, Some(&e));
-        assert_eq!(c.estimate_rejections().total(), 0, "case {i}: accepted");
+        assert_eq!(
+            c.stats().estimate_rejections.total(),
+            0,
+            "case {i}: accepted"
+        );
         let unclamped = com + offset * gain - Vec3::new(0.0, 0.0, config.vrp_height);
         let polygon = support(&c, &sp);
         match clamped {
@@ -873,9 +885,9 @@ fn an_accepted_estimate_that_pushes_the_ecmp_out_of_the_support_is_clamped_onto_
                 assert!((sp.command.ecmp - unclamped).norm() < 1e-12);
             }
         }
-        assert_eq!(c.guard_interventions(), interventions, "case {i}");
+        assert_eq!(c.stats().guard_interventions, interventions, "case {i}");
     }
-    assert_eq!(c.guard_holds(), 0);
+    assert_eq!(c.stats().guard_holds, 0);
 }
 
 /// Walks `plan` in the ideal closed loop from 0.3 s of standing to 1 s after its end; returns
@@ -900,7 +912,11 @@ fn guard_record(plan: &Plan) -> (u64, Vec<String>, f64) {
         }
     }
     assert_eq!(lp.controller.state(), ControllerState::Standing);
-    (lp.controller.guard_interventions(), violations, closest)
+    (
+        lp.controller.stats().guard_interventions,
+        violations,
+        closest,
+    )
 }
 
 #[test]
@@ -992,7 +1008,7 @@ fn fault_episode(params: PlantParams, outage: (f64, f64)) -> (Vec<Tick>, Loop) {
         });
     }
     assert_eq!(lp.controller.state(), ControllerState::Standing);
-    assert_eq!(lp.controller.estimate_rejections().total(), 0);
+    assert_eq!(lp.controller.stats().estimate_rejections.total(), 0);
     (ticks, lp)
 }
 
@@ -1046,7 +1062,7 @@ fn check_fault_episode(ticks: &[Tick], lp: &Loop, label: &str) -> (usize, usize,
         );
     }
     assert!(fault > off && ticks[fault - 1].sp.estimate_age <= max_age);
-    assert_eq!(lp.controller.stale_ticks(), (back - fault) as u64);
+    assert_eq!(lp.controller.stats().stale_ticks, (back - fault) as u64);
 
     // (b) Feed-forward: the offsets fed at the last Closed tick, x̂ − x_d and x̂̇ − ẋ_d of the
     // held estimate, fade to zero at the rates; from the tick they reach it on, the tracking
@@ -1202,8 +1218,8 @@ fn check_fault_episode(ticks: &[Tick], lp: &Loop, label: &str) -> (usize, usize,
     }
     assert_eq!(
         (
-            lp.controller.feedback().faults(),
-            lp.controller.feedback().recoveries()
+            lp.controller.stats().faults,
+            lp.controller.stats().recoveries
         ),
         (1, 1)
     );
@@ -1345,7 +1361,7 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
         recovering.abs_diff(faulted) <= 1,
         "Closed on the {recovering}th tick after {faulted} Fault ticks"
     );
-    assert_eq!((a.feedback().faults(), a.feedback().recoveries()), (1, 1));
+    assert_eq!((a.stats().faults, a.stats().recoveries), (1, 1));
     assert_eq!(a.accept(&mut prepared, now), Ok(()));
     assert_eq!(a.state(), ControllerState::Walking);
     a.tick(now + DT, Some(&rest(now + DT, com)));
@@ -1365,7 +1381,7 @@ fn everything(c: &Controller) -> String {
     format!(
         "{} {:?} {:?}",
         observable(c),
-        c.estimate_rejections(),
+        c.stats().estimate_rejections,
         c.last_rejection()
     )
 }
@@ -1652,7 +1668,7 @@ fn accepting_a_plan_and_replacing_a_setpoint_allocate_nothing() {
         let now = lp.now();
         let (n, sp) = counted(|| *lp.controller.tick(now, Some(&e)));
         lp.advance(&sp);
-        assert_eq!(lp.controller.estimate_rejections().total(), 0);
+        assert_eq!(lp.controller.stats().estimate_rejections.total(), 0);
         assert_eq!(sp.guard, GuardAction::Clamped, "swing {swing:?}");
         if swing.is_some() {
             assert!(matches!(

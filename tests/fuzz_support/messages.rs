@@ -152,10 +152,10 @@ pub fn fuzz_com_state_cdr(data: &[u8]) {
         );
     }
     let mut twins = Twins::standing();
-    let rejected_before = twins.subject.estimate_rejections().total();
+    let rejected_before = twins.subject.stats().estimate_rejections.total();
     let (s, t) = twins.tick(estimate.as_ref(), None);
     assert_finite(&s, "the tick with the estimate");
-    let rejected = twins.subject.estimate_rejections().total() > rejected_before;
+    let rejected = twins.subject.stats().estimate_rejections.total() > rejected_before;
     if estimate.is_none() || rejected {
         assert_eq!(
             format!("{s:?}"),

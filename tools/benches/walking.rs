@@ -583,7 +583,7 @@ fn walk_once(plan: &Plan, times: &mut WalkTimes) -> Result<(), String> {
     let law = ctl.tracking();
     let error = (law.dcm(&s.com_position, &s.com_velocity) - ctl.setpoint().desired.dcm).norm();
     times.worst_final_error = times.worst_final_error.max(error);
-    times.distribution_errors += ctl.distribution_errors();
+    times.distribution_errors += ctl.stats().distribution_errors;
     times.walks += 1;
     Ok(())
 }

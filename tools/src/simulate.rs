@@ -358,9 +358,9 @@ pub fn simulate(plan: &Plan, options: &SimulationOptions) -> Result<Simulation, 
     for tick in 0..=ticks {
         let t = plant.time();
         let truth = plant.true_state();
-        let rejected_before = controller.estimate_rejections().total();
+        let rejected_before = controller.stats().estimate_rejections.total();
         let sp = *controller.tick(t, Some(&ComEstimate::from(plant.measurement())));
-        let estimate_rejected = controller.estimate_rejections().total() > rejected_before;
+        let estimate_rejected = controller.stats().estimate_rejections.total() > rejected_before;
         if finished_at.is_none()
             && sp
                 .events
@@ -405,8 +405,8 @@ pub fn simulate(plan: &Plan, options: &SimulationOptions) -> Result<Simulation, 
         footprints: plan.footsteps.iter().map(|f| (f.side, f.pose())).collect(),
         foot_size,
         finished_at,
-        guard_interventions: controller.guard_interventions(),
-        estimate_rejections: controller.estimate_rejections().total(),
+        guard_interventions: controller.stats().guard_interventions,
+        estimate_rejections: controller.stats().estimate_rejections.total(),
     })
 }
 

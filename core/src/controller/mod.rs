@@ -61,6 +61,7 @@ mod builder;
 mod config;
 mod error;
 mod setpoint;
+mod stats;
 #[cfg(test)]
 mod tests;
 mod walk;
@@ -71,6 +72,7 @@ pub use builder::{
 pub use config::{ControllerConfig, Tuning};
 pub use error::{ConfigError, PlanRefusal};
 pub use setpoint::{GuardAction, PlanEvent, Setpoint, TickEvents};
+pub use stats::ControllerStats;
 pub use walk::{Blend, Walk};
 
 use builder::{standing_sample, Prepared};
@@ -78,8 +80,7 @@ use builder::{standing_sample, Prepared};
 use super::check::{finite, finite_vec, non_negative};
 use super::contact::{ContactDistributor, ContactRequest, Distribution, SupportPolygon};
 use super::guard::{
-    EstimateContext, EstimateRejection, EstimateRejections, FeedbackBlend, FeedbackMode,
-    OutputCheck, OutputViolation,
+    EstimateContext, EstimateRejection, FeedbackBlend, FeedbackMode, OutputCheck, OutputViolation,
 };
 #[cfg(doc)]
 use super::guard::{EstimateLimits, OutputLimits};
@@ -154,16 +155,14 @@ pub struct Controller {
     mode: Mode,
     estimate: Option<ComEstimate>,
     setpoint: Setpoint,
-    distribution_errors: u64,
-    stale_ticks: u64,
+    /// The controller's own counters; [`Controller::stats`] adds the distributor's and the
+    /// fault mode's.
+    stats: ControllerStats,
     /// Plans the controller prepares itself ([`Controller::submit_plan`]).
     builder: PlanBuilder,
     blend: FeedbackBlend,
-    rejections: EstimateRejections,
     last_rejection: Option<EstimateRejection>,
     last_violation: Option<OutputViolation>,
-    guard_interventions: u64,
-    guard_holds: u64,
     /// The last setpoint that passed the output guard.
     last_safe: Option<Setpoint>,
     last_tick: Option<f64>,
@@ -282,15 +281,11 @@ impl Controller {
             mode: Mode::WaitingForEstimate,
             estimate: None,
             setpoint,
-            distribution_errors: 0,
-            stale_ticks: 0,
+            stats: ControllerStats::default(),
             builder,
             blend: FeedbackBlend::default(),
-            rejections: EstimateRejections::default(),
             last_rejection: None,
             last_violation: None,
-            guard_interventions: 0,
-            guard_holds: 0,
             last_safe: None,
             last_tick: None,
         })
@@ -335,34 +330,20 @@ impl Controller {
         &self.setpoint
     }
 
-    /// Ticks whose contact request the distributor refused (nothing was sent to the feet).
-    pub fn distribution_errors(&self) -> u64 {
-        self.distribution_errors
-    }
-
-    /// Ticks that ran on a stale estimate (see [`ControllerConfig::max_estimate_age`]).
-    pub fn stale_ticks(&self) -> u64 {
-        self.stale_ticks
-    }
-
-    /// Estimates rejected by the input guard, by reason.
-    pub fn estimate_rejections(&self) -> &EstimateRejections {
-        &self.rejections
+    /// Every counter of the controller (its own, the distributor's and the fault mode's), as
+    /// one value.
+    pub fn stats(&self) -> ControllerStats {
+        ControllerStats {
+            distribution: *self.distributor.stats(),
+            faults: self.blend.faults(),
+            recoveries: self.blend.recoveries(),
+            ..self.stats
+        }
     }
 
     /// The most recent estimate rejection.
     pub fn last_rejection(&self) -> Option<&EstimateRejection> {
         self.last_rejection.as_ref()
-    }
-
-    /// Setpoints the output guard replaced (clamped, feed-forward or held).
-    pub fn guard_interventions(&self) -> u64 {
-        self.guard_interventions
-    }
-
-    /// Of those, setpoints for which the last safe one was repeated.
-    pub fn guard_holds(&self) -> u64 {
-        self.guard_holds
     }
 
     /// The most recent output-guard violation.
@@ -600,7 +581,7 @@ impl Controller {
             {
                 Ok(()) => self.estimate = Some(*e),
                 Err(rejection) => {
-                    self.rejections.record(&rejection);
+                    self.stats.estimate_rejections.record(&rejection);
                     self.last_rejection = Some(rejection);
                 }
             }
@@ -622,7 +603,7 @@ impl Controller {
         let estimate_age = now - estimate.time;
         let estimate_stale = estimate_age > self.config.max_estimate_age;
         if estimate_stale {
-            self.stale_ticks += 1;
+            self.stats.stale_ticks += 1;
         }
         let dt = self.last_tick.map_or(0.0, |t| now - t);
         self.last_tick = Some(now);
@@ -656,11 +637,11 @@ impl Controller {
         self.complete(&mut setpoint, &com_position);
         if let Err(violation) = self.check_output(&setpoint, &support) {
             self.last_violation = Some(violation);
-            self.guard_interventions += 1;
+            self.stats.guard_interventions += 1;
             self.replace_unsafe(&mut setpoint, &com_position, &support);
         }
         if setpoint.guard == GuardAction::Held {
-            self.guard_holds += 1;
+            self.stats.guard_holds += 1;
         } else {
             self.last_safe = Some(setpoint);
         }
@@ -727,7 +708,7 @@ impl Controller {
         setpoint.distribution = match self.distributor.distribute(&request) {
             Ok(d) => d,
             Err(_) => {
-                self.distribution_errors += 1;
+                self.stats.distribution_errors += 1;
                 Distribution::default()
             }
         };

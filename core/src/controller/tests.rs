@@ -44,14 +44,14 @@ fn an_old_estimate_is_flagged_stale_and_counted() {
     assert!(!c.tick(1.049, None).estimate_stale);
     let sp = *c.tick(1.0501, None);
     assert!(sp.estimate_stale && (sp.estimate_age - 0.0501).abs() < 1e-12);
-    assert_eq!(c.stale_ticks(), 1);
+    assert_eq!(c.stats().stale_ticks, 1);
     // A fresh estimate clears it.
     let fresh = ComEstimate {
         time: 1.06,
         ..estimate
     };
     assert!(!c.tick(1.061, Some(&fresh)).estimate_stale);
-    assert_eq!(c.stale_ticks(), 1);
+    assert_eq!(c.stats().stale_ticks, 1);
     let bad = ControllerConfig {
         max_estimate_age: f64::NAN,
         ..ControllerConfig::default()

@@ -132,12 +132,7 @@ fn node_report(
         plans_rejected: rejected,
         estimates_received: counts.estimates,
         estimates_undecodable: counts.estimates_undecodable,
-        estimate_rejections: snapshot.rejections,
-        guard_interventions: snapshot.guard,
-        faults: snapshot.faults,
-        solver: snapshot.solver,
-        distribution_errors: snapshot.distribution_errors,
-        stale_ticks: snapshot.stale_ticks,
+        controller: snapshot.controller,
         final_state: snapshot.state,
     }
 }

@@ -17,6 +17,36 @@ use crate::ros::msg::{DiagnosticArray, DiagnosticStatus, Header, KeyValue};
 use super::handoff::Snapshot;
 use super::NodeConfig;
 
+/// The keys of the values that programs read back (`dcm_walking bench` reads the node's
+/// loop figures from `/diagnostics`, the node running as a process of its own), so that a key
+/// is spelled in one place.
+pub mod keys {
+    /// Controller state ([`ControllerState::as_str`](crate::core::controller::ControllerState::as_str)).
+    pub const STATE: &str = "state";
+    /// Ticks since the start.
+    pub const TICKS: &str = "ticks";
+    /// Loop overruns since the start.
+    pub const OVERRUNS: &str = "overruns";
+    /// Missed deadlines since the start.
+    pub const MISSED_DEADLINES: &str = "missed_deadlines";
+    /// Tick start lateness p99 since the start \[µs\].
+    pub const LATENESS_P99_US: &str = "lateness_p99_us";
+    /// Largest tick start lateness since the start \[ms\].
+    pub const MAX_LATENESS_MS: &str = "max_lateness_ms";
+    /// Longest tick (its work) since the start \[µs\].
+    pub const MAX_TICK_US: &str = "max_tick_us";
+    /// Tick start lateness p99 over the window \[µs\].
+    pub const WINDOW_LATENESS_P99_US: &str = "window_lateness_p99_us";
+    /// Largest tick start lateness over the window \[µs\].
+    pub const WINDOW_LATENESS_MAX_US: &str = "window_lateness_max_us";
+    /// Setpoint and status sends lost since the start.
+    pub const LOST_SENDS: &str = "lost_sends";
+    /// Estimates the input guard rejected since the start.
+    pub const ESTIMATES_REJECTED: &str = "estimates_rejected";
+    /// Ticks on a stale estimate since the start.
+    pub const STALE_TICKS: &str = "stale_ticks";
+}
+
 /// The counters of the previous diagnostics message, to tell new problems from old ones.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DiagnosticsState {
@@ -31,14 +61,11 @@ pub fn diagnostics(
     lost_sends: u64,
     state: &mut DiagnosticsState,
 ) -> DiagnosticArray {
-    let now = HealthCounters {
-        overruns: s.timing.total().overruns,
-        lost_sends: lost_sends + s.drops.setpoints + s.drops.events,
-        solver_fallbacks: s.solver.fallbacks,
-        stale_ticks: s.stale_ticks,
-        estimate_rejections: s.rejections.total(),
-        guard_interventions: s.guard.0,
-    };
+    let now = HealthCounters::new(
+        s.timing.total().overruns,
+        lost_sends + s.drops.setpoints + s.drops.events,
+        &s.controller,
+    );
     let (level, reason) = assess(&HealthInput {
         waiting_for_estimate: s.state == ControllerState::WaitingForEstimate,
         feedback: s.feedback,
@@ -78,18 +105,21 @@ fn timing_values(config: &NodeConfig, s: &Snapshot) -> Vec<KeyValue> {
     let t = s.timing.total();
     let w = s.timing.window().summary();
     vec![
-        kv("state", s.state.as_str().to_owned()),
+        kv(keys::STATE, s.state.as_str().to_owned()),
         kv("feedback", s.feedback.as_str().to_owned()),
         kv("rate_hz", config.rate.to_string()),
-        kv("ticks", t.ticks.to_string()),
-        kv("overruns", t.overruns.to_string()),
-        kv("missed_deadlines", t.missed_deadlines.to_string()),
+        kv(keys::TICKS, t.ticks.to_string()),
+        kv(keys::OVERRUNS, t.overruns.to_string()),
+        kv(keys::MISSED_DEADLINES, t.missed_deadlines.to_string()),
         kv(
-            "lateness_p99_us",
+            keys::LATENESS_P99_US,
             format!("{:.0}", t.lateness_quantile(0.99) * 1e6),
         ),
-        kv("max_lateness_ms", format!("{:.3}", t.max_lateness * 1e3)),
-        kv("max_tick_us", format!("{:.1}", t.max_work * 1e6)),
+        kv(
+            keys::MAX_LATENESS_MS,
+            format!("{:.3}", t.max_lateness * 1e3),
+        ),
+        kv(keys::MAX_TICK_US, format!("{:.1}", t.max_work * 1e6)),
         // The window: the ticks since the previous message (about one second).
         kv("window_ticks", w.ticks.to_string()),
         kv(
@@ -97,11 +127,11 @@ fn timing_values(config: &NodeConfig, s: &Snapshot) -> Vec<KeyValue> {
             format!("{:.0}", w.lateness_p50 * 1e6),
         ),
         kv(
-            "window_lateness_p99_us",
+            keys::WINDOW_LATENESS_P99_US,
             format!("{:.0}", w.lateness_p99 * 1e6),
         ),
         kv(
-            "window_lateness_max_us",
+            keys::WINDOW_LATENESS_MAX_US,
             format!("{:.0}", w.lateness_max * 1e6),
         ),
         kv("window_missed_deadlines", w.missed_deadlines.to_string()),
@@ -113,39 +143,43 @@ fn timing_values(config: &NodeConfig, s: &Snapshot) -> Vec<KeyValue> {
 /// Lost sends (`now`), the estimate's age and rejections (by reason), the output guard, the
 /// fault mode's entries and exits, the plan and the distributor's counters.
 fn counter_values(config: &NodeConfig, s: &Snapshot, now: &HealthCounters) -> Vec<KeyValue> {
+    let c = &s.controller;
     let mut values = vec![
-        kv("lost_sends", now.lost_sends.to_string()),
+        kv(keys::LOST_SENDS, now.lost_sends.to_string()),
         kv("estimate_age_ms", format!("{:.3}", s.estimate_age * 1e3)),
         kv(
             "estimate_stale",
             (s.estimate_age > config.controller.max_estimate_age).to_string(),
         ),
-        kv("stale_ticks", s.stale_ticks.to_string()),
+        kv(keys::STALE_TICKS, c.stale_ticks.to_string()),
         kv("estimates_used", s.estimates_used.to_string()),
-        kv("estimates_rejected", s.rejections.total().to_string()),
+        kv(
+            keys::ESTIMATES_REJECTED,
+            c.estimate_rejections.total().to_string(),
+        ),
     ];
-    for (reason, count) in s.rejections.by_reason() {
+    for (reason, count) in c.estimate_rejections.by_reason() {
         values.push(kv(
             &format!("estimates_rejected.{reason}"),
             count.to_string(),
         ));
     }
     values.extend([
-        kv("guard_interventions", s.guard.0.to_string()),
-        kv("guard_holds", s.guard.1.to_string()),
+        kv("guard_interventions", c.guard_interventions.to_string()),
+        kv("guard_holds", c.guard_holds.to_string()),
         kv(
             "guard_last_violation",
             s.last_violation.map(|v| v.to_string()).unwrap_or_default(),
         ),
-        kv("faults", s.faults.0.to_string()),
-        kv("recoveries", s.faults.1.to_string()),
+        kv("faults", c.faults.to_string()),
+        kv("recoveries", c.recoveries.to_string()),
         kv("plan_id", s.plan_id.to_string()),
-        kv("ds_closed_form", s.solver.closed_form.to_string()),
-        kv("ds_active_set", s.solver.active_set.to_string()),
-        kv("qp_calls", s.solver.solver_calls.to_string()),
-        kv("qp_failures", s.solver.solver_failures.to_string()),
-        kv("solver_fallbacks", s.solver.fallbacks.to_string()),
-        kv("distribution_errors", s.distribution_errors.to_string()),
+        kv("ds_closed_form", c.distribution.closed_form.to_string()),
+        kv("ds_active_set", c.distribution.active_set.to_string()),
+        kv("qp_calls", c.distribution.solver_calls.to_string()),
+        kv("qp_failures", c.distribution.solver_failures.to_string()),
+        kv("solver_fallbacks", c.distribution.fallbacks.to_string()),
+        kv("distribution_errors", c.distribution_errors.to_string()),
     ]);
     values
 }

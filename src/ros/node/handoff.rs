@@ -18,12 +18,11 @@ use std::time::Instant;
 
 use rtrb::{Consumer, Producer, RingBuffer};
 
-use crate::core::contact::DistributorStats;
 use crate::core::controller::{
-    ComEstimate, Controller, ControllerState, PlanReference, PlanRefusal, PreparedPlan, Setpoint,
-    Tuning,
+    ComEstimate, Controller, ControllerState, ControllerStats, PlanReference, PlanRefusal,
+    PreparedPlan, Setpoint, Tuning,
 };
-use crate::core::guard::{EstimateRejections, FeedbackMode, OutputViolation};
+use crate::core::guard::{FeedbackMode, OutputViolation};
 use crate::core::health::LoopStats;
 use crate::ros::markers::PlanPreview;
 use crate::ros::msg::Time;
@@ -93,20 +92,10 @@ pub struct Snapshot {
     pub feedback: FeedbackMode,
     /// Age of the estimate at the last tick \[s\].
     pub estimate_age: f64,
-    /// Ticks on a stale estimate so far.
-    pub stale_ticks: u64,
-    /// Estimates rejected by the input guard.
-    pub rejections: EstimateRejections,
-    /// Setpoints replaced by the output guard, and of those held.
-    pub guard: (u64, u64),
+    /// The controller's counters so far.
+    pub controller: ControllerStats,
     /// The last output-guard violation.
     pub last_violation: Option<OutputViolation>,
-    /// Fault mode entered / left.
-    pub faults: (u64, u64),
-    /// Distributor counters.
-    pub solver: DistributorStats,
-    /// Ticks the distributor refused.
-    pub distribution_errors: u64,
     /// Setpoints produced.
     pub published_ticks: u64,
     /// Estimates taken from the ring.
@@ -127,16 +116,8 @@ impl Snapshot {
             plan_id: s.plan_id,
             feedback: s.feedback,
             estimate_age: s.estimate_age,
-            stale_ticks: controller.stale_ticks(),
-            rejections: *controller.estimate_rejections(),
-            guard: (controller.guard_interventions(), controller.guard_holds()),
+            controller: controller.stats(),
             last_violation: controller.last_violation().copied(),
-            faults: (
-                controller.feedback().faults(),
-                controller.feedback().recoveries(),
-            ),
-            solver: *controller.distributor().stats(),
-            distribution_errors: controller.distribution_errors(),
             published_ticks: 0,
             estimates_used: 0,
             drops: HandoffDrops::default(),

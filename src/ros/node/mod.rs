@@ -93,9 +93,9 @@ use std::time::{Duration, Instant};
 use ros2_client::{Node, NodeOptions};
 use rtrb::{Producer, RingBuffer};
 
-use crate::core::contact::DistributorStats;
-use crate::core::controller::{ConfigError, Controller, ControllerState, PlanBuilder, Tuning};
-use crate::core::guard::EstimateRejections;
+use crate::core::controller::{
+    ConfigError, Controller, ControllerState, ControllerStats, PlanBuilder, Tuning,
+};
 use crate::core::health::LoopStats;
 
 use super::args::{ArgsError, ParamValue};
@@ -194,18 +194,9 @@ pub struct NodeReport {
     pub estimates_received: u64,
     /// Estimates dropped by the receiving thread (wrong frame, non-finite, undecodable).
     pub estimates_undecodable: u64,
-    /// Estimates the controller's input guard refused, by reason.
-    pub estimate_rejections: EstimateRejections,
-    /// Setpoints the output guard replaced, and of those, how many repeated the last safe one.
-    pub guard_interventions: (u64, u64),
-    /// Times the fault mode was entered (stale estimate) and left again.
-    pub faults: (u64, u64),
-    /// Contact distributor counters (paths taken, QP calls, failures, fallbacks).
-    pub solver: DistributorStats,
-    /// Ticks whose contact request the distributor refused.
-    pub distribution_errors: u64,
-    /// Ticks that ran on an estimate older than `max_estimate_age`.
-    pub stale_ticks: u64,
+    /// The controller's counters at exit: estimate rejections by reason, stale ticks, output
+    /// guard interventions, faults and recoveries, the distributor's paths and errors.
+    pub controller: ControllerStats,
     /// Controller state at exit.
     pub final_state: ControllerState,
 }
@@ -225,6 +216,8 @@ impl fmt::Display for NodeReport {
             t.max_lateness * 1e3,
             t.max_work * 1e6,
         )?;
+        let c = &self.controller;
+        let d = &c.distribution;
         writeln!(
             f,
             "plans accepted {}, rejected {}; estimates received {}, undecodable {}, rejected {}; stale ticks {}; faults {} (recovered {})",
@@ -232,22 +225,22 @@ impl fmt::Display for NodeReport {
             self.plans_rejected,
             self.estimates_received,
             self.estimates_undecodable,
-            self.estimate_rejections.total(),
-            self.stale_ticks,
-            self.faults.0,
-            self.faults.1,
+            c.estimate_rejections.total(),
+            c.stale_ticks,
+            c.faults,
+            c.recoveries,
         )?;
         writeln!(
             f,
             "distribution: closed form {}, active set {}, QP calls {}, failures {}, fallbacks {}; errors {}; guard interventions {} (held {})",
-            self.solver.closed_form,
-            self.solver.active_set,
-            self.solver.solver_calls,
-            self.solver.solver_failures,
-            self.solver.fallbacks,
-            self.distribution_errors,
-            self.guard_interventions.0,
-            self.guard_interventions.1,
+            d.closed_form,
+            d.active_set,
+            d.solver_calls,
+            d.solver_failures,
+            d.fallbacks,
+            c.distribution_errors,
+            c.guard_interventions,
+            c.guard_holds,
         )?;
         let h = &self.handoff_drops;
         writeln!(

@@ -17,9 +17,11 @@ use super::common::{round3, straight_plan, Quantiles};
 use super::procfs::{cpu_seconds, loop_thread_scheduling, rss_mb, MachineCpu};
 use super::report::{LatencyParts, LoopReport, NodeRun, PerSecondJitter, Scheduling, WindowReport};
 use super::{check_interrupted, BenchOptions};
+use crate::core::controller::ControllerState;
 use crate::publish::{fresh_plan_id, PlanClient};
 use crate::ros::context::{dds_context, new_node, DdsConfig, DiscoveryRange};
 use crate::ros::msg::{DiagnosticArray, Header, PlanStatus, Point, PointStamped, Setpoint, Time};
+use crate::ros::node::diagnostics::keys;
 use crate::ros::qos::{
     create_publisher, create_subscription, reliable_subscription_qos, stream_publisher_qos,
     CountingPublisher,
@@ -83,7 +85,7 @@ impl Diag {
     }
 
     fn state(&self) -> &str {
-        self.values.get("state").map_or("", String::as_str)
+        self.values.get(keys::STATE).map_or("", String::as_str)
     }
 }
 
@@ -101,23 +103,23 @@ fn window_report(
         bail!("diagnostics stamps do not advance");
     }
     let delta = |key: &str| -> Result<u64> { Ok(b.u64(key)?.saturating_sub(a.u64(key)?)) };
-    let ticks = delta("ticks")?;
-    let max_a = a.f64("max_lateness_ms")? * 1e3;
-    let max_b = b.f64("max_lateness_ms")? * 1e3;
+    let ticks = delta(keys::TICKS)?;
+    let max_a = a.f64(keys::MAX_LATENESS_MS)? * 1e3;
+    let max_b = b.f64(keys::MAX_LATENESS_MS)? * 1e3;
     Ok(WindowReport {
         seconds: round3(seconds),
         rate_hz: round3(ticks as f64 / seconds),
         ticks,
-        deadline_misses: delta("missed_deadlines")?,
-        overruns: delta("overruns")?,
-        jitter_p99_us: b.f64("lateness_p99_us")?,
+        deadline_misses: delta(keys::MISSED_DEADLINES)?,
+        overruns: delta(keys::OVERRUNS)?,
+        jitter_p99_us: b.f64(keys::LATENESS_P99_US)?,
         lateness_max_us: max_b,
         lateness_max_in_window: max_b > max_a,
         per_second: PerSecondJitter::of(inside)?,
-        max_tick_us: b.f64("max_tick_us")?,
-        lost_sends: delta("lost_sends")?,
-        estimates_rejected: delta("estimates_rejected")?,
-        stale_ticks: delta("stale_ticks")?,
+        max_tick_us: b.f64(keys::MAX_TICK_US)?,
+        lost_sends: delta(keys::LOST_SENDS)?,
+        estimates_rejected: delta(keys::ESTIMATES_REJECTED)?,
+        stale_ticks: delta(keys::STALE_TICKS)?,
         cpu_percent: round3(cpu),
         machine_busy_percent: machine.0,
         machine_steal_ms: machine.1,
@@ -605,10 +607,10 @@ fn measure(
         )
     };
     // Windows start at a fresh message, not one queued during the start-up.
-    let standing = measure_in("standing", PHASE_STANDING)?;
+    let standing = measure_in(ControllerState::Standing.as_str(), PHASE_STANDING)?;
     // 4. The plan, then the walking window.
     send_walk(&probes.client, window)?;
-    let walking = measure_in("walking", PHASE_WALKING)?;
+    let walking = measure_in(ControllerState::Walking.as_str(), PHASE_WALKING)?;
     Measured::of(pid, standing, walking)
 }
 
@@ -709,8 +711,8 @@ impl PerSecondJitter {
         let mut p99 = Vec::with_capacity(messages.len());
         let mut max_us: f64 = 0.0;
         for d in messages {
-            p99.push(d.f64("window_lateness_p99_us")?);
-            max_us = max_us.max(d.f64("window_lateness_max_us")?);
+            p99.push(d.f64(keys::WINDOW_LATENESS_P99_US)?);
+            max_us = max_us.max(d.f64(keys::WINDOW_LATENESS_MAX_US)?);
         }
         if p99.is_empty() {
             return Ok(PerSecondJitter::default());

@@ -51,10 +51,10 @@ pub(super) fn tick_walk(footsteps: usize, allocations: Option<fn() -> u64>) -> R
     if !finished || ctl.state() != ControllerState::Standing {
         bail!("the in-process walk did not finish within its duration plus 1 s");
     }
-    if ctl.distribution_errors() > 0 {
+    if ctl.stats().distribution_errors > 0 {
         bail!(
             "the distributor refused {} ticks of the in-process walk",
-            ctl.distribution_errors()
+            ctl.stats().distribution_errors
         );
     }
     Ok(samples.figures(footsteps))
