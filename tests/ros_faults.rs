@@ -68,6 +68,9 @@ const DOMAIN_NODE_RESTART: u16 = 202;
 const DOMAIN_CLIENT_VANISHES: u16 = 203;
 const DOMAIN_LEAVE: u16 = 204;
 const DOMAIN_DEAD_SUBSCRIBER: u16 = 205;
+const DOMAIN_NODE_STOPPED: u16 = 206;
+const DOMAIN_NODE_STOPPED_LONG: u16 = 207;
+const DOMAIN_ESTIMATOR_STOPPED: u16 = 208;
 
 /// The node's command line in these tests: its loop under SCHED_FIFO (granted to root, as the
 /// tests run in CI; otherwise the node warns and keeps the normal scheduler), so the machine's
@@ -1456,4 +1459,159 @@ fn a_killed_reliable_subscriber_does_not_stop_the_streams_of_the_others() {
         "the node ran {stale} ticks on a stale estimate"
     );
     assert_eq!(topic_counts(&report, topics::SETPOINT)[1], 0, "{report}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. A process stopped and continued (SIGSTOP, SIGCONT) mid-walk
+//
+// On Linux `epoll_wait` returns EINTR after a stop and continue even without a signal handler
+// (signal(7)); RustDDS 0.15.1 ended its event loop and its discovery loop on that error, and
+// the process went on ticking deaf and mute (patches/README.md). These tests stop a process in
+// the middle of a walk, continue it, and require its stream back within [`RESUME_WITHIN`], its
+// stream still flowing a second later, and the walk finished.
+
+/// Longest time from the continue to the stopped process's next sample received here.
+const RESUME_WITHIN: Duration = Duration::from_millis(50);
+
+/// Which process is stopped.
+#[derive(Clone, Copy, Debug)]
+enum Stopped {
+    Node,
+    Estimator,
+}
+
+/// Walks [`FAULT_PLAN`], stops `which` for `pause` 1.2 s into the walk (the CoM moving at
+/// about 0.25 m/s), continues it, and checks its stream resumes and the walk finishes.
+fn stopped_and_continued_mid_walk(which: Stopped, pause: Duration, d: u16) {
+    let _serial = serial_dds_test();
+    let setpoints =
+        TopicLog::<Setpoint>::start(d, topics::SETPOINT, deep_reliable_qos(), "stop_sp");
+    let states =
+        TopicLog::<ComState>::start(d, topics::COM_STATE, deep_best_effort_qos(), "stop_cs");
+    let tag = format!("stopped_{which:?}_{}ms", pause.as_millis());
+    let mut mock = ExeChild::spawn(mock_exe(), &[], &[], d, &format!("{tag}_mock"));
+    let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, &format!("{tag}_node"));
+    setpoints.wait_for(0, "the node standing in closed loop", START_TIMEOUT, |s| {
+        s.state == Setpoint::STATE_STANDING && s.feedback == Setpoint::FEEDBACK_CLOSED
+    });
+    let plan = Plan::from_yaml_str(FAULT_PLAN).unwrap();
+    let plan_id = 906;
+    let client = PlanClient::new(&DdsConfig::loopback(d).unwrap(), "stop_client", "world").unwrap();
+    client.wait_for_node(START_TIMEOUT).unwrap();
+    client.send(&plan, plan_id).unwrap();
+    let (i_walk, _, first) = setpoints.wait_for(0, "the walk", START_TIMEOUT, |s| {
+        s.plan_id == plan_id && s.state == Setpoint::STATE_WALKING
+    });
+    let stop_at = stamp(&first) + 1.2;
+    setpoints.wait_for(i_walk, "1.2 s of walking", Duration::from_secs(5), |s| {
+        stamp(s) >= stop_at
+    });
+
+    let victim = match which {
+        Stopped::Node => &mut node,
+        Stopped::Estimator => &mut mock,
+    };
+    victim.signal(libc::SIGSTOP);
+    std::thread::sleep(pause);
+    let (n_setpoints, n_states) = (setpoints.len(), states.len());
+    victim.signal(libc::SIGCONT);
+    let continued = Instant::now();
+    // The stopped process's own stream: the node's setpoints, the estimator's states.
+    let resumed_at = match which {
+        Stopped::Node => {
+            setpoints
+                .wait_for(
+                    n_setpoints,
+                    "a setpoint after the continue",
+                    Duration::from_secs(2),
+                    |_| true,
+                )
+                .1
+        }
+        Stopped::Estimator => {
+            states
+                .wait_for(
+                    n_states,
+                    "a CoM state after the continue",
+                    Duration::from_secs(2),
+                    |_| true,
+                )
+                .1
+        }
+    };
+    let resume = resumed_at.saturating_duration_since(continued);
+    // Still flowing a second later (the defect: a stream that came back for a moment from
+    // buffers and then stopped for good).
+    std::thread::sleep(Duration::from_secs(1));
+    let later = (setpoints.len() - n_setpoints, states.len() - n_states);
+    assert!(
+        later.0 >= 800 && later.1 >= 800,
+        "{tag}: in the second after the continue {} setpoints and {} states arrived",
+        later.0,
+        later.1
+    );
+    let i_end = walk_to_standing(&client, plan_id, &setpoints, i_walk);
+    let last = setpoints.since(i_end)[0].1.clone();
+    drop(client);
+    let node_log = node.interrupt();
+    let mock_log = mock.interrupt();
+    for (who, log) in [("node", &node_log), ("estimator", &mock_log)] {
+        assert!(
+            !log.contains("poll failed") && !log.contains("Failed in waiting of poll"),
+            "{tag}: the {who}'s DDS loops ended: {log}"
+        );
+    }
+    assert_eq!(
+        last.feedback,
+        Setpoint::FEEDBACK_CLOSED,
+        "{tag}: not in closed loop after the walk: {last:?}\nnode: {node_log}"
+    );
+    assert!(
+        (last.com_position.x - 0.4).abs() < 0.02,
+        "{tag}: standing at {:?} after the walk",
+        last.com_position
+    );
+    println!(
+        "{tag}: stopped {} ms, its stream back {:.1} ms after the continue; {} setpoints and {} \
+         states in the next second; walk finished standing at x = {:.3} m",
+        pause.as_millis(),
+        resume.as_secs_f64() * 1e3,
+        later.0,
+        later.1,
+        last.com_position.x,
+    );
+    assert!(
+        resume <= RESUME_WITHIN,
+        "{tag}: the stream came back {resume:?} after the continue (at most {RESUME_WITHIN:?})"
+    );
+}
+
+#[test]
+fn node_stopped_100_ms_and_continued_mid_walk() {
+    stopped_and_continued_mid_walk(
+        Stopped::Node,
+        Duration::from_millis(100),
+        DOMAIN_NODE_STOPPED,
+    );
+}
+
+#[test]
+#[ignore = "issue 20, recovery: the DDS streams resume (tested), but in the 1 s stop the \
+            estimator's plant ran on the last walking command, the input guard then rejects the \
+            estimates (5302 of 7152 in one run) and the fault mode never returns to closed loop"]
+fn node_stopped_1_s_and_continued_mid_walk() {
+    stopped_and_continued_mid_walk(
+        Stopped::Node,
+        Duration::from_secs(1),
+        DOMAIN_NODE_STOPPED_LONG,
+    );
+}
+
+#[test]
+fn estimator_stopped_100_ms_and_continued_mid_walk() {
+    stopped_and_continued_mid_walk(
+        Stopped::Estimator,
+        Duration::from_millis(100),
+        DOMAIN_ESTIMATOR_STOPPED,
+    );
 }

@@ -624,6 +624,16 @@ impl ExeChild {
     }
 }
 
+impl ExeChild {
+    /// Sends `signal` (e.g. `libc::SIGSTOP`, `libc::SIGCONT`) to the child.
+    pub fn signal(&mut self, signal: libc::c_int) {
+        assert!(self.is_running(), "exited: {}", self.output());
+        // SAFETY: kill(2) has no memory preconditions; the pid is our own unreaped child.
+        let sent = unsafe { libc::kill(self.pid() as libc::pid_t, signal) };
+        assert_eq!(sent, 0, "cannot send signal {signal} to {}", self.what);
+    }
+}
+
 impl Drop for ExeChild {
     fn drop(&mut self) {
         if self.is_running() {
