@@ -1466,7 +1466,7 @@ fn a_killed_reliable_subscriber_does_not_stop_the_streams_of_the_others() {
 //
 // On Linux `epoll_wait` returns EINTR after a stop and continue even without a signal handler
 // (signal(7)); RustDDS 0.15.1 ended its event loop and its discovery loop on that error, and
-// the process went on ticking deaf and mute (patches/README.md). These tests stop a process in
+// the process went on ticking deaf and mute (vendor/README.md). These tests stop a process in
 // the middle of a walk, continue it, and require its stream back within [`RESUME_WITHIN`], its
 // stream still flowing a second later, and the walk finished.
 
