@@ -1253,19 +1253,23 @@ fn peers_see_a_stopped_node_leave_at_once() {
 
     // SIGINT: gone at once.
     let stop = Instant::now();
-    node.interrupt();
+    let node_log = node.interrupt();
     let node_exit = stop.elapsed();
     let node_left = peer
         .wait_count(GraphPeer::node_subscriptions, 0, LEAVE_BOUND)
         .map(|_| stop.elapsed())
-        .unwrap_or_else(|| panic!("the node still seen {LEAVE_BOUND:?} after SIGINT"));
+        .unwrap_or_else(|| {
+            panic!("the node still seen {LEAVE_BOUND:?} after SIGINT; its log:\n{node_log}")
+        });
     let stop = Instant::now();
-    mock.interrupt();
+    let mock_log = mock.interrupt();
     let mock_exit = stop.elapsed();
     let mock_left = peer
         .wait_count(GraphPeer::estimator_publishers, 0, LEAVE_BOUND)
         .map(|_| stop.elapsed())
-        .unwrap_or_else(|| panic!("the estimator still seen {LEAVE_BOUND:?} after SIGINT"));
+        .unwrap_or_else(|| {
+            panic!("the estimator still seen {LEAVE_BOUND:?} after SIGINT; its log:\n{mock_log}")
+        });
 
     // SIGKILL: nothing announces the departure; the peer keeps the node until its lease ends.
     let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, "leave_node_killed");
