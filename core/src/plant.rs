@@ -95,6 +95,7 @@ impl PlantParams {
 pub enum PlantError {
     /// A parameter or step argument is not finite, or not > 0 or ≥ 0 where it must be (its
     /// name is the field of [`PlantParams`] or the argument of [`ComPlant::new`],
+    /// [`ComPlant::in_motion`],
     /// [`ComPlant::step`] or [`ComPlant::reset`]).
     #[error(transparent)]
     Invalid(#[from] InvalidValue),
@@ -252,6 +253,17 @@ impl ComPlant {
     /// Validates the parameters and the initial CoM position \[m\] and builds a plant at rest
     /// there at time 0, with the first measurement sample taken.
     pub fn new(params: PlantParams, initial_com: Vec3) -> Result<ComPlant, PlantError> {
+        ComPlant::in_motion(params, initial_com, Vec3::zeros())
+    }
+
+    /// As [`ComPlant::new`], with the CoM moving at `initial_velocity` \[m/s\] (world frame)
+    /// at time 0: a plant (an estimator) started where a walking robot really is. The contact
+    /// force starts at (0, 0, m g), as at rest. A non-finite velocity is an error.
+    pub fn in_motion(
+        params: PlantParams,
+        initial_com: Vec3,
+        initial_velocity: Vec3,
+    ) -> Result<ComPlant, PlantError> {
         positive("mass", params.mass)?;
         if let Some(k_f) = params.force_lag {
             positive("force_lag", k_f)?;
@@ -277,6 +289,7 @@ impl ComPlant {
             });
         }
         finite_vec("initial_com", &initial_com)?;
+        finite_vec("initial_velocity", &initial_velocity)?;
         // Samples newer than t − delay, at most floor(delay/min_step) + 1, plus the one at or
         // before it, plus slack for rounding.
         let samples = (params.delay / params.min_step).ceil() + 3.0;
@@ -290,10 +303,13 @@ impl ComPlant {
         let blank = ComMeasurement {
             time: 0.0,
             com_position: initial_com,
-            com_velocity: Vec3::zeros(),
+            com_velocity: initial_velocity,
         };
         let mut plant = ComPlant {
-            state: Self::rest_state(&params, initial_com),
+            state: PlantState {
+                com_velocity: initial_velocity,
+                ..Self::rest_state(&params, initial_com)
+            },
             noise: NoiseSource { state: params.seed },
             samples: vec![blank; samples as usize],
             head: 0,

@@ -52,6 +52,35 @@ fn constant_force_parabola_with_initial_velocity() {
 }
 
 #[test]
+fn a_plant_started_in_motion_measures_and_moves_from_its_initial_velocity() {
+    // Started at x0 moving at v0 (a restarted estimator, where the robot really is): the first
+    // measurement says so, and holding the weight it coasts, x = x0 + v0 t, exactly.
+    let (x0, v0) = (Vec3::new(0.2, -0.05, 0.8), Vec3::new(0.35, -0.1, 0.0));
+    let mut plant = ComPlant::in_motion(PlantParams::ideal(MASS), x0, v0).unwrap();
+    let m = plant.measurement();
+    assert_eq!((m.time, m.com_position, m.com_velocity), (0.0, x0, v0));
+    assert_eq!(plant.true_state().contact_force, weight());
+    for _ in 0..200 {
+        plant.step(plant.time(), 0.001, &weight()).unwrap();
+    }
+    let s = plant.true_state();
+    assert!(
+        (s.com_position - (x0 + v0 * s.time)).norm() < 1e-13,
+        "{s:?}"
+    );
+    assert_eq!(s.com_velocity, v0);
+    // At rest it is ComPlant::new; a non-finite velocity is refused.
+    let rest = ComPlant::in_motion(PlantParams::ideal(MASS), x0, Vec3::zeros()).unwrap();
+    let new = ComPlant::new(PlantParams::ideal(MASS), x0).unwrap();
+    assert_eq!(rest.true_state(), new.true_state());
+    let bad = ComPlant::in_motion(PlantParams::ideal(MASS), x0, Vec3::new(f64::NAN, 0.0, 0.0));
+    assert!(
+        matches!(&bad, Err(PlantError::Invalid(InvalidValue { field, .. })) if *field == "initial_velocity"),
+        "{bad:?}"
+    );
+}
+
+#[test]
 fn push_impulse_is_force_times_duration() {
     let force = Vec3::new(120.0, -40.0, 10.0);
     // Boundaries that do not fall on step boundaries.
