@@ -32,7 +32,8 @@ mock_estimator:
     rate: 1000.0                             # simulation and publication rate [Hz]
     world_frame: world                       # frame_id of the published states
     mass: 36.0                               # true plant mass m (differ from the node's m̂ to test a mass error) [kg]
-    initial_com: [0.0, 0.0, 0.8]             # initial CoM position (at rest) [m]
+    initial_com: [0.0, 0.0, 0.8]             # initial CoM position [m]
+    initial_com_velocity: [0.0, 0.0, 0.0]    # initial CoM velocity (a restarted estimator: where the robot really is) [m/s]
     external_force: [0.0, 0.0, 0.0]          # constant unknown external force ΔF on the CoM (2.25) [N]
     push_forces: []                          # pushes: 3 force components per push [N]
     push_starts: []                          # pushes: start time of each (plant clock) [s]

@@ -371,6 +371,18 @@ fn bad_parameters_are_typed_errors() {
         })
     ));
     assert!(matches!(
+        with(&[("initial_com_velocity", DoubleArray(vec![0.3]))]),
+        Err(MockError::VectorLength {
+            name: "initial_com_velocity",
+            len: 1
+        })
+    ));
+    // A restarted estimator starts where the robot is: moving, its first state says so.
+    let moving = with(&[("initial_com_velocity", DoubleArray(vec![0.3, -0.1, 0.0]))]).unwrap();
+    let first = moving.plant().unwrap().measurement();
+    assert_eq!(first.com_velocity, Vec3::new(0.3, -0.1, 0.0));
+    assert_eq!(first.com_position, MockConfig::default().initial_com);
+    assert!(matches!(
         with(&[
             ("push_forces", DoubleArray(vec![1.0, 0.0, 0.0])),
             ("push_starts", DoubleArray(vec![0.5, 1.0])),

@@ -233,10 +233,22 @@ pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
         &[0.0, 0.0, 0.8],
         Length::Exactly(3),
         COMPONENTS,
-        "initial CoM position (at rest)",
+        "initial CoM position",
         (
             |c| components(&c.initial_com),
             |c, v| set_components(&mut c.initial_com, v),
+        ),
+    ),
+    vector(
+        "initial_com_velocity",
+        "m/s",
+        ZERO3,
+        Length::Exactly(3),
+        COMPONENTS,
+        "initial CoM velocity (a restarted estimator: where the robot really is)",
+        (
+            |c| components(&c.initial_com_velocity),
+            |c, v| set_components(&mut c.initial_com_velocity, v),
         ),
     ),
     vector(
@@ -363,8 +375,12 @@ pub struct MockConfig {
     pub rate: f64,
     /// Frame id of the published states (parameter `world_frame`).
     pub world_frame: String,
-    /// Initial CoM position \[m\] (parameter `initial_com`); the CoM starts at rest there.
+    /// Initial CoM position \[m\] (parameter `initial_com`).
     pub initial_com: Vec3,
+    /// Initial CoM velocity \[m/s\] (parameter `initial_com_velocity`, default 0: at rest), so
+    /// that an estimator restarted during a walk can start where the robot really is
+    /// ([`ComPlant::in_motion`]).
+    pub initial_com_velocity: Vec3,
     /// The plant and its measurement: true mass m \[kg\] (`mass`; a mass mismatch is this
     /// differing from the node's m̂), force lag (`force_lag`, `None` for 0), external force
     /// (`external_force`), pushes on the plant clock (`push_forces`, `push_starts`,
@@ -382,6 +398,7 @@ impl Default for MockConfig {
             rate: 0.0,
             world_frame: String::new(),
             initial_com: Vec3::zeros(),
+            initial_com_velocity: Vec3::zeros(),
             plant: PlantParams::ideal(0.0),
         };
         // Every row's default has the row's type (checked by the tests), so this sets all.
@@ -561,8 +578,18 @@ impl MockConfig {
         if self.world_frame.is_empty() {
             return Err(MockError::EmptyFrame);
         }
-        ComPlant::new(self.plant_params(), self.initial_com)?;
+        self.plant()?;
         Ok(())
+    }
+
+    /// The plant of this configuration at time 0: at `initial_com`, moving at
+    /// `initial_com_velocity`.
+    pub fn plant(&self) -> Result<ComPlant, PlantError> {
+        ComPlant::in_motion(
+            self.plant_params(),
+            self.initial_com,
+            self.initial_com_velocity,
+        )
     }
 
     /// The plant parameters of this configuration: [`MockConfig::plant`] with steps from one
@@ -633,7 +660,7 @@ pub fn run_with(
     shutdown: &AtomicBool,
 ) -> Result<MockReport, MockError> {
     config.validate()?;
-    let mut plant = ComPlant::new(config.plant_params(), config.initial_com)?;
+    let mut plant = config.plant()?;
     let context = dds_context(dds)?;
     let options = NodeOptions::new()
         .enable_rosout(true)
