@@ -20,8 +20,8 @@ mod finite_support;
 use finite_support::non_finite_field;
 
 use alloc_support::{bare_solve_allocations, counted};
-use controller_support::{plan, standing_com, Loop, DT};
-use dcm_walking_core::contact::{DistributionMethod, SupportPolygon};
+use controller_support::{plan, standing_com, support, Loop, DT};
+use dcm_walking_core::contact::DistributionMethod;
 use dcm_walking_core::controller::{
     ComEstimate, Controller, ControllerConfig, ControllerState, GuardAction, PlanBuilder,
     PlanEvent, PlanReference, PlanRefusal, Setpoint, TickEvents,
@@ -48,22 +48,6 @@ fn b() -> f64 {
 /// 1 + k_ξ b, the gain of the DCM error in the commanded VRP (2.17b).
 fn vrp_gain() -> f64 {
     1.0 + ControllerConfig::default().k_xi * b()
-}
-
-/// The support polygon of a setpoint's desired phase, computed as the controller does (the
-/// loaded feet's contact points on the VHP at the ground under the planned VRP, projected
-/// through the desired CoM).
-fn support(c: &Controller, sp: &Setpoint) -> SupportPolygon {
-    let config = c.config();
-    let d = &sp.desired;
-    SupportPolygon::of_contacts(
-        &d.phase,
-        &d.feet(),
-        &Feet::splat(config.foot),
-        &d.com_position,
-        d.vrp.z - config.vrp_height,
-    )
-    .unwrap_or(SupportPolygon::EMPTY)
 }
 
 /// The output guard, applied from outside to a published setpoint.

@@ -21,52 +21,12 @@
 
 mod controller_support;
 
-use controller_support::{Loop, DT};
+use controller_support::{random_walk, uniform, Loop, DT};
 use dcm_walking_core::contact::SupportPolygon;
 use dcm_walking_core::controller::{Controller, ControllerState, PlanEvent, PlanRefusal, Setpoint};
 use dcm_walking_core::plan::{Footstep, Plan, PlanError, StanceForm, SupportMode};
 use dcm_walking_core::plant::splitmix64;
 use dcm_walking_core::{Feet, FootContact, Side, TrajectorySample, Vec3};
-
-/// Uniform in [lo, hi).
-fn uniform(rng: &mut u64, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * (splitmix64(rng) >> 11) as f64 / (1u64 << 53) as f64
-}
-
-fn plan_with(support: SupportMode, footsteps: Vec<Footstep>) -> Plan {
-    Plan {
-        support,
-        footsteps,
-        ..Plan::default()
-    }
-}
-
-/// A straight walk of `steps` random steps from the default stance (feet at y = ±0.1 m).
-fn random_walk(rng: &mut u64, support: SupportMode, steps: usize) -> Plan {
-    let mut footsteps = vec![
-        foot(Side::Left, 0.0, 0.1, 0.0, 0.8),
-        foot(Side::Right, 0.0, -0.1, 0.0, uniform(rng, 0.6, 0.9)),
-    ];
-    let mut x = 0.0;
-    for k in 0..steps {
-        x += uniform(rng, 0.05, 0.3);
-        let side = if k % 2 == 0 { Side::Left } else { Side::Right };
-        let y = if side == Side::Left { 0.1 } else { -0.1 };
-        let last = k + 1 == steps;
-        let duration = if last { 0.8 } else { uniform(rng, 0.6, 0.9) };
-        footsteps.push(foot(side, x, y, 0.0, duration));
-    }
-    plan_with(support, footsteps)
-}
-
-fn foot(side: Side, x: f64, y: f64, yaw: f64, duration: f64) -> Footstep {
-    Footstep {
-        side,
-        position: Vec3::new(x, y, 0.0),
-        yaw,
-        duration,
-    }
-}
 
 /// `count` random steps after `from` (which is `side`'s opposite foot), as a
 /// `stance: current` plan with the walk's parameters.

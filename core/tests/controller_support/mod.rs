@@ -4,10 +4,11 @@
 
 #![allow(dead_code)] // each test binary uses part of it
 
+use dcm_walking_core::contact::SupportPolygon;
 use dcm_walking_core::controller::{ComEstimate, Controller, ControllerConfig, Setpoint};
-use dcm_walking_core::plan::Plan;
-use dcm_walking_core::plant::{ComPlant, PlantParams, PlantState};
-use dcm_walking_core::Vec3;
+use dcm_walking_core::plan::{Footstep, Plan, SupportMode};
+use dcm_walking_core::plant::{splitmix64, ComPlant, PlantParams, PlantState};
+use dcm_walking_core::{Feet, Side, Vec3};
 
 /// Control period \[s\] (1 kHz).
 pub const DT: f64 = 1e-3;
@@ -30,6 +31,22 @@ pub fn standing_com(config: &ControllerConfig) -> Vec3 {
 pub fn realised_force(setpoint: &Setpoint) -> Vec3 {
     let d = &setpoint.distribution;
     d.feet.left.world.force + d.feet.right.world.force
+}
+
+/// The support polygon of a setpoint's desired phase, computed as the controller does (the
+/// loaded feet's contact points on the VHP at the ground under the planned VRP, projected
+/// through the desired CoM).
+pub fn support(c: &Controller, sp: &Setpoint) -> SupportPolygon {
+    let config = c.config();
+    let d = &sp.desired;
+    SupportPolygon::of_contacts(
+        &d.phase,
+        &d.feet(),
+        &Feet::splat(config.foot),
+        &d.com_position,
+        d.vrp.z - config.vrp_height,
+    )
+    .unwrap_or(SupportPolygon::EMPTY)
 }
 
 /// Controller and plant in a loop; tick `k` runs at controller time k·DT.
@@ -92,5 +109,47 @@ impl Loop {
         for _ in 0..(seconds / DT).round() as u64 {
             self.tick();
         }
+    }
+}
+
+/// Uniform in [lo, hi).
+pub fn uniform(rng: &mut u64, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * (splitmix64(rng) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A plan of `footsteps` in `support` mode, every other field the default.
+pub fn plan_with(support: SupportMode, footsteps: Vec<Footstep>) -> Plan {
+    Plan {
+        support,
+        footsteps,
+        ..Plan::default()
+    }
+}
+
+/// A straight walk of `steps` random steps from the default stance (feet at y = ±0.1 m).
+pub fn random_walk(rng: &mut u64, support: SupportMode, steps: usize) -> Plan {
+    let mut footsteps = vec![
+        foot(Side::Left, 0.0, 0.1, 0.0, 0.8),
+        foot(Side::Right, 0.0, -0.1, 0.0, uniform(rng, 0.6, 0.9)),
+    ];
+    let mut x = 0.0;
+    for k in 0..steps {
+        x += uniform(rng, 0.05, 0.3);
+        let side = if k % 2 == 0 { Side::Left } else { Side::Right };
+        let y = if side == Side::Left { 0.1 } else { -0.1 };
+        let last = k + 1 == steps;
+        let duration = if last { 0.8 } else { uniform(rng, 0.6, 0.9) };
+        footsteps.push(foot(side, x, y, 0.0, duration));
+    }
+    plan_with(support, footsteps)
+}
+
+/// A footstep of `side` at (x, y, 0) \[m\] with `yaw` \[rad\], lasting `duration` \[s\].
+pub fn foot(side: Side, x: f64, y: f64, yaw: f64, duration: f64) -> Footstep {
+    Footstep {
+        side,
+        position: Vec3::new(x, y, 0.0),
+        yaw,
+        duration,
     }
 }
