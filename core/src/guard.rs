@@ -433,6 +433,40 @@ impl OutputLimits {
     }
 }
 
+/// How far a DCM error is beyond what any VRP in the support can take back \[m\], or `None`
+/// when some VRP in the support reduces it.
+///
+/// With the DCM error e = ξ̂ − ξ_d and the VRP offset Δr = r − r_d from the planned VRP,
+/// (2.7) gives ė = ω (e − Δr), so d‖e‖/dt = ω (‖e‖ − Δr · ê): the error shrinks if and only
+/// if the VRP is put more than ‖e‖ beyond the planned one in the error's direction ê. The
+/// farthest the support polygon S reaches that way is its support function
+/// h = max over the vertices v of (v − r_d) · ê, horizontally (F6). The result is
+/// ‖e‖ − (h + `margin`) when that is ≥ 0: no VRP in the support (widened by `margin` \[m\],
+/// the output guard's [`OutputLimits::vrp_margin`], which lets the eCMP that far out) stops
+/// the error from growing; only a step can (the capture step of push recovery). The margin
+/// also keeps a plan whose VRP lies on a sole edge (heel and toe points) from reporting the
+/// millimetres of a nominal error. `support` is the polygon of the desired phase,
+/// `planned_vrp` r_d and `dcm_error` e in the world frame \[m\] (only x, y are used). An
+/// empty polygon (no loaded foot) reports nothing.
+pub fn dcm_error_beyond_support(
+    support: &SupportPolygon,
+    planned_vrp: &Vec3,
+    dcm_error: &Vec3,
+    margin: f64,
+) -> Option<f64> {
+    let error = dcm_error.xy().norm();
+    if support.is_empty() || !error.is_finite() || error <= 1e-12 {
+        return None;
+    }
+    let direction = dcm_error.xy() / error;
+    let reach = (0..support.len())
+        .filter_map(|i| support.vertex(i))
+        .map(|v| (v.xy() - planned_vrp.xy()).dot(&direction))
+        .fold(f64::NEG_INFINITY, f64::max)
+        + margin;
+    (error >= reach).then_some(error - reach)
+}
+
 /// How the estimate is used this tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FeedbackMode {
@@ -460,11 +494,18 @@ impl FeedbackMode {
 /// Rates of the feedback fades of the fault mode.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FadeRates {
-    /// Largest change per second of the CoM position offset fed to the tracking law
-    /// \[m/s\] (0.05: 0.05 mm per 1 ms tick).
+    /// Largest change per second of the CoM position offset fed to the tracking law while the
+    /// feedback fades out \[m/s\] (0.05: 0.05 mm per 1 ms tick).
     pub position_rate: f64,
-    /// Largest change per second of the CoM velocity offset \[m/s²\] (0.5).
+    /// Largest change per second of the CoM velocity offset while it fades out \[m/s²\] (0.5).
     pub velocity_rate: f64,
+    /// How long \[s\] the feedback takes to fade back in once fresh estimates return (0.04):
+    /// the gap between the state fed at the last `Fault` tick and the estimate's shrinks
+    /// linearly to zero over this time, whatever its size. It must be short against the DCM's
+    /// divergence: a DCM error e₀ at the return grows to at most e₀ (1 + ω (1 + k_ξ b) T / 2)
+    /// while the feedback fades in (F5), 1.15 e₀ with the defaults (docs/theory.md §2.3,
+    /// "Recovery").
+    pub recovery_time: f64,
 }
 
 impl Default for FadeRates {
@@ -472,25 +513,41 @@ impl Default for FadeRates {
         FadeRates {
             position_rate: 0.05,
             velocity_rate: 0.5,
+            recovery_time: 0.04,
         }
     }
 }
 
 impl FadeRates {
-    /// Checks both rates (> 0, finite).
+    /// Checks every field (> 0, finite).
     pub fn validate(&self) -> Result<(), InvalidValue> {
         positive("fade_position_rate", self.position_rate)?;
         positive("fade_velocity_rate", self.velocity_rate)?;
+        positive("recovery_time", self.recovery_time)?;
         Ok(())
     }
 
-    /// Bound on the per-tick change of the commanded VRP (2.17a) caused by a fade \[m\]:
+    /// Bound on the per-tick change of the commanded VRP (2.17a) caused by the fade out \[m\]:
     /// the VRP is affine in the CoM state fed to the law with gain (1 + k_ξ b) on
     /// x + b ẋ, so a fade step (δx, δẋ) with ‖δx‖ ≤ `position_rate` dt and ‖δẋ‖ ≤
     /// `velocity_rate` dt moves it by at most (1 + k_ξ b)(`position_rate` + b
-    /// `velocity_rate`) dt (docs/theory.md §2.3, "Fault mode").
+    /// `velocity_rate`) dt (F3, docs/theory.md §2.3, "Fault mode").
     pub fn vrp_step_bound(&self, k_xi: f64, b: f64, dt: f64) -> f64 {
         (1.0 + k_xi * b) * (self.position_rate + b * self.velocity_rate) * dt
+    }
+
+    /// Bound on the per-tick change of the commanded VRP, beyond the estimate's own motion,
+    /// while the feedback fades back in from a gap of `position_gap` \[m\] and
+    /// `velocity_gap` \[m/s\] (norms): (1 + k_ξ b)(‖g_x‖ + b ‖g_v‖) dt / T (F4).
+    pub fn recovery_vrp_step_bound(
+        &self,
+        position_gap: f64,
+        velocity_gap: f64,
+        k_xi: f64,
+        b: f64,
+        dt: f64,
+    ) -> f64 {
+        (1.0 + k_xi * b) * (position_gap + b * velocity_gap) * dt / self.recovery_time
     }
 }
 
@@ -501,8 +558,9 @@ impl FadeRates {
 /// itself. `Fault` (the last accepted estimate is stale): the offsets move towards zero by at
 /// most the [`FadeRates`] per tick, so the law tends to feed-forward on the plan. `Recovering`
 /// (a fresh estimate again): the offsets are the estimate's plus the gap that separated them
-/// when it returned; the gap fades to zero at the same rates, and the mode is `Closed` again
-/// once it has. (The gap, not the offsets, is faded: offsets chasing a noisy estimate at a
+/// when it returned; the gap shrinks linearly to zero over [`FadeRates::recovery_time`]
+/// (each component at its own constant rate, ‖g₀‖ / T), and the mode is `Closed` again once
+/// it has (F4, F5). (The gap, not the offsets, is faded: offsets chasing a noisy estimate at a
 /// bounded rate would never meet it.)
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FeedbackBlend {
@@ -512,6 +570,8 @@ pub struct FeedbackBlend {
     /// While `Recovering`: fed offsets minus the estimate's \[m\], \[m/s\].
     position_gap: Vec3,
     velocity_gap: Vec3,
+    /// While `Recovering`: how fast each gap shrinks, ‖g₀‖ / T \[m/s\], \[m/s²\].
+    gap_rates: (f64, f64),
     faults: u64,
     recoveries: u64,
 }
@@ -557,6 +617,8 @@ impl FeedbackBlend {
         let live = (estimate.0 - desired.0, estimate.1 - desired.1);
         let dt = dt.clamp(0.0, 1.0);
         let (dp, dv) = (rates.position_rate * dt, rates.velocity_rate * dt);
+        // Rounding: a gap within a billionth of a step of zero is zero.
+        let slack = 1.0 + 1e-9;
         match (self.mode, fresh) {
             (FeedbackMode::Closed, true) => {
                 self.position_offset = live.0;
@@ -573,10 +635,16 @@ impl FeedbackBlend {
                     self.mode = FeedbackMode::Recovering;
                     self.position_gap = self.position_offset - live.0;
                     self.velocity_gap = self.velocity_offset - live.1;
+                    // (F4): each gap shrinks at the constant rate that closes it in T.
+                    self.gap_rates = (
+                        self.position_gap.norm() / rates.recovery_time,
+                        self.velocity_gap.norm() / rates.recovery_time,
+                    );
                 }
                 let zero = Vec3::zeros();
-                self.position_gap = approach(&self.position_gap, &zero, dp);
-                self.velocity_gap = approach(&self.velocity_gap, &zero, dv);
+                let (gp, gv) = (self.gap_rates.0 * dt, self.gap_rates.1 * dt);
+                self.position_gap = approach(&self.position_gap, &zero, gp * slack);
+                self.velocity_gap = approach(&self.velocity_gap, &zero, gv * slack);
                 self.position_offset = live.0 + self.position_gap;
                 self.velocity_offset = live.1 + self.velocity_gap;
                 if self.position_gap == zero && self.velocity_gap == zero {
@@ -706,7 +774,9 @@ mod tests {
         assert_eq!(blend.mode(), FeedbackMode::Fault);
         // 5 mm at 0.05 m/s: 100 ticks; 0.02 m/s at 0.5 m/s²: 40 ticks.
         assert!((100..=101).contains(&ticks), "{ticks}");
-        // Recovery: back to the estimate at the same rates, then Closed.
+        // Recovery: back to the estimate in recovery_time (40 ticks), each gap at its own
+        // constant rate ‖g₀‖ / T, then Closed.
+        let gap = (estimate.0 - desired.0, estimate.1 - desired.1);
         let mut ticks = 0;
         while blend.mode() != FeedbackMode::Closed || ticks == 0 {
             let fed = blend.step(
@@ -716,10 +786,18 @@ mod tests {
                 dt,
                 &rates,
             );
-            assert!((fed.0 - prev.0).norm() <= rates.position_rate * dt * (1.0 + 1e-12));
+            let slack = 1.0 + 1e-6;
+            let steps = (
+                gap.0.norm() * dt / rates.recovery_time,
+                gap.1.norm() * dt / rates.recovery_time,
+            );
+            assert!((fed.0 - prev.0).norm() <= steps.0 * slack, "tick {ticks}");
+            assert!((fed.1 - prev.1).norm() <= steps.1 * slack, "tick {ticks}");
             prev = fed;
             ticks += 1;
+            assert!(ticks <= 41, "not Closed after {ticks} ticks");
         }
+        assert!((40..=41).contains(&ticks), "{ticks}");
         assert_eq!(prev, estimate);
         assert_eq!((blend.faults(), blend.recoveries()), (1, 1));
     }

@@ -10,9 +10,11 @@
 //!   histogram.
 //! * [`assess`] — the level (`OK` / `WARN` / `ERROR`) and message of one diagnostics period
 //!   from the counters now and one period ago:
-//!   1. `ERROR` while the feedback runs in the fault mode (the estimate is stale:
-//!      [`crate::guard::FeedbackBlend`]), or when the output guard replaced a setpoint in the
-//!      period;
+//!   1. `ERROR` when in the period the DCM error was beyond what any VRP in the support can
+//!      reduce ([`crate::guard::dcm_error_beyond_support`]: only a step can catch the robot;
+//!      said first, also in the fault mode, whose estimates it may be), while the feedback
+//!      runs in the fault mode (the estimate is stale: [`crate::guard::FeedbackBlend`]), or
+//!      when the output guard replaced a setpoint in the period;
 //!   2. `WARN` while waiting for the first estimate;
 //!   3. `WARN` when, in the period, a deadline was missed, a send was lost, the contact
 //!      distribution fell back, or an estimate was rejected;
@@ -234,6 +236,8 @@ pub struct HealthCounters {
     pub estimate_rejections: u64,
     /// Setpoints the output guard replaced.
     pub guard_interventions: u64,
+    /// Ticks whose DCM error was beyond what the support can take back.
+    pub beyond_support_ticks: u64,
 }
 
 impl HealthCounters {
@@ -247,6 +251,7 @@ impl HealthCounters {
             stale_ticks: stats.stale_ticks,
             estimate_rejections: stats.estimate_rejections.total(),
             guard_interventions: stats.guard_interventions,
+            beyond_support_ticks: stats.beyond_support_ticks,
         }
     }
 }
@@ -284,6 +289,11 @@ pub enum Reason {
     },
     /// Feedback is fading back in after a fault.
     Recovering,
+    /// The DCM error was beyond what any VRP in the support can reduce.
+    BeyondSupport {
+        /// Ticks of the period on which it was.
+        ticks: u64,
+    },
     /// The output guard replaced setpoints in the period.
     GuardInterventions {
         /// How many.
@@ -298,7 +308,7 @@ pub enum Reason {
 
 impl Reason {
     /// The reason's name, without its data (the [`fmt::Display`] text carries that):
-    /// "running", "waiting_for_estimate", "estimate_fault", "recovering",
+    /// "running", "waiting_for_estimate", "estimate_fault", "recovering", "beyond_support",
     /// "guard_interventions" or "degraded".
     pub const fn as_str(self) -> &'static str {
         match self {
@@ -306,6 +316,7 @@ impl Reason {
             Reason::WaitingForEstimate => "waiting_for_estimate",
             Reason::EstimateFault { .. } => "estimate_fault",
             Reason::Recovering => "recovering",
+            Reason::BeyondSupport { .. } => "beyond_support",
             Reason::GuardInterventions { .. } => "guard_interventions",
             Reason::Degraded { .. } => "degraded",
         }
@@ -324,6 +335,10 @@ impl fmt::Display for Reason {
                 max_age * 1e3
             ),
             Reason::Recovering => f.write_str("estimates back: DCM feedback fading in"),
+            Reason::BeyondSupport { ticks } => write!(
+                f,
+                "DCM error beyond what the support can take back on {ticks} ticks of the last period: no VRP in the support recovers it, a step must"
+            ),
             Reason::GuardInterventions { count } => write!(
                 f,
                 "output guard replaced {count} setpoints in the last period"
@@ -348,9 +363,20 @@ pub fn assess(input: &HealthInput) -> (Level, Reason) {
         stale_ticks: n.stale_ticks.saturating_sub(b.stale_ticks),
         estimate_rejections: n.estimate_rejections.saturating_sub(b.estimate_rejections),
         guard_interventions: n.guard_interventions.saturating_sub(b.guard_interventions),
+        beyond_support_ticks: n
+            .beyond_support_ticks
+            .saturating_sub(b.beyond_support_ticks),
     };
     if input.waiting_for_estimate {
         return (Level::Warn, Reason::WaitingForEstimate);
+    }
+    if new.beyond_support_ticks > 0 {
+        return (
+            Level::Error,
+            Reason::BeyondSupport {
+                ticks: new.beyond_support_ticks,
+            },
+        );
     }
     if input.feedback == FeedbackMode::Fault {
         return (
@@ -508,6 +534,24 @@ mod tests {
             ..quiet
         };
         assert_eq!(assess(&fault).0, Level::Error);
+        // Beyond the support is said before the fault mode: the refused estimates of a robot
+        // far off the plan arrive while it lasts.
+        let beyond = HealthInput {
+            now: HealthCounters {
+                beyond_support_ticks: 7,
+                ..HealthCounters::default()
+            },
+            before: HealthCounters {
+                beyond_support_ticks: 2,
+                ..HealthCounters::default()
+            },
+            ..fault
+        };
+        assert_eq!(
+            assess(&beyond),
+            (Level::Error, Reason::BeyondSupport { ticks: 5 })
+        );
+        assert_eq!(assess(&beyond).1.as_str(), "beyond_support");
         let guarded = HealthInput {
             now: HealthCounters {
                 guard_interventions: 3,

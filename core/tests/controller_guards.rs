@@ -896,6 +896,9 @@ fn guard_record(plan: &Plan) -> (u64, Vec<String>, f64) {
         }
     }
     assert_eq!(lp.controller.state(), ControllerState::Standing);
+    // Nor is a nominal error ever reported beyond the support (F6), heel and toe points on the
+    // sole edges included: the output guard's margin covers its millimetres.
+    assert_eq!(lp.controller.stats().beyond_support_ticks, 0);
     (
         lp.controller.stats().guard_interventions,
         violations,
@@ -1109,6 +1112,13 @@ fn check_fault_episode(ticks: &[Tick], lp: &Loop, label: &str) -> (usize, usize,
         );
         assert_eq!(t.sp.guard, GuardAction::Passed, "{label}: tick {i}");
     }
+    // Fading back in, the gap (g_x, g_v) opened at the first fresh tick (the offsets at the
+    // last Fault tick are zero: the fade out completed, see (b)) shrinks by ‖g‖ dt / T per
+    // tick: (F4) replaces vrp_step_bound there.
+    let first = &ticks[back];
+    let gx = (first.used.com_position - first.sp.desired.com_position).norm();
+    let gv = (first.used.com_velocity - first.sp.desired.com_velocity).norm();
+    let recovery_bound = rates.recovery_vrp_step_bound(gx, gv, k, b, DT);
     let (mut worst_fault, mut worst_recovery, mut worst_all): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for i in 1..ticks.len() {
         let (p, t) = (&ticks[i - 1], &ticks[i]);
@@ -1116,7 +1126,14 @@ fn check_fault_episode(ticks: &[Tick], lp: &Loop, label: &str) -> (usize, usize,
             ((t.sp.command.vrp - t.sp.desired.vrp) - (p.sp.command.vrp - p.sp.desired.vrp)).norm();
         let motion = (xi(&t.used.com_position, &t.used.com_velocity) - t.sp.desired.dcm)
             - (xi(&p.used.com_position, &p.used.com_velocity) - p.sp.desired.dcm);
-        let bound = step_bound + gain * motion.norm() + 1e-12;
+        let fade_bound = if t.sp.feedback == FeedbackMode::Recovering
+            || p.sp.feedback == FeedbackMode::Recovering
+        {
+            recovery_bound
+        } else {
+            step_bound
+        };
+        let bound = fade_bound + gain * motion.norm() + 1e-12;
         assert!(
             step <= bound,
             "{label}: tick {i} ({:?} → {:?}): the commanded VRP moves {step:e} m off the plan's \
@@ -1160,20 +1177,17 @@ fn check_fault_episode(ticks: &[Tick], lp: &Loop, label: &str) -> (usize, usize,
 
     // (d) Recovery. The offsets fed at the last Fault tick are zero (the fade completed); the
     // first fresh estimate opens the gap g₀ = (0 − (x̂ − x_d), 0 − (x̂̇ − ẋ_d)) between them
-    // and the estimate's, which then fades to zero at the rates while the offsets follow the
-    // estimate: Closed on the n-th fresh tick, n = max(⌈|g_x|/(r_x dt)⌉, ⌈|g_v|/(r_v dt)⌉)
-    // (±1 for the rounding of dt), with D = (1 + k_ξ b)(ξ̂ − ξ_d + g_x,i + b g_v,i), |g_x,i| ≤ max(|g_x| − (i + 1)
-    // r_x dt, 0) (the same for g_v) on the i-th Recovering tick.
-    let first = &ticks[back];
-    let gx = (first.used.com_position - first.sp.desired.com_position).norm();
-    let gv = (first.used.com_velocity - first.sp.desired.com_velocity).norm();
-    let n_rec = fade_ticks(gx, rates.position_rate).max(fade_ticks(gv, rates.velocity_rate));
+    // and the estimate's, which then shrinks linearly to zero over recovery_time T while the
+    // offsets follow the estimate (F4): Closed on the n-th fresh tick, n = T/dt (±1 for the
+    // rounding of dt), with D = (1 + k_ξ b)(ξ̂ − ξ_d + g_x,i + b g_v,i),
+    // |g_x,i| ≤ |g_x| max(1 − (i + 1) dt/T, 0) (the same for g_v) on the i-th Recovering tick.
+    let n_rec = (rates.recovery_time / DT).round() as usize;
+    let n_old = fade_ticks(gx, rates.position_rate).max(fade_ticks(gv, rates.velocity_rate));
     eprintln!(
         "{label}: estimates back with offsets {gx:.4} m, {gv:.4} m/s: {n_rec} ticks to fade \
-         in; Closed on fresh tick {}",
+         in (at the fade-out rates: {n_old}); Closed on fresh tick {}",
         closed - back + 1
     );
-    assert!(n_rec > 50, "{label}: the fade-in must be visible");
     assert!(
         (closed - back + 1).abs_diff(n_rec) <= 1,
         "{label}: Closed on fresh tick {}, the fade-in takes {n_rec}",
@@ -1186,9 +1200,8 @@ fn check_fault_episode(ticks: &[Tick], lp: &Loop, label: &str) -> (usize, usize,
             "{label}: tick {}",
             back + j
         );
-        let left = j as f64 + 1.0;
-        let gap = (gx - left * rates.position_rate * DT).max(0.0)
-            + b * (gv - left * rates.velocity_rate * DT).max(0.0);
+        let left = (1.0 - (j as f64 + 1.0) * DT / rates.recovery_time).max(0.0);
+        let gap = (gx + b * gv) * left;
         let fed_gap = (t.sp.command.vrp - t.sp.desired.vrp) / gain
             - (xi(&t.used.com_position, &t.used.com_velocity) - t.sp.desired.dcm);
         assert!(
@@ -1216,7 +1229,8 @@ fn a_lost_estimate_fades_the_feedback_to_the_plan_and_back_with_bounded_vrp_step
     // controller still runs Closed on the held estimate against the moving plan (measured
     // offsets 1.7 cm and 0.05 m/s by then); then Fault: they fade out (344 ticks), the rest
     // of the outage is pure feed-forward. Meanwhile the open-loop DCM error grows as e^{ωt}
-    // (to 3.5 cm, 0.073 m/s offsets when the estimates return; 704 ticks to fade back in).
+    // (to 3.5 cm, 0.073 m/s offsets when the estimates return; 40 ticks to fade back in, the
+    // recovery time; 704 at the fade-out rates).
     let (ticks, lp) = fault_episode(PlantParams::ideal(36.0), (2.0, 2.6));
     check_fault_episode(&ticks, &lp, "ideal");
     // The loop recovers physically: the true DCM error, a few cm after the outage, decays as
@@ -1260,8 +1274,8 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
     // Standing with the estimate 2 cm ahead of the desired CoM (VRP 4.3 cm ahead: inside the
     // polygon). No estimate: Fault once it is older than 50 ms; the offset then fades at
     // 0.05 m/s, 0.05 mm per tick. After f Fault ticks the estimate (unchanged) returns: the
-    // gap is f · 0.05 mm, so Recovering lasts f ticks, the f-th of which is Closed (±1 for
-    // the rounding of dt). A plan offered (submitted or prepared) in Fault or Recovering is
+    // gap (f · 0.05 mm) closes in recovery_time, 40 ticks, the 40th of which is Closed (±1
+    // for the rounding of dt). A plan offered (submitted or prepared) in Fault or Recovering is
     // refused with EstimateFault and changes nothing (twin B is offered nothing); Closed, it
     // is accepted.
     let config = ControllerConfig::default();
@@ -1319,6 +1333,7 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
         Err(PlanRefusal::EstimateFault)
     );
     let faulted: usize = 50;
+    let fade_in = (config.fade.recovery_time / DT).round() as usize;
     let mut recovering: usize = 0;
     loop {
         now = tick(&mut a, &mut b, &mut k, true);
@@ -1337,13 +1352,13 @@ fn a_plan_is_refused_while_the_estimate_is_stale_or_fading_back() {
         );
         assert_eq!(a.state(), ControllerState::Standing);
         assert!(
-            recovering <= faulted + 1,
+            recovering <= fade_in + 1,
             "still recovering after {recovering} ticks"
         );
     }
     assert!(
-        recovering.abs_diff(faulted) <= 1,
-        "Closed on the {recovering}th tick after {faulted} Fault ticks"
+        recovering.abs_diff(fade_in) <= 1,
+        "Closed on the {recovering}th tick after {faulted} Fault ticks (recovery_time: {fade_in} ticks)"
     );
     assert_eq!((a.stats().faults, a.stats().recoveries), (1, 1));
     assert_eq!(a.accept(&mut prepared, now), Ok(()));

@@ -80,7 +80,8 @@ use builder::{standing_sample, Prepared};
 use super::check::{finite, finite_vec, non_negative};
 use super::contact::{ContactDistributor, ContactRequest, Distribution, SupportPolygon};
 use super::guard::{
-    EstimateContext, EstimateRejection, FeedbackBlend, FeedbackMode, OutputCheck, OutputViolation,
+    dcm_error_beyond_support, EstimateContext, EstimateRejection, FeedbackBlend, FeedbackMode,
+    OutputCheck, OutputViolation,
 };
 #[cfg(doc)]
 use super::guard::{EstimateLimits, OutputLimits};
@@ -163,6 +164,9 @@ pub struct Controller {
     blend: FeedbackBlend,
     last_rejection: Option<EstimateRejection>,
     last_violation: Option<OutputViolation>,
+    /// The last tick's shortfall of the support against the DCM error seen \[m\]
+    /// ([`Controller::beyond_support`]).
+    beyond_support: Option<f64>,
     /// The last setpoint that passed the output guard.
     last_safe: Option<Setpoint>,
     last_tick: Option<f64>,
@@ -286,6 +290,7 @@ impl Controller {
             blend: FeedbackBlend::default(),
             last_rejection: None,
             last_violation: None,
+            beyond_support: None,
             last_safe: None,
             last_tick: None,
         })
@@ -349,6 +354,16 @@ impl Controller {
     /// The most recent output-guard violation.
     pub fn last_violation(&self) -> Option<&OutputViolation> {
         self.last_violation.as_ref()
+    }
+
+    /// At the last tick, how far \[m\] the DCM error of the CoM state seen was beyond what any
+    /// VRP in the support can reduce ([`crate::guard::dcm_error_beyond_support`]; the state
+    /// seen: the fresh estimate, or one the input guard refused as too far from the desired
+    /// CoM or the support); `None` when the support can take the error back, or no state was
+    /// seen fresh. Beyond, the robot can only be caught by a step: the node reports it on
+    /// `/diagnostics` (docs/theory.md §2.3, "Recovery").
+    pub fn beyond_support(&self) -> Option<f64> {
+        self.beyond_support
     }
 
     /// The fault-mode state machine (mode, faults entered, recoveries).
@@ -567,6 +582,7 @@ impl Controller {
         )
         .unwrap_or(EMPTY_POLYGON);
 
+        let mut far = None;
         if let Some(e) = estimate {
             let at = EstimateContext {
                 now,
@@ -583,6 +599,13 @@ impl Controller {
                 Err(rejection) => {
                     self.stats.estimate_rejections.record(&rejection);
                     self.last_rejection = Some(rejection);
+                    if matches!(
+                        rejection,
+                        EstimateRejection::FarFromDesired { .. }
+                            | EstimateRejection::FarFromSupport { .. }
+                    ) {
+                        far = Some(*e);
+                    }
                 }
             }
         }
@@ -605,6 +628,11 @@ impl Controller {
         if estimate_stale {
             self.stats.stale_ticks += 1;
         }
+        self.judge_recoverable(
+            far.or((!estimate_stale).then_some(estimate)),
+            &desired,
+            &support,
+        );
         let dt = self.last_tick.map_or(0.0, |t| now - t);
         self.last_tick = Some(now);
         let (com_position, com_velocity) = self.blend.step(
@@ -690,6 +718,29 @@ impl Controller {
             }
         }
         sample
+    }
+
+    /// Whether the DCM error of the CoM state `seen` (if any) can be reduced by a VRP in the
+    /// `support` of the `desired` phase; sets [`Controller::beyond_support`] and counts the
+    /// ticks it cannot (F6).
+    fn judge_recoverable(
+        &mut self,
+        seen: Option<ComEstimate>,
+        desired: &TrajectorySample,
+        support: &SupportPolygon,
+    ) {
+        self.beyond_support = seen.and_then(|e| {
+            let error = self.tracking.dcm(&e.com_position, &e.com_velocity) - desired.dcm;
+            dcm_error_beyond_support(
+                support,
+                &desired.vrp,
+                &error,
+                self.config.output_limits.vrp_margin,
+            )
+        });
+        if self.beyond_support.is_some() {
+            self.stats.beyond_support_ticks += 1;
+        }
     }
 
     /// Fills the contact wrench and its distribution from the setpoint's command, for the

@@ -27,4 +27,8 @@ pub struct ControllerStats {
     pub faults: u64,
     /// Times it was left again (feedback faded back in).
     pub recoveries: u64,
+    /// Ticks on which the CoM state seen (the fresh estimate, or one the input guard refused
+    /// as too far from the plan or the support) had a DCM error that no VRP in the support
+    /// can reduce ([`crate::guard::dcm_error_beyond_support`]).
+    pub beyond_support_ticks: u64,
 }

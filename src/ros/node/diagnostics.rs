@@ -45,6 +45,12 @@ pub mod keys {
     pub const ESTIMATES_REJECTED: &str = "estimates_rejected";
     /// Ticks on a stale estimate since the start.
     pub const STALE_TICKS: &str = "stale_ticks";
+    /// Ticks since the start whose DCM error no VRP in the support could reduce
+    /// (`Controller::beyond_support`).
+    pub const BEYOND_SUPPORT_TICKS: &str = "beyond_support_ticks";
+    /// At the last tick, by how much \[m\] the DCM error was beyond what the support can take
+    /// back; empty when it was not.
+    pub const BEYOND_SUPPORT_M: &str = "beyond_support_m";
 }
 
 /// The counters of the previous diagnostics message, to tell new problems from old ones.
@@ -173,6 +179,16 @@ fn counter_values(config: &NodeConfig, s: &Snapshot, now: &HealthCounters) -> Ve
         ),
         kv("faults", c.faults.to_string()),
         kv("recoveries", c.recoveries.to_string()),
+        kv(
+            keys::BEYOND_SUPPORT_TICKS,
+            c.beyond_support_ticks.to_string(),
+        ),
+        kv(
+            keys::BEYOND_SUPPORT_M,
+            s.beyond_support
+                .map(|m| format!("{m:.4}"))
+                .unwrap_or_default(),
+        ),
         kv("plan_id", s.plan_id.to_string()),
         kv("ds_closed_form", c.distribution.closed_form.to_string()),
         kv("ds_active_set", c.distribution.active_set.to_string()),

@@ -96,6 +96,9 @@ pub struct Snapshot {
     pub controller: ControllerStats,
     /// The last output-guard violation.
     pub last_violation: Option<OutputViolation>,
+    /// At the last tick, how far \[m\] the DCM error was beyond what the support can take
+    /// back (`Controller::beyond_support`).
+    pub beyond_support: Option<f64>,
     /// Setpoints produced.
     pub published_ticks: u64,
     /// Estimates taken from the ring.
@@ -118,6 +121,7 @@ impl Snapshot {
             estimate_age: s.estimate_age,
             controller: controller.stats(),
             last_violation: controller.last_violation().copied(),
+            beyond_support: controller.beyond_support(),
             published_ticks: 0,
             estimates_used: 0,
             drops: HandoffDrops::default(),
