@@ -6,6 +6,7 @@
 
 #[path = "../exe_support/mod.rs"]
 pub mod exe_support;
+pub mod walk_checks;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
