@@ -1241,7 +1241,9 @@ fn a_killed_reliable_subscriber_does_not_stop_the_streams_of_the_others() {
 // (signal(7)); RustDDS 0.15.1 ended its event loop and its discovery loop on that error, and
 // the process went on ticking deaf and mute (vendor/README.md). These tests stop a process in
 // the middle of a walk, continue it, and require its stream back within [`RESUME_WITHIN`], its
-// stream still flowing a second later, and the walk finished.
+// stream still flowing a second later, and the walk finished: standing in closed loop after
+// 100 ms; after the node's 1 s stop the estimator's plant is far off the plan (it ran on the
+// node's last force), and the node must report it beyond the support ([`Expect`]).
 
 /// Longest time from the continue to the stopped process's next sample received here.
 const RESUME_WITHIN: Duration = Duration::from_millis(50);
@@ -1253,14 +1255,27 @@ enum Stopped {
     Estimator,
 }
 
+/// How a stopped-and-continued walk must end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Expect {
+    /// Standing on the plan's final rest in closed loop.
+    Recovered,
+    /// The robot is beyond what any VRP in the support can take back (the estimator's plant
+    /// ran on the node's last force for the whole stop): the node says so on /diagnostics.
+    BeyondSupport,
+}
+
 /// Walks [`FAULT_PLAN`], stops `which` for `pause` 1.2 s into the walk (the CoM moving at
-/// about 0.25 m/s), continues it, and checks its stream resumes and the walk finishes.
-fn stopped_and_continued_mid_walk(which: Stopped, pause: Duration, d: u16) {
+/// about 0.25 m/s), continues it, and checks its stream resumes, the walk finishes, and the
+/// end is what `expect` says.
+fn stopped_and_continued_mid_walk(which: Stopped, pause: Duration, d: u16, expect: Expect) {
     let _serial = serial_dds_test();
     let setpoints =
         TopicLog::<Setpoint>::start(d, topics::SETPOINT, deep_reliable_qos(), "stop_sp");
     let states =
         TopicLog::<ComState>::start(d, topics::COM_STATE, deep_best_effort_qos(), "stop_cs");
+    let diagnostics =
+        TopicLog::<DiagnosticArray>::start(d, topics::DIAGNOSTICS, deep_reliable_qos(), "stop_dg");
     let tag = format!("stopped_{which:?}_{}ms", pause.as_millis());
     let mut mock = ExeChild::spawn(mock_exe(), &[], &[], d, &format!("{tag}_mock"));
     let mut node = ExeChild::spawn(NODE, NODE_ARGS, &[], d, &format!("{tag}_node"));
@@ -1325,6 +1340,28 @@ fn stopped_and_continued_mid_walk(which: Stopped, pause: Duration, d: u16) {
     );
     let i_end = walk_to_standing(&client, plan_id, &setpoints, i_walk);
     let last = setpoints.since(i_end)[0].1.clone();
+    // Where the robot is after the continue: the DCM error of the first state stamped after
+    // it against the plan at its stamp.
+    let b =
+        (NodeConfig::default().controller.vrp_height / dcm_walking::core::types::GRAVITY).sqrt();
+    let plan_start = stamp(&first) - first.plan_time;
+    let after_continue = stamp(&setpoints.since(n_setpoints)[0].1);
+    let state = states
+        .since(0)
+        .into_iter()
+        .map(|(_, s)| s)
+        .find(|s| s.header.stamp.as_secs_f64() >= after_continue)
+        .expect("a state after the continue");
+    let planned = Trajectory::new(&plan)
+        .unwrap()
+        .sample(state.header.stamp.as_secs_f64() - plan_start);
+    let returned = (state.position.to_vec3() + state.velocity.to_vec3() * b - planned.dcm).norm();
+    let beyond = diagnostics.since(0).into_iter().find_map(|(_, a)| {
+        a.status.into_iter().find(|s| {
+            s.level == DiagnosticStatus::ERROR
+                && diag_value(s, "beyond_support_ticks").is_some_and(|t| t != "0")
+        })
+    });
     drop(client);
     let node_log = node.interrupt();
     let mock_log = mock.interrupt();
@@ -1334,25 +1371,44 @@ fn stopped_and_continued_mid_walk(which: Stopped, pause: Duration, d: u16) {
             "{tag}: the {who}'s DDS loops ended: {log}"
         );
     }
-    assert_eq!(
-        last.feedback,
-        Setpoint::FEEDBACK_CLOSED,
-        "{tag}: not in closed loop after the walk: {last:?}\nnode: {node_log}"
-    );
-    assert!(
-        (last.com_position.x - 0.4).abs() < 0.02,
-        "{tag}: standing at {:?} after the walk",
-        last.com_position
-    );
     println!(
         "{tag}: stopped {} ms, its stream back {:.1} ms after the continue; {} setpoints and {} \
-         states in the next second; walk finished standing at x = {:.3} m",
+         states in the next second; DCM error {:.1} mm after the continue; walk finished, \
+         standing at x = {:.3} m, feedback {}; beyond the support reported: {}",
         pause.as_millis(),
         resume.as_secs_f64() * 1e3,
         later.0,
         later.1,
+        returned * 1e3,
         last.com_position.x,
+        last.feedback,
+        beyond
+            .as_ref()
+            .map_or("no".to_owned(), |s| format!("{:?}", s.message)),
     );
+    match expect {
+        Expect::Recovered => {
+            assert_eq!(
+                last.feedback,
+                Setpoint::FEEDBACK_CLOSED,
+                "{tag}: not in closed loop after the walk: {last:?}\nnode: {node_log}"
+            );
+            assert!(
+                (last.com_position.x - 0.4).abs() < 0.02,
+                "{tag}: standing at {:?} after the walk",
+                last.com_position
+            );
+        }
+        Expect::BeyondSupport => {
+            // Farther off the plan than any VRP of the stance can take back (the soles are
+            // 0.22 m long), and the node says so.
+            assert!(returned > 0.3, "{tag}: only {returned} m off the plan");
+            let status = beyond.unwrap_or_else(|| {
+                panic!("{tag}: no /diagnostics ERROR with beyond_support_ticks\n{node_log}")
+            });
+            assert!(status.message.contains("beyond"), "{}", status.message);
+        }
+    }
     assert!(
         resume <= RESUME_WITHIN,
         "{tag}: the stream came back {resume:?} after the continue (at most {RESUME_WITHIN:?})"
@@ -1365,18 +1421,22 @@ fn node_stopped_100_ms_and_continued_mid_walk() {
         Stopped::Node,
         Duration::from_millis(100),
         DOMAIN_NODE_STOPPED,
+        Expect::Recovered,
     );
 }
 
 #[test]
-#[ignore = "issue 20, recovery: the DDS streams resume (tested), but in the 1 s stop the \
-            estimator's plant ran on the last walking command, the input guard then rejects the \
-            estimates (5302 of 7152 in one run) and the fault mode never returns to closed loop"]
 fn node_stopped_1_s_and_continued_mid_walk() {
+    // Stopped 1 s, the node leaves the estimator's plant under its last force for that long:
+    // the point mass travels far off the plan (a robot whose controller froze for a second
+    // falls). No VRP in the support brings it back, so the node must not claim to, and must
+    // say so: the streams resume, the walk's plan finishes, and /diagnostics reports the DCM
+    // error beyond the support (the hand-over to a capture step).
     stopped_and_continued_mid_walk(
         Stopped::Node,
         Duration::from_secs(1),
         DOMAIN_NODE_STOPPED_LONG,
+        Expect::BeyondSupport,
     );
 }
 
@@ -1386,5 +1446,6 @@ fn estimator_stopped_100_ms_and_continued_mid_walk() {
         Stopped::Estimator,
         Duration::from_millis(100),
         DOMAIN_ESTIMATOR_STOPPED,
+        Expect::Recovered,
     );
 }
