@@ -14,10 +14,14 @@
 //!   `max_estimate_age` the DCM feedback is faded out and the tick runs feed-forward on the
 //!   plan (the state fed to the tracking law tends to the desired one, so the commanded VRP
 //!   tends to the planned VRP, which the planner keeps inside the support); when good estimates
-//!   return the feedback is faded back in. Each fade moves the state fed to the tracking law by
-//!   at most `position_rate · dt` and `velocity_rate · dt` per tick beyond what the estimate
-//!   itself moves (fading in, the fed state follows the estimate's motion as in closed loop),
-//!   which bounds the step of every published setpoint (docs/theory.md §2.3, "Fault mode").
+//!   return the feedback is faded back in. Fading out moves the state fed to the tracking law
+//!   by at most `position_rate · dt` and `velocity_rate · dt` per tick; fading in closes the
+//!   gap to the estimate linearly within `recovery_time`, fast against the DCM's divergence,
+//!   so by at most ‖gap‖ · dt / `recovery_time` per tick beyond what the estimate itself moves
+//!   (the fed state follows the estimate's motion as in closed loop). Both bound the step of
+//!   every published setpoint (docs/theory.md §2.3, "Fault mode", "Recovery").
+//! * [`dcm_error_beyond_support`] — whether any VRP in the support can still reduce the DCM
+//!   error (F6); beyond, only a step can catch the robot, and the controller says so.
 
 use crate::check::{non_negative, positive, InvalidValue};
 use crate::contact::{ContactDistributor, Distribution, FootWrenchResult, SupportPolygon};

@@ -46,7 +46,8 @@ pub struct ControllerConfig {
     pub estimate_limits: EstimateLimits,
     /// Bounds every setpoint must meet before it is published ([`OutputLimits`]).
     pub output_limits: OutputLimits,
-    /// Rates at which the fault mode fades the DCM feedback out and back in ([`FadeRates`]).
+    /// Rates at which the fault mode fades the DCM feedback out, and the time it takes to fade
+    /// it back in ([`FadeRates`]).
     pub fade: FadeRates,
 }
 
