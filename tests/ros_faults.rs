@@ -24,7 +24,7 @@
 //!   defect): a SIGKILLed reliable subscriber stops the node's and the estimator's streams for
 //!   everyone once a send window of unacknowledged samples has piled up behind it.
 //!
-//! Domains 201–205 belong to these tests. Every wait is bounded and says what never came; the
+//! Domains 201–208 belong to these tests. Every wait is bounded and says what never came; the
 //! tests run one at a time ([`ros_support::serial_dds_test`]) and print their figures
 //! (`cargo test --test ros_faults -- --nocapture`).
 

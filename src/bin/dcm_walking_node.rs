@@ -11,7 +11,7 @@
 //! `SUBNET`; see `dcm_walking::ros::context`). SIGINT/SIGTERM set the shutdown flag: the loop ends, the node
 //! and the context are dropped (peers see it leave at once) and the node's counters are logged.
 //! Exit status: 0 after a clean stop, 2 on a bad command line or parameter, 1 when DDS cannot
-//! be set up or the loop died.
+//! be set up, the loop died or a DDS thread ended (`dcm_walking::ros::watchdog`).
 
 use std::process::ExitCode;
 

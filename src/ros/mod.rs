@@ -12,6 +12,7 @@
 //! * [`node`] — the `dcm_walking` node: the controller at a fixed rate over DDS.
 //! * [`markers`] — the RViz `MarkerArray` of a setpoint and the plan being walked.
 //! * [`exe`] — what the executables share (logging, `--ros-args`, signals, exit statuses).
+//! * [`watchdog`] — a process whose DDS threads have died stops (exit status 1).
 //!
 //! Topic names in code are absolute (`/dcm/...`); users remap them with `--ros-args -r`.
 
@@ -28,6 +29,7 @@ pub mod plan_msg;
 pub mod qos;
 pub mod rate;
 pub mod rosout;
+pub mod watchdog;
 
 /// Absolute names of the node's topics.
 pub mod topics {

@@ -49,6 +49,7 @@ use crate::ros::qos::{
 use crate::ros::rate::{FixedRate, RateError, RATE_RANGE_HZ};
 use crate::ros::rosout::{logger_name, RosoutHandle};
 use crate::ros::topics;
+use crate::ros::watchdog::{DdsThreadEnded, DdsWatchdog};
 use ros2_client::{NodeOptions, Subscription};
 
 /// Default node base name of the mock estimator.
@@ -458,8 +459,14 @@ pub enum MockError {
     #[error("cannot create the mock estimator's spinner: {0}")]
     Spinner(String),
     /// The parameter service thread could not be started.
-    #[error("cannot start the mock estimator's parameter thread: {0}")]
+    #[error("cannot start a thread of the mock estimator: {0}")]
     ThreadSpawn(#[source] std::io::Error),
+    /// A DDS thread ended while the mock ran: it stopped.
+    #[error(transparent)]
+    DdsThreadEnded(#[from] DdsThreadEnded),
+    /// The watchdog thread panicked.
+    #[error("the mock estimator's DDS watchdog thread panicked")]
+    WatchdogPanicked,
 }
 
 /// Sets the flag when dropped (stops the service thread on every way out of the loop).
@@ -697,7 +704,9 @@ pub fn run_with(
         .map_err(|e| MockError::Spinner(e.to_string()))?;
     let store = ParamStore::new(MOCK_PARAMETERS, config.parameter_values());
     let mut params = ParamServer::create(&mut node, &context, store)?;
-    let params_log = RosoutHandle::new(&node, logger);
+    let params_log = RosoutHandle::new(&node, logger.clone());
+    let watch_log = RosoutHandle::new(&node, logger);
+    let watchdog = DdsWatchdog::new(&context);
     let stop_services = AtomicBool::new(false);
     let report = std::thread::scope(|scope| -> Result<MockReport, MockError> {
         let _stop = StopOnDrop(&stop_services);
@@ -708,9 +717,19 @@ pub fn run_with(
                 serve_with_spinner(spinner, &mut params, &mut refuse_all, &stop_services);
             })
             .map_err(MockError::ThreadSpawn)?;
-        simulate(
+        let watch = std::thread::Builder::new()
+            .name("mock_estimator_watch".into())
+            .spawn_scoped(scope, || {
+                let _rosout = watch_log.attach();
+                watchdog.watch(&stop_services, shutdown)
+            })
+            .map_err(MockError::ThreadSpawn)?;
+        let report = simulate(
             config, &mut plant, &commands, &publisher, endpoints, shutdown,
-        )
+        )?;
+        stop_services.store(true, Ordering::Relaxed);
+        watch.join().map_err(|_| MockError::WatchdogPanicked)??;
+        Ok(report)
     })?;
     log::info!("mock estimator stopping: {report:?}");
     drop(main_log);
@@ -718,6 +737,7 @@ pub fn run_with(
     drop(publisher);
     drop(commands);
     drop(node);
+    drop(watchdog);
     drop(context);
     Ok(report)
 }

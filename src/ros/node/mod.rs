@@ -108,6 +108,7 @@ use super::param_server::{
 use super::qos::{create_subscription, reliable_subscription_qos, EndpointError, PublishStats};
 use super::rate::{FixedRate, PhaseLockError, RateError};
 use super::rosout::{logger_name, RosoutHandle};
+use super::watchdog::{DdsThreadEnded, DdsWatchdog};
 
 pub use handoff::HandoffDrops;
 pub use params::{
@@ -158,6 +159,9 @@ pub enum NodeError {
         #[source]
         source: std::io::Error,
     },
+    /// A DDS thread ended while the node ran: it stopped (see [`DdsWatchdog`]).
+    #[error(transparent)]
+    DdsThreadEnded(#[from] DdsThreadEnded),
     /// A thread of the node panicked.
     #[error("node thread {name} panicked")]
     ThreadPanicked {
@@ -442,7 +446,9 @@ pub fn run(
         inbound_log: Some(RosoutHandle::new(&node, logger.clone())),
         outbound_log: Some(RosoutHandle::new(&node, logger.clone())),
     };
-    let params_log = RosoutHandle::new(&node, logger);
+    let params_log = RosoutHandle::new(&node, logger.clone());
+    let watch_log = RosoutHandle::new(&node, logger);
+    let watchdog = DdsWatchdog::new(&context);
     log::info!(
         "{} running at {} Hz on domain {} (frame {}, mass {} kg, k_xi {} 1/s)",
         node.fully_qualified_name(),
@@ -464,6 +470,16 @@ pub fn run(
                 name: "dcm_walking_params",
                 source,
             })?;
+        let watch = std::thread::Builder::new()
+            .name("dcm_walking_watch".into())
+            .spawn_scoped(scope, || {
+                let _rosout = watch_log.attach();
+                watchdog.watch(&stop_services, shutdown)
+            })
+            .map_err(|source| NodeError::ThreadSpawn {
+                name: "dcm_walking_watch",
+                source,
+            })?;
         let report = control::run_threads(
             &config,
             controller,
@@ -474,10 +490,14 @@ pub fn run(
         );
         stop_services.store(true, Ordering::Relaxed);
         let joined = service.join();
+        let watched = watch.join();
         let report = report?;
         joined.map_err(|_| NodeError::ThreadPanicked {
             name: "dcm_walking_params",
         })?;
+        watched.map_err(|_| NodeError::ThreadPanicked {
+            name: "dcm_walking_watch",
+        })??;
         Ok(report)
     });
     log::info!("{} stopped", config.node_name);
@@ -487,6 +507,7 @@ pub fn run(
     drop(params);
     drop(endpoints);
     drop(node);
+    drop(watchdog);
     drop(context);
     report
 }

@@ -10,7 +10,8 @@
 //! selects the domain and `ROS_AUTOMATIC_DISCOVERY_RANGE` / `ROS_LOCALHOST_ONLY` how far it
 //! discovers (default `SUBNET`; see `dcm_walking::ros::context`). SIGINT/SIGTERM stop it cleanly (the
 //! node and the context are dropped, so peers see it leave at once). Exit status: 0 after a
-//! clean stop, 2 on a bad command line or parameter, 1 when DDS cannot be set up.
+//! clean stop, 2 on a bad command line or parameter, 1 when DDS cannot be set up or a DDS thread
+//! ended (`dcm_walking::ros::watchdog`).
 
 use std::process::ExitCode;
 
@@ -73,7 +74,9 @@ fn run() -> Result<(), Failure> {
             | MockError::Endpoint(_)
             | MockError::Services(_)
             | MockError::Spinner(_)
-            | MockError::ThreadSpawn(_)),
+            | MockError::ThreadSpawn(_)
+            | MockError::DdsThreadEnded(_)
+            | MockError::WatchdogPanicked),
         ) => Err(Failure::runtime(e)),
         Err(e) => Err(Failure::usage(e)),
     }
