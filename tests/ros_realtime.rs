@@ -46,6 +46,7 @@ fn straight_plan(n: usize) -> Plan {
                 position: Vec3::new(0.1 * (i.saturating_sub(1) / 2) as f64, y, 0.0),
                 yaw: 0.0,
                 duration: 0.6,
+                swing_height: None,
             }
         })
         .collect();

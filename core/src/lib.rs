@@ -5,7 +5,7 @@
 //!
 //! Equation numbers in the docs, such as (2.14b) or (P1), and section numbers such as §3.3 refer
 //! to the project's theory document, `docs/theory.md`; its §5.1 lists where the code departs
-//! from the seed paper (D1–D19).
+//! from the seed paper (D1–D20).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -22,6 +22,7 @@ pub mod plan;
 pub mod planner;
 pub mod plant;
 pub mod robot;
+pub mod swing;
 pub mod tracking;
 pub mod types;
 pub mod yaml;

@@ -144,6 +144,11 @@ pub struct Footstep {
     /// `start: seed`, the step time t_step,i. The last foothold's duration is the time the
     /// robot stands after arriving.
     pub duration: f64,
+    /// Apex height H \[m\] of the swing that lands on this foothold, above the higher of its
+    /// two footholds (docs/theory.md §2.6), in (0, 0.5]; absent: the controller's
+    /// `swing_height`. Ignored for the stance footholds (nothing lands on them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swing_height: Option<f64>,
 }
 
 impl Footstep {
@@ -355,6 +360,18 @@ pub enum PlanError {
         /// Limit \[rad\].
         limit: f64,
     },
+    /// The swing landing on this footstep comes closer to the stance sole than the lateral
+    /// clearance, measured along the stance foot's lateral axis (negative: the soles overlap
+    /// or the feet cross; docs/theory.md §2.6).
+    #[error("footstep {footstep}: the swing onto it passes {gap} m from the stance sole (laterally); the feet would cross or collide, the lateral clearance is {clearance} m")]
+    FeetTooClose {
+        /// Footstep index (the swing's touchdown foothold).
+        footstep: usize,
+        /// Smallest lateral gap between the soles during the swing \[m\].
+        gap: f64,
+        /// Required clearance \[m\] (`swing_lateral_clearance`).
+        clearance: f64,
+    },
     /// `initial_com` is too far from the first stance.
     #[error("initial_com is {distance} m from the midpoint of the first two footholds' VRPs; the limit is {limit} m")]
     InitialComTooFar {
@@ -436,7 +453,8 @@ impl PlanError {
             | PlanError::DoubleSupportTooLong { footstep, .. }
             | PlanError::StepTooLong { footstep, .. }
             | PlanError::StepTooHigh { footstep, .. }
-            | PlanError::TurnTooLarge { footstep, .. } => {
+            | PlanError::TurnTooLarge { footstep, .. }
+            | PlanError::FeetTooClose { footstep, .. } => {
                 *footstep = footstep.saturating_sub(offset);
             }
             PlanError::Invalid { footstep: None, .. }
@@ -574,10 +592,18 @@ impl Plan {
             check_finite_vec(Some(i), "position", &f.position)?;
             check::finite("yaw", f.yaw).map_err(PlanError::field(Some(i)))?;
             check::finite("duration", f.duration).map_err(PlanError::field(Some(i)))?;
+            if let Some(h) = f.swing_height {
+                check::finite("swing_height", h).map_err(PlanError::field(Some(i)))?;
+            }
         }
         plan(check::positive("vrp_height", self.vrp_height))?;
         for (i, f) in self.footsteps.iter().enumerate() {
             check::positive("duration", f.duration).map_err(PlanError::field(Some(i)))?;
+            if let Some(h) = f.swing_height {
+                check::positive("swing_height", h).map_err(PlanError::field(Some(i)))?;
+                check::at_most("swing_height", h, crate::swing::MAX_SWING_HEIGHT)
+                    .map_err(PlanError::field(Some(i)))?;
+            }
         }
         for (i, pair) in self.footsteps.windows(2).enumerate() {
             if let [a, b] = pair {

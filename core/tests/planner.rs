@@ -34,6 +34,7 @@ fn step(side: Side, x: f64, y: f64, z: f64, yaw: f64, duration: f64) -> Footstep
         position: Vec3::new(x, y, z),
         yaw,
         duration,
+        swing_height: None,
     }
 }
 

@@ -79,6 +79,7 @@ fn plan_strategy() -> impl Strategy<Value = Plan> {
                         ),
                         yaw,
                         duration: min_duration + d.extra,
+                        swing_height: None,
                     });
                     side = side.opposite();
                 }

@@ -65,6 +65,7 @@ fn foot(side: Side, x: f64, y: f64, yaw: f64, duration: f64) -> Footstep {
         position: Vec3::new(x, y, 0.0),
         yaw,
         duration,
+        swing_height: None,
     }
 }
 
@@ -89,6 +90,7 @@ fn random_steps(rng: &mut u64, walked: &Plan, from: &Footstep, count: usize) -> 
             position: Vec3::new(position.x, position.y, 0.0),
             yaw,
             duration,
+            swing_height: None,
         };
         steps.push(step);
         prev = step;
@@ -618,6 +620,7 @@ mod arbitrary {
                         position: before.left_foot.position + Vec3::new(x, y, 0.0),
                         yaw,
                         duration,
+                        swing_height: None,
                     })
                     .collect(),
                 ..base.clone()

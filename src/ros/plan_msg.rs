@@ -80,6 +80,7 @@ pub fn plan_from_msg(
             position: step.pose.position.to_vec3(),
             yaw,
             duration: step.duration,
+            swing_height: None,
         });
     }
     Ok(Plan {

@@ -500,6 +500,7 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
         position: pose.position,
         yaw: pose.yaw,
         duration: 1.0,
+        swing_height: None,
     };
     Plan {
         support: SupportMode::Double,
@@ -753,6 +754,7 @@ pub(crate) fn with_stance(steps: &Plan, rest: &TrajectorySample, into: &mut Plan
             position: rest.foot(side).position,
             yaw: rest.foot(side).yaw,
             duration: first.duration,
+            swing_height: None,
         };
         into.footsteps.push(stance(first.side));
         into.footsteps.push(stance(first.side.opposite()));

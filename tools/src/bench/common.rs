@@ -48,6 +48,7 @@ pub fn straight_plan(n: usize) -> Plan {
             position: Vec3::new(x, lateral_offset(side), 0.0),
             yaw: 0.0,
             duration: footstep_duration(k, n),
+            swing_height: None,
         });
     }
     rest_plan(SupportMode::Double, footsteps)
@@ -75,6 +76,7 @@ pub fn winding_plan(support: SupportMode, n: usize) -> Plan {
             position: path + left_axis * lateral_offset(side),
             yaw: heading,
             duration: footstep_duration(k, n),
+            swing_height: None,
         });
     }
     rest_plan(support, footsteps)
