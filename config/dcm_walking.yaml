@@ -20,6 +20,9 @@ dcm_walking:
     foot_width: 0.12                         # sole rectangle width [m]
     friction: 0.7                            # friction coefficient μ (inscribed pyramid μ/√2)
     min_normal_force: 10.0                   # least normal force of each loaded foot in double support [N]
+    swing_height: 0.05                       # swing apex above the higher of its two footholds (a footstep's swing_height overrides it) [m]
+    swing_touchdown_velocity: 0.0            # vertical sole velocity at touchdown (≤ 0: downwards) [m/s]
+    swing_lateral_clearance: 0.02            # least gap between the swing and the stance sole across the stance foot; closer plans are refused [m]
     stance_position_tolerance: 0.02          # how far a plan's footsteps[0..2] may be from where the feet stand [m]
     stance_yaw_tolerance: 0.05               # the same for yaw [rad]
     max_estimate_age: 0.05                   # a CoM estimate older than this makes the tick stale (fault mode) [s]

@@ -23,7 +23,9 @@ mod controller_support;
 
 use controller_support::{Loop, DT};
 use dcm_walking_core::contact::SupportPolygon;
-use dcm_walking_core::controller::{Controller, ControllerState, PlanEvent, PlanRefusal, Setpoint};
+use dcm_walking_core::controller::{
+    Controller, ControllerState, PlanEvent, PlanRefusal, Setpoint, Walk,
+};
 use dcm_walking_core::plan::{Footstep, Plan, PlanError, StanceForm, SupportMode};
 use dcm_walking_core::plant::splitmix64;
 use dcm_walking_core::{Feet, FootContact, Side, TrajectorySample, Vec3};
@@ -173,6 +175,32 @@ fn assert_same_state(a: &TrajectorySample, b: &TrajectorySample, tol: f64, what:
     assert_close(&a.vrp, &b.vrp, tol, &format!("{what}: vrp"));
 }
 
+/// The swing in progress at controller time `now` \[s\] of `old` goes on unchanged in `new`
+/// until its touchdown (docs/theory.md §2.6).
+fn assert_swing_kept(old: &Walk, new: &Walk, now: f64) {
+    let stance = old.sample(now).feet();
+    for side in Side::BOTH {
+        let Some(swing) = old.swings().swing_at(side, now - old.origin()) else {
+            continue;
+        };
+        let touchdown = swing.touchdown + old.origin();
+        let mut t = now;
+        while t < touchdown {
+            let (a, b) = (old.feet(t, &stance)[side], new.feet(t, &stance)[side]);
+            assert!(b.swinging, "{side:?} no longer swings at {t}");
+            assert_close(&a.position, &b.position, 1e-9, "kept swing");
+            assert_close(&a.velocity, &b.velocity, 1e-9, "kept swing velocity");
+            assert_close(
+                &a.acceleration,
+                &b.acceleration,
+                1e-9,
+                "kept swing acceleration",
+            );
+            t += 1e-3;
+        }
+    }
+}
+
 /// What one random replacement did.
 enum Outcome {
     Accepted,
@@ -210,6 +238,7 @@ fn replace_once(rng: &mut u64, support: SupportMode) -> Outcome {
         return Outcome::Refused(err);
     };
     let new = random_steps(rng, &base, &base.footsteps[begun], count);
+    let old_walk = lp.controller.walk().clone();
     match lp.controller.submit_plan(&new, 2, now) {
         Err(err) => {
             // Nothing changed: the twin, which never saw the plan, agrees tick for tick.
@@ -229,6 +258,7 @@ fn replace_once(rng: &mut u64, support: SupportMode) -> Outcome {
             let walk = lp.controller.walk().clone();
             let after = walk.sample(now);
             assert_same_state(&before, &after, 1e-9, "at the switch");
+            assert_swing_kept(&old_walk, &walk, now);
             assert_eq!(before.phase.left, after.phase.left);
             assert_eq!(before.phase.right, after.phase.right);
             assert_eq!(before.footstep_index, after.footstep_index);
@@ -259,7 +289,7 @@ fn replace_once(rng: &mut u64, support: SupportMode) -> Outcome {
 
 /// The equivalent plan (the walk's footholds since it began) sent before the walk, at
 /// `started`: equal from the join time on.
-fn check_equivalent(base: &Plan, walk: &dcm_walking_core::controller::Walk, started: f64) {
+fn check_equivalent(base: &Plan, walk: &Walk, started: f64) {
     let offset = walk.base();
     let mut footsteps: Vec<Footstep> = base.footsteps[..offset].to_vec();
     footsteps.extend_from_slice(&walk.plan().footsteps);
@@ -477,7 +507,35 @@ fn replacements_that_cannot_be_taken_say_why_and_change_nothing() {
     let now = lp.now();
     let before = lp.controller.walk().sample(now);
     let begun = last_begun(&before).expect("walking");
-    let good = random_steps(&mut rng, &base, &base.footsteps[begun], 2);
+    // Two straight steps from the foothold begun: a replacement the controller takes (random
+    // steps may pass the swing sole within the lateral clearance of the stance sole, which is
+    // refused, docs/theory.md §2.6).
+    let from = base.footsteps[begun];
+    let good = Plan {
+        stance: StanceForm::Current,
+        footsteps: (1..=2u8)
+            .map(|k| {
+                let side = if k == 1 {
+                    from.side.opposite()
+                } else {
+                    from.side
+                };
+                let lateral = if side == from.side { 0.0 } else { -0.2 };
+                let lateral = if from.side == Side::Left {
+                    lateral
+                } else {
+                    -lateral
+                };
+                Footstep {
+                    side,
+                    position: from.position + Vec3::new(0.15 * f64::from(k), lateral, 0.0),
+                    duration: 0.8,
+                    ..from
+                }
+            })
+            .collect(),
+        ..base.clone()
+    };
 
     let included = Plan {
         stance: StanceForm::Included,

@@ -526,7 +526,7 @@ proptest! {
                 for side in Side::BOTH {
                     for s in swings.swings(side) {
                         let stance = trajectory.sample(s.lift_off).feet()[side.opposite()];
-                        prop_assert!(s.lateral_gap(&stance, &FOOT) >= params.lateral_clearance);
+                        prop_assert!(s.lateral_gap(&stance, &FOOT, params.lateral_clearance) >= params.lateral_clearance);
                     }
                 }
                 // Continuity through the whole walk, sampled: no step beyond what the
@@ -548,4 +548,66 @@ proptest! {
             Err(e) => panic!("{e}"),
         }
     }
+}
+
+mod controller_support;
+
+#[test]
+fn the_controller_publishes_the_walks_feet_every_tick() {
+    // Closed loop through the example walk: each tick's feet are the walk's swing plan at the
+    // tick (swinging exactly when the desired phase has the foot in the air), the stance
+    // feet at rest on their footholds, and standing before and after.
+    let mut lp = controller_support::Loop::ideal();
+    lp.run(0.1);
+    let plan = example("walk");
+    lp.controller
+        .submit_plan(&plan, 1, lp.now())
+        .expect("accepted");
+    let walk = lp.controller.walk().clone();
+    let mut swinging_ticks = 0u32;
+    let end = walk.end_time() + 0.1;
+    while lp.now() < end {
+        let now = lp.now();
+        let (_, sp) = lp.tick();
+        for side in Side::BOTH {
+            let m = sp.feet[side];
+            let in_air = !sp.desired.phase.contact(side).is_loaded();
+            assert_eq!(m.swinging, in_air, "t {now} {side:?}");
+            if in_air {
+                swinging_ticks += 1;
+                let want = walk.feet(now, &sp.desired.feet())[side];
+                assert_eq!(m, want);
+            } else {
+                assert_eq!(m, FootMotion::stance(sp.desired.foot(side)));
+            }
+        }
+    }
+    // Eight swings (0.6 s of single support on the first support, 0.5 s on the others): each
+    // swing's ticks, within one at each end.
+    let swings: Vec<_> = Side::BOTH
+        .iter()
+        .flat_map(|&side| walk.swings().swings(side).to_vec())
+        .collect();
+    let expected: f64 = swings
+        .iter()
+        .map(|s| (s.touchdown - s.lift_off) / 1e-3)
+        .sum();
+    assert_eq!(swings.len(), 8);
+    assert!(
+        (f64::from(swinging_ticks) - expected).abs() <= 2.0 * 8.0,
+        "{swinging_ticks} vs {expected}"
+    );
+}
+
+#[test]
+fn a_controller_refuses_a_crossing_plan_with_the_footstep() {
+    let mut lp = controller_support::Loop::ideal();
+    lp.run(0.1);
+    let mut plan = example("double");
+    plan.footsteps[4].position.y = -0.05;
+    let err = lp
+        .controller
+        .submit_plan(&plan, 1, lp.now())
+        .expect_err("crossing");
+    assert!(err.to_string().contains("footstep 4:"), "{err}");
 }

@@ -26,6 +26,7 @@ use crate::check::non_negative;
 use crate::contact::{FootGeometry, SupportPolygon};
 use crate::plan::{Footstep, Plan, PlanError, PlanLimits, StanceForm, StartMode, SupportMode};
 use crate::planner::{SegmentKind, SegmentPhase, StartState, Trajectory};
+use crate::swing::{SwingParams, SwingPlan};
 use crate::types::{
     heading_difference, Feet, FootContact, FootPose, Side, SupportPhase, TrajectorySample, Vec3,
 };
@@ -133,6 +134,7 @@ pub struct PlanBuilder {
     plan_limits: PlanLimits,
     stance_position_tolerance: f64,
     stance_yaw_tolerance: f64,
+    swing: SwingParams,
     spare: Vec<Walk>,
     /// Copies of the walks prepared by [`PlanBuilder::prepare`], oldest first.
     shadows: Vec<Walk>,
@@ -155,6 +157,7 @@ impl PlanBuilder {
             plan_limits: config.plan_limits,
             stance_position_tolerance: config.stance_position_tolerance,
             stance_yaw_tolerance: config.stance_yaw_tolerance,
+            swing: config.swing,
             spare: Vec::with_capacity(SPARE_WALKS),
             shadows: Vec::with_capacity(SHADOWS + 1),
             next_ticket: 1,
@@ -183,6 +186,8 @@ impl PlanBuilder {
         plan.footsteps.reserve(room);
         let mut trajectory = Trajectory::new(&plan)?;
         trajectory.reserve(room);
+        let mut swings = SwingPlan::default();
+        swings.reserve(room);
         Ok(Walk {
             ticket: 0,
             plan_id: 0,
@@ -193,6 +198,7 @@ impl PlanBuilder {
             base: 0,
             blend: Blend::com_only(0.0, Vec3::zeros()),
             edges: EdgeContacts::default(),
+            swings,
         })
     }
 
@@ -315,6 +321,8 @@ impl PlanBuilder {
         // Validated above (by `prepare_from`, or after the stance was prepended).
         into.trajectory
             .rebuild_checked(&into.plan, Some(&into.start))?;
+        into.swings
+            .rebuild(&into.trajectory, &self.swing, &self.foot)?;
         into.origin = 0.0;
         into.base = 0;
         into.blend = Blend::com_only(0.0, Vec3::zeros());
@@ -389,6 +397,7 @@ impl PlanBuilder {
             &JoinContext {
                 limits: &self.plan_limits,
                 foot: &self.foot,
+                swing: &self.swing,
             },
         )
     }
@@ -520,6 +529,7 @@ fn stance_plan(standing: &TrajectorySample, vrp_height: f64) -> Plan {
 pub(crate) struct JoinContext<'a> {
     pub limits: &'a PlanLimits,
     pub foot: &'a FootGeometry,
+    pub swing: &'a SwingParams,
 }
 
 /// Builds into `into` the walk that replaces `old` at controller time `switch` \[s\] with the
@@ -618,6 +628,9 @@ fn join_keeping(
     plan.validate(ctx.limits)
         .map_err(|e| PlanRefusal::Plan(e.renumbered(own)))?;
     into.trajectory.rebuild_checked(plan, Some(&start))?;
+    into.swings
+        .rebuild(&into.trajectory, ctx.swing, ctx.foot)
+        .map_err(|e| PlanRefusal::Plan(e.renumbered(own)))?;
     let omega = into.trajectory.omega();
     let t_new = switch - origin;
     let eq = into.trajectory.sample(t_new);
@@ -649,6 +662,9 @@ fn join_keeping(
                 into.base = old.base + anchor;
                 into.blend = blend;
                 into.edges = old.edges;
+                // The swing in progress goes on exactly as walked (docs/theory.md §2.6).
+                into.swings
+                    .keep_in_progress(&old.swings, old.origin - origin, t_new);
                 return Ok(());
             }
             Err(excess) => best = best.max(-excess),

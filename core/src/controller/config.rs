@@ -11,6 +11,7 @@ use crate::guard::FeedbackBlend;
 use crate::guard::{EstimateLimits, FadeRates, OutputLimits};
 use crate::plan::PlanLimits;
 use crate::robot::RobotModel;
+use crate::swing::SwingParams;
 use crate::tracking::{TrackingLaw, TrackingParams};
 use crate::types::{FootPose, Side, Vec3};
 
@@ -48,6 +49,9 @@ pub struct ControllerConfig {
     pub output_limits: OutputLimits,
     /// Rates at which the fault mode fades the DCM feedback out and back in ([`FadeRates`]).
     pub fade: FadeRates,
+    /// How the feet swing: apex height, touchdown velocity, lateral clearance
+    /// (docs/theory.md §2.6).
+    pub swing: SwingParams,
 }
 
 impl Default for ControllerConfig {
@@ -79,6 +83,7 @@ impl Default for ControllerConfig {
             estimate_limits: EstimateLimits::default(),
             output_limits: OutputLimits::default(),
             fade: FadeRates::default(),
+            swing: SwingParams::default(),
         }
     }
 }

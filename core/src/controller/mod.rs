@@ -89,6 +89,7 @@ use super::plan::Plan;
 use super::plan::{PlanError, StanceForm};
 #[cfg(doc)]
 use super::planner::Trajectory;
+use super::swing::FootMotion;
 use super::tracking::{TrackingLaw, TrackingParams};
 use super::types::{Feet, TrajectorySample, Vec3, Wrench};
 
@@ -234,6 +235,7 @@ impl Controller {
         config.estimate_limits.validate()?;
         config.output_limits.validate()?;
         config.fade.validate()?;
+        config.swing.validate()?;
         for (field, pose) in [
             ("initial_left_foot", &config.initial_left_foot),
             ("initial_right_foot", &config.initial_right_foot),
@@ -270,6 +272,7 @@ impl Controller {
             feedback: FeedbackMode::Closed,
             guard: GuardAction::Passed,
             events: TickEvents::NONE,
+            feet: standing.feet().map(|pose| FootMotion::stance(&pose)),
         };
         Ok(Controller {
             config,
@@ -557,6 +560,10 @@ impl Controller {
             _ => self.standing_desired(now),
         };
         self.walk.edges.model(&mut desired.phase);
+        let feet = match self.mode {
+            Mode::Walking { .. } => self.walk.feet(now, &desired.feet()),
+            _ => desired.feet().map(|pose| FootMotion::stance(&pose)),
+        };
         let ground = desired.vrp.z - self.config.vrp_height;
         let support = SupportPolygon::of_contacts(
             &desired.phase,
@@ -633,6 +640,7 @@ impl Controller {
             feedback: self.blend.mode(),
             guard: GuardAction::Passed,
             events,
+            feet,
         };
         self.complete(&mut setpoint, &com_position);
         if let Err(violation) = self.check_output(&setpoint, &support) {
@@ -775,12 +783,14 @@ impl Controller {
         if self.check_output(setpoint, support).is_ok() {
             return;
         }
+        // The feet's motion is planned, not commanded from the estimate: it stays the tick's.
         let fresh = (
             setpoint.time,
             setpoint.state,
             setpoint.estimate_age,
             setpoint.estimate_stale,
             setpoint.events,
+            setpoint.feet,
         );
         *setpoint = self.last_safe.unwrap_or(self.setpoint);
         (
@@ -789,6 +799,7 @@ impl Controller {
             setpoint.estimate_age,
             setpoint.estimate_stale,
             setpoint.events,
+            setpoint.feet,
         ) = fresh;
         setpoint.guard = GuardAction::Held;
     }

@@ -8,8 +8,9 @@ use crate::contact::Distribution;
 use crate::guard::FeedbackMode;
 #[cfg(doc)]
 use crate::guard::OutputLimits;
+use crate::swing::FootMotion;
 use crate::tracking::TrackingCommand;
-use crate::types::{TrajectorySample, Wrench};
+use crate::types::{Feet, TrajectorySample, Wrench};
 
 /// Something that happened to a plan, for the plan-status topic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,6 +68,10 @@ pub struct Setpoint {
     pub guard: GuardAction,
     /// What happened to plans at this tick, in order (at most [`TickEvents::CAPACITY`]).
     pub events: TickEvents,
+    /// Desired motion of each sole (pose, velocity, acceleration, world frame; swinging or
+    /// standing on its foothold at rest), docs/theory.md §2.6. Planned: the output guard does
+    /// not change it.
+    pub feet: Feet<FootMotion>,
 }
 
 /// The plan events of one tick, in the order they happened; fixed capacity, no allocation

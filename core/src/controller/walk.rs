@@ -17,7 +17,8 @@
 
 use crate::plan::Plan;
 use crate::planner::{StartState, Trajectory};
-use crate::types::{FootContact, SupportPhase, TrajectorySample, Vec3};
+use crate::swing::{FootMotion, SwingPlan};
+use crate::types::{Feet, FootContact, FootPose, SupportPhase, TrajectorySample, Vec3};
 
 /// The offset added to a walk's trajectory (see the module docs). Times are trajectory times
 /// \[s\]; offsets in the world frame \[m\].
@@ -140,6 +141,8 @@ pub struct Walk {
     pub(crate) base: usize,
     pub(crate) blend: Blend,
     pub(crate) edges: EdgeContacts,
+    /// The feet's swings, in trajectory time (docs/theory.md §2.6).
+    pub(crate) swings: SwingPlan,
 }
 
 impl Walk {
@@ -151,6 +154,18 @@ impl Walk {
         self.blend.apply(&mut s, t, self.trajectory.omega());
         s.footstep_index += self.base;
         s
+    }
+
+    /// Each sole's desired motion at controller time `now` \[s\]: its swing if one is in
+    /// progress, otherwise at rest on `stance` (where the walk's sample says it stands).
+    /// Allocation-free.
+    pub fn feet(&self, now: f64, stance: &Feet<FootPose>) -> Feet<FootMotion> {
+        self.swings.sample(now - self.origin, stance)
+    }
+
+    /// The swings of the feet (trajectory time).
+    pub fn swings(&self) -> &SwingPlan {
+        &self.swings
     }
 
     /// The plan id this walk was sent with.

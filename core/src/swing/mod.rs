@@ -290,23 +290,35 @@ impl Swing {
     }
 
     /// The smallest gap \[m\] along `stance`'s lateral axis between this swing's sole and the
-    /// stance sole (both rectangles `foot`), at [`CLEARANCE_CHECKS`] instants: the swing sole's
-    /// innermost corner minus the stance sole's half width, on the side of the swing foot
-    /// (negative when they overlap or the swing foot crosses).
-    pub fn lateral_gap(&self, stance: &FootPose, foot: &FootGeometry) -> f64 {
+    /// stance sole (both rectangles `foot`), at [`CLEARANCE_CHECKS`] instants (docs/theory.md
+    /// §2.6): where the soles' extents along the stance foot's forward axis come within
+    /// `clearance` \[m\] of each other, the swing sole's innermost corner minus the stance
+    /// sole's half width, on the side of the swing foot; at every instant, the swing sole
+    /// centre's lateral distance from the stance sole centre line, on that side (negative: the
+    /// feet cross). +∞ when no instant constrains.
+    pub fn lateral_gap(&self, stance: &FootPose, foot: &FootGeometry, clearance: f64) -> f64 {
         let (x_half, y_half) = (0.5 * foot.length, 0.5 * foot.width);
         let outward = match self.side {
             Side::Left => 1.0,
             Side::Right => -1.0,
         };
-        let lateral = stance.leftward();
+        let (forward, lateral) = (stance.forward(), stance.leftward());
         (0..CLEARANCE_CHECKS)
             .map(|k| {
                 let s = k as f64 / (CLEARANCE_CHECKS - 1) as f64;
                 let m = self.eval(self.lift_off + s * (self.touchdown - self.lift_off));
-                let turn = m.yaw - stance.yaw;
-                let centre = outward * (m.position - stance.position).dot(&lateral);
-                centre - x_half * turn.sin().abs() - y_half * turn.cos().abs() - y_half
+                let (sin, cos) = (m.yaw - stance.yaw).sin_cos();
+                let offset = m.position - stance.position;
+                let centre = outward * offset.dot(&lateral);
+                let reach = x_half * cos.abs() + y_half * sin.abs();
+                let side_by_side = offset.dot(&forward).abs() < x_half + reach + clearance;
+                if centre < 0.0 {
+                    centre
+                } else if !side_by_side {
+                    f64::INFINITY
+                } else {
+                    centre - x_half * sin.abs() - y_half * cos.abs() - y_half
+                }
             })
             .fold(f64::INFINITY, f64::min)
     }
@@ -409,7 +421,11 @@ impl SwingPlan {
                     height,
                     params.touchdown_velocity,
                 );
-                let gap = swing.lateral_gap(&pose(first, side.opposite()), foot);
+                let gap = swing.lateral_gap(
+                    &pose(first, side.opposite()),
+                    foot,
+                    params.lateral_clearance,
+                );
                 if gap < params.lateral_clearance || gap.is_nan() {
                     for (_, swings) in self.swings.iter_mut() {
                         swings.clear();

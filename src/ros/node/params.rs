@@ -567,6 +567,66 @@ pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
             set: |c, x| c.controller.distribution.min_normal_force = x,
         },
     },
+    Param {
+        decl: ParamDecl {
+            name: "swing_height",
+            kind: ParamKind::Double,
+            unit: "m",
+            default: DefaultValue::Double(0.05),
+            range: Range::Double {
+                min: 0.001,
+                max: 0.5,
+            },
+            length: Length::Any,
+            description: "swing apex above the higher of its two footholds (a footstep's swing_height overrides it)",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.controller.swing.height,
+            set: |c, x| c.controller.swing.height = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "swing_touchdown_velocity",
+            kind: ParamKind::Double,
+            unit: "m/s",
+            default: DefaultValue::Double(0.0),
+            range: Range::Double {
+                min: -1.0,
+                max: 0.0,
+            },
+            length: Length::Any,
+            description: "vertical sole velocity at touchdown (≤ 0: downwards)",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.controller.swing.touchdown_velocity,
+            set: |c, x| c.controller.swing.touchdown_velocity = x,
+        },
+    },
+    Param {
+        decl: ParamDecl {
+            name: "swing_lateral_clearance",
+            kind: ParamKind::Double,
+            unit: "m",
+            default: DefaultValue::Double(0.02),
+            range: Range::Double {
+                min: 0.0,
+                max: 0.3,
+            },
+            length: Length::Any,
+            description: "least gap between the swing and the stance sole across the stance foot; closer plans are refused",
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double {
+            get: |c| c.controller.swing.lateral_clearance,
+            set: |c, x| c.controller.swing.lateral_clearance = x,
+        },
+    },
     STANCE_POSITION_TOLERANCE,
     STANCE_YAW_TOLERANCE,
     MAX_ESTIMATE_AGE,
