@@ -4,6 +4,9 @@
 //! random plans, the stairs plan's edges, the stance feet, a mid-swing re-target, a crossing
 //! plan, and the closed-form peaks (S2) against a dense sampling.
 
+// The shared closed loop reads the example plans from config/plans/ (test support only).
+#![allow(clippy::disallowed_methods)]
+
 use dcm_walking_core::contact::FootGeometry;
 use dcm_walking_core::plan::{Footstep, Plan, PlanError, StartMode, SupportMode};
 use dcm_walking_core::planner::Trajectory;
