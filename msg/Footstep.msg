@@ -14,3 +14,8 @@ geometry_msgs/Pose pose
 # footsteps[0].duration is the initial transfer and every later one the time that foothold is
 # the support; with START_SEED the step time. The last one is the time standing after arrival.
 float64 duration
+
+# Apex height of the swing that lands on this foothold, above the higher of the swing's two
+# footholds [m], in (0, 0.5]; 0: the node's swing_height parameter (the plan file's
+# swing_height, absent there). Not used for the stance footholds.
+float64 swing_height

@@ -78,3 +78,9 @@ uint8 feedback
 # support polygon; FEED_FORWARD: the plan's feed-forward setpoint replaced it; HELD: the last
 # safe setpoint was repeated.
 uint8 guard
+
+# Desired motion of each sole (pose, twist, acceleration, stance or swing and the swing phase),
+# world frame: a foot in stance is on its foothold at rest, a swinging foot follows its swing
+# trajectory (docs/theory.md §2.6).
+FootMotion left_foot
+FootMotion right_foot

@@ -735,6 +735,7 @@ fn footstep_plan() -> impl Strategy<Value = FootstepPlan> {
                                 orientation: q,
                             },
                             duration: duration.value(0.7, 0.3),
+                            swing_height: 0.0,
                         }
                     })
                     .collect();

@@ -150,6 +150,26 @@ fn footstep(side: u8, a: f64) -> Footstep {
             orientation: Quaternion::from_yaw(a),
         },
         duration: 0.7 + a,
+        swing_height: 0.04 + a,
+    }
+}
+
+fn foot_motion(a: f64, state: u8) -> FootMotion {
+    FootMotion {
+        state,
+        swing_phase: 0.25 + a,
+        pose: Pose {
+            position: point(a),
+            orientation: Quaternion::from_yaw(a),
+        },
+        twist: Twist {
+            linear: vector(a + 0.1),
+            angular: vector(a + 0.2),
+        },
+        accel: Accel {
+            linear: vector(a + 0.3),
+            angular: vector(a + 0.4),
+        },
     }
 }
 
@@ -252,6 +272,8 @@ fn cases() -> Vec<CdrCase> {
             estimate_stale: false,
             feedback: Setpoint::FEEDBACK_RECOVERING,
             guard: Setpoint::GUARD_CLAMPED,
+            left_foot: foot_motion(4.0, FootMotion::STATE_SWING),
+            right_foot: foot_motion(5.0, FootMotion::STATE_STANCE),
         }),
     ]
 }
@@ -279,6 +301,7 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
         names,
         [
             "dcm_walking/msg/ComState",
+            "dcm_walking/msg/FootMotion",
             "dcm_walking/msg/FootWrench",
             "dcm_walking/msg/Footstep",
             "dcm_walking/msg/FootstepPlan",
@@ -292,6 +315,10 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
         (
             "dcm_walking/msg/ComState",
             field_names(to_value(&ComState::default())),
+        ),
+        (
+            "dcm_walking/msg/FootMotion",
+            field_names(to_value(&FootMotion::default())),
         ),
         (
             "dcm_walking/msg/FootWrench",
@@ -330,7 +357,7 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
             )
         })
         .collect();
-    let rust_consts: [(&str, &str, u8); 29] = [
+    let rust_consts: [(&str, &str, u8); 31] = [
         ("Footstep", "SIDE_LEFT", Footstep::SIDE_LEFT),
         ("Footstep", "SIDE_RIGHT", Footstep::SIDE_RIGHT),
         (
@@ -370,6 +397,8 @@ fn msg_files_parse_and_rust_structs_encode_the_same_cdr_as_rosbags() {
             "ENDING_LAST_FOOT",
             FootstepPlan::ENDING_LAST_FOOT,
         ),
+        ("FootMotion", "STATE_STANCE", FootMotion::STATE_STANCE),
+        ("FootMotion", "STATE_SWING", FootMotion::STATE_SWING),
         ("FootWrench", "CONTACT_SWING", FootWrench::CONTACT_SWING),
         ("FootWrench", "CONTACT_FLAT", FootWrench::CONTACT_FLAT),
         ("FootWrench", "CONTACT_HEEL", FootWrench::CONTACT_HEEL),

@@ -47,6 +47,11 @@ pub mod topics {
     pub const CONTACT_WRENCH_LEFT: &str = "/dcm/contact_wrench/left";
     /// Right foot contact wrench setpoint out (`geometry_msgs/WrenchStamped`).
     pub const CONTACT_WRENCH_RIGHT: &str = "/dcm/contact_wrench/right";
+    /// Left sole's desired pose out (`geometry_msgs/PoseStamped`, `auxiliary_rate`): the sole
+    /// centre and yaw, world frame (docs/theory.md §2.6).
+    pub const FOOT_LEFT: &str = "/dcm/foot/left";
+    /// Right sole's desired pose out (`geometry_msgs/PoseStamped`, `auxiliary_rate`).
+    pub const FOOT_RIGHT: &str = "/dcm/foot/right";
     /// The per-tick bundle out (`dcm_walking/Setpoint`).
     pub const SETPOINT: &str = "/dcm/setpoint";
     /// Plan status out (`dcm_walking/PlanStatus`).

@@ -425,6 +425,9 @@ pub struct Footstep {
     pub pose: Pose,
     /// Time attached to this foothold \[s\] (the plan file's `duration`, same meaning).
     pub duration: f64,
+    /// Apex height of the swing landing here \[m\] (the plan file's `swing_height`); 0: the
+    /// node's `swing_height`.
+    pub swing_height: f64,
 }
 ros_message!(Footstep, "dcm_walking", "Footstep");
 
@@ -584,8 +587,15 @@ pub struct Setpoint {
     pub feedback: u8,
     /// What the output guard did (`GUARD_*`).
     pub guard: u8,
+    /// Desired motion of the left sole, world frame.
+    pub left_foot: FootMotion,
+    /// Desired motion of the right sole, world frame.
+    pub right_foot: FootMotion,
 }
 ros_message!(Setpoint, "dcm_walking", "Setpoint");
+
+mod motion;
+pub use motion::{Accel, FootMotion, PoseStamped, Twist};
 
 impl Setpoint {
     /// `STATE_WAITING_FOR_ESTIMATE`.

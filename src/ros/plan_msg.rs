@@ -80,7 +80,8 @@ pub fn plan_from_msg(
             position: step.pose.position.to_vec3(),
             yaw,
             duration: step.duration,
-            swing_height: None,
+            // 0 on the wire: the node's swing_height (any other value is validated as given).
+            swing_height: (step.swing_height != 0.0).then_some(step.swing_height),
         });
     }
     Ok(Plan {
@@ -129,6 +130,7 @@ pub fn plan_to_msg(plan: &Plan, plan_id: u32, world_frame: &str, stamp: Time) ->
                     orientation: Quaternion::from_yaw(f.yaw),
                 },
                 duration: f.duration,
+                swing_height: f.swing_height.unwrap_or(0.0),
             })
             .collect(),
     }
@@ -317,6 +319,7 @@ mod tests {
                         orientation: Quaternion { x: 0.0, y: 0.0, z: qz, w: qw },
                     },
                     duration,
+                    swing_height: 0.0,
                 })
                 .collect();
             if let Some(plan) = plan_from_msg(&message, "world", MAX)

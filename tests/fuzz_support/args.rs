@@ -227,7 +227,7 @@ thread_local! {
         std::cell::RefCell::new(std::collections::HashSet::new());
 }
 
-fn topic_names(t: &NodeTopics) -> [&str; 13] {
+fn topic_names(t: &NodeTopics) -> [&str; 15] {
     [
         &t.footstep_plan,
         &t.com_state,
@@ -237,6 +237,8 @@ fn topic_names(t: &NodeTopics) -> [&str; 13] {
         &t.contact_wrench,
         &t.contact_wrench_left,
         &t.contact_wrench_right,
+        &t.foot_left,
+        &t.foot_right,
         &t.setpoint,
         &t.plan_status,
         &t.diagnostics,

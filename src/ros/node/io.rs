@@ -54,6 +54,8 @@ pub struct Outputs {
     contact_wrench: CountingPublisher<WrenchStamped>,
     left: CountingPublisher<WrenchStamped>,
     right: CountingPublisher<WrenchStamped>,
+    foot_left: CountingPublisher<msg::PoseStamped>,
+    foot_right: CountingPublisher<msg::PoseStamped>,
     setpoint: CountingPublisher<msg::Setpoint>,
     status: CountingPublisher<PlanStatus>,
     diagnostics: CountingPublisher<DiagnosticArray>,
@@ -98,6 +100,8 @@ impl Endpoints {
                 contact_wrench: create_publisher(node, &t.contact_wrench, stream_publisher_qos())?,
                 left: create_publisher(node, &t.contact_wrench_left, stream_publisher_qos())?,
                 right: create_publisher(node, &t.contact_wrench_right, stream_publisher_qos())?,
+                foot_left: create_publisher(node, &t.foot_left, stream_publisher_qos())?,
+                foot_right: create_publisher(node, &t.foot_right, stream_publisher_qos())?,
                 setpoint: create_publisher(node, &t.setpoint, stream_publisher_qos())?,
                 status: create_publisher(node, &t.plan_status, status_publisher_qos())?,
                 diagnostics: create_publisher(node, &t.diagnostics, stream_publisher_qos())?,
@@ -574,6 +578,8 @@ fn setpoint_msg(s: &Setpoint, world_frame: &str, stamp: Time) -> msg::Setpoint {
         estimate_stale: s.estimate_stale,
         feedback: feedback_to_u8(s.feedback),
         guard: guard_to_u8(s.guard),
+        left_foot: (&s.feet.left).into(),
+        right_foot: (&s.feet.right).into(),
     }
 }
 
@@ -585,7 +591,8 @@ fn publish_setpoint(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
         .publish(wrench(stamp, frame, &s.contact_wrench));
 }
 
-/// The per-value topics (`auxiliary_rate`): desired CoM and DCM, commanded VRP, foot wrenches.
+/// The per-value topics (`auxiliary_rate`): desired CoM and DCM, commanded VRP, foot wrenches,
+/// sole poses.
 /// Each is a field of the bundle too; they are there for RViz, plots and `ros2 topic echo`.
 fn publish_auxiliary(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
     out.com
@@ -596,6 +603,15 @@ fn publish_auxiliary(out: &Outputs, s: &Setpoint, frame: &str, stamp: Time) {
         .publish(wrench(stamp, frame, &s.distribution.feet.left.world));
     out.right
         .publish(wrench(stamp, frame, &s.distribution.feet.right.world));
+    for (publisher, foot) in [
+        (&out.foot_left, &s.feet.left),
+        (&out.foot_right, &s.feet.right),
+    ] {
+        publisher.publish(msg::PoseStamped {
+            header: header(stamp, frame),
+            pose: msg::FootMotion::from(foot).pose,
+        });
+    }
 }
 
 #[cfg(test)]

@@ -39,6 +39,10 @@ pub struct NodeTopics {
     pub contact_wrench_left: String,
     /// Right foot wrench out.
     pub contact_wrench_right: String,
+    /// Left sole pose out.
+    pub foot_left: String,
+    /// Right sole pose out.
+    pub foot_right: String,
     /// Setpoint bundle out.
     pub setpoint: String,
     /// Plan status out.
@@ -64,6 +68,8 @@ impl Default for NodeTopics {
             contact_wrench: topics::CONTACT_WRENCH.into(),
             contact_wrench_left: topics::CONTACT_WRENCH_LEFT.into(),
             contact_wrench_right: topics::CONTACT_WRENCH_RIGHT.into(),
+            foot_left: topics::FOOT_LEFT.into(),
+            foot_right: topics::FOOT_RIGHT.into(),
             setpoint: topics::SETPOINT.into(),
             plan_status: topics::PLAN_STATUS.into(),
             diagnostics: topics::DIAGNOSTICS.into(),
@@ -87,6 +93,8 @@ impl NodeTopics {
             contact_wrench: r(&d.contact_wrench),
             contact_wrench_left: r(&d.contact_wrench_left),
             contact_wrench_right: r(&d.contact_wrench_right),
+            foot_left: r(&d.foot_left),
+            foot_right: r(&d.foot_right),
             setpoint: r(&d.setpoint),
             plan_status: r(&d.plan_status),
             diagnostics: r(&d.diagnostics),
