@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use dcm_walking::ros::context::{dds_context, new_node, DdsConfig};
 use dcm_walking::ros::msg::{
-    FootstepPlan, Header, PlanStatus, Point, PointStamped, Setpoint, Time,
+    FootMotion, FootstepPlan, Header, PlanStatus, Point, PointStamped, Setpoint, Time,
 };
 use dcm_walking::ros::qos::{
     create_publisher, create_subscription, reliable_subscription_qos, stream_publisher_qos,
@@ -309,9 +309,91 @@ fn cyclone_subscriber_decodes_the_nodes_vrp() {
 
 /// The fields of every `sample …` line a Python peer printed.
 fn sample_lines(stdout: &str) -> Vec<Vec<&str>> {
+    prefixed_lines(stdout, "sample ")
+}
+
+/// The fields after `prefix` of every line a Python peer printed that starts with it.
+fn prefixed_lines<'a>(stdout: &'a str, prefix: &str) -> Vec<Vec<&'a str>> {
     stdout
         .lines()
-        .filter_map(|l| l.strip_prefix("sample "))
+        .filter_map(|l| l.strip_prefix(prefix))
         .map(|l| l.split(' ').collect())
         .collect()
+}
+
+const DOMAIN_NODE_FEET: u16 = 147;
+
+#[test]
+fn cyclone_subscriber_reads_the_feet_of_a_demo_walk() {
+    // The node and the mock estimator walk config/plans/walk.yaml; an independent Cyclone DDS
+    // reader decodes each setpoint's left_foot / right_foot (dcm_walking/FootMotion) and the
+    // /dcm/foot/left PoseStamped, with types written from msg/*.msg (tests/interop/).
+    let _serial = serial_dds_test();
+    use dcm_walking::core::plan::Plan;
+    use dcm_walking_tools::publish::PlanClient;
+    let dds = DdsConfig::loopback(DOMAIN_NODE_FEET).unwrap();
+    let mut running = Running::start(DOMAIN_NODE_FEET);
+    let recorder = SetpointRecorder::new(DOMAIN_NODE_FEET);
+    recorder.wait_first(Duration::from_secs(10));
+    let plan = Plan::from_yaml_str(include_str!("../config/plans/walk.yaml")).unwrap();
+    let client = PlanClient::new(&dds, "interop_feet_client", "world").unwrap();
+    client.wait_for_node(Duration::from_secs(10)).unwrap();
+    client.send(&plan, 43).unwrap();
+    // The reader joins once the left foot swings (after the 0.8 s transfer and the first right
+    // swing): RustDDS delivers the 1 kHz setpoints to a Cyclone reader at a few tens a second
+    // here, so it reads the walk from there on.
+    recorder.wait_for(
+        "the left foot swinging in plan 43",
+        Duration::from_secs(10),
+        |s| s.plan_id == 43 && s.left_foot.state == FootMotion::STATE_SWING,
+    );
+    let child = PythonChild::spawn(
+        DOMAIN_NODE_FEET,
+        &interop_script("sub_feet.py"),
+        &["43", "40", "25"],
+    );
+    let out = child.finish();
+    assert!(out.stdout.contains("done"), "{}", out.stdout);
+    let feet = prefixed_lines(&out.stdout, "foot ");
+    let mut apex: f64 = 0.0;
+    let (mut swinging, mut standing) = (0, 0);
+    for fields in &feet {
+        let v: Vec<f64> = fields[1..].iter().map(|x| x.parse().unwrap()).collect();
+        let [state, phase, _x, _y, z, qz, qw, vx, vy, vz, wz, ax, ay, az, alpha, _t] = v[..] else {
+            panic!("malformed line {fields:?}");
+        };
+        assert!(
+            (qz * qz + qw * qw - 1.0).abs() < 1e-9,
+            "yaw quaternion {qz} {qw}"
+        );
+        if state == 1.0 {
+            swinging += 1;
+            assert!((0.0..=1.0).contains(&phase), "swing phase {phase}");
+            assert!((-1e-9..=0.05 + 1e-9).contains(&z), "swing height {z}");
+            apex = apex.max(z);
+        } else {
+            assert_eq!(state, 0.0);
+            standing += 1;
+            // On the (flat) ground, at rest.
+            assert_eq!((phase, z), (0.0, 0.0), "{fields:?}");
+            assert_eq!([vx, vy, vz, wz, ax, ay, az, alpha], [0.0; 8], "{fields:?}");
+        }
+    }
+    // At least 40 setpoints with a foot in the air (the other one stands on its foothold).
+    assert!(
+        swinging >= 40 && standing >= 40,
+        "{swinging} swinging, {standing} standing"
+    );
+    assert!(apex > 0.0, "highest swing sample {apex}");
+    let poses = prefixed_lines(&out.stdout, "pose ");
+    assert!(!poses.is_empty(), "no PoseStamped on /dcm/foot/left");
+    for fields in &poses {
+        assert_eq!(fields[0], "world");
+        let z: f64 = fields[3].parse().unwrap();
+        assert!((-1e-9..=0.05 + 1e-9).contains(&z), "pose z {z}");
+    }
+    drop(client);
+    running.assert_alive();
+    let node = running.stop();
+    assert_eq!((node.plans_accepted, node.plans_rejected), (1, 0), "{node}");
 }

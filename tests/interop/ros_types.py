@@ -57,6 +57,7 @@ class Footstep(IdlStruct, typename="dcm_walking::msg::dds_::Footstep_"):
     side: uint8 = 0
     pose: Pose = field(default_factory=Pose)
     duration: float64 = 0.0
+    swing_height: float64 = 0.0
 
 
 @dataclass
@@ -84,6 +85,85 @@ class PlanStatus(IdlStruct, typename="dcm_walking::msg::dds_::PlanStatus_"):
     reason: str = ""
 
 
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header = field(default_factory=Header)
+    pose: Pose = field(default_factory=Pose)
+
+
+@dataclass
+class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
+    linear: Vector3 = field(default_factory=Vector3)
+    angular: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class Accel(IdlStruct, typename="geometry_msgs::msg::dds_::Accel_"):
+    linear: Vector3 = field(default_factory=Vector3)
+    angular: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class Wrench(IdlStruct, typename="geometry_msgs::msg::dds_::Wrench_"):
+    force: Vector3 = field(default_factory=Vector3)
+    torque: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class FootWrench(IdlStruct, typename="dcm_walking::msg::dds_::FootWrench_"):
+    contact: uint8 = 0
+    wrench: Wrench = field(default_factory=Wrench)
+    reference_point: Point = field(default_factory=Point)
+    cop: Point = field(default_factory=Point)
+
+
+@dataclass
+class FootMotion(IdlStruct, typename="dcm_walking::msg::dds_::FootMotion_"):
+    state: uint8 = 0
+    swing_phase: float64 = 0.0
+    pose: Pose = field(default_factory=Pose)
+    twist: Twist = field(default_factory=Twist)
+    accel: Accel = field(default_factory=Accel)
+
+
+@dataclass
+class Setpoint(IdlStruct, typename="dcm_walking::msg::dds_::Setpoint_"):
+    header: Header = field(default_factory=Header)
+    state: uint8 = 0
+    plan_id: uint32 = 0
+    footstep_index: uint32 = 0
+    plan_time: float64 = 0.0
+    com_position: Point = field(default_factory=Point)
+    com_velocity: Vector3 = field(default_factory=Vector3)
+    dcm: Point = field(default_factory=Point)
+    dcm_velocity: Vector3 = field(default_factory=Vector3)
+    planned_vrp: Point = field(default_factory=Point)
+    commanded_vrp: Point = field(default_factory=Point)
+    ecmp: Point = field(default_factory=Point)
+    measured_dcm: Point = field(default_factory=Point)
+    dcm_error: Vector3 = field(default_factory=Vector3)
+    contact_force: Vector3 = field(default_factory=Vector3)
+    left: FootWrench = field(default_factory=FootWrench)
+    right: FootWrench = field(default_factory=FootWrench)
+    in_transfer: bool = False
+    transfer_from: uint8 = 0
+    transfer_progress: float64 = 0.0
+    saturated: bool = False
+    estimate_age: float64 = 0.0
+    estimate_stale: bool = False
+    feedback: uint8 = 0
+    guard: uint8 = 0
+    left_foot: FootMotion = field(default_factory=FootMotion)
+    right_foot: FootMotion = field(default_factory=FootMotion)
+
+
 # visualization_msgs/MarkerArray and what it contains, ROS 2 Jazzy definitions.
 
 
@@ -91,13 +171,6 @@ class PlanStatus(IdlStruct, typename="dcm_walking::msg::dds_::PlanStatus_"):
 class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
     sec: int32 = 0
     nanosec: uint32 = 0
-
-
-@dataclass
-class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
 
 
 @dataclass
