@@ -37,7 +37,7 @@ def main():
     # Only the newest sample: Python decodes far fewer than the node's 1000 setpoints a second
     # on a busy machine, so it samples the walk at its own pace.
     qos = Qos(
-        Policy.Reliability.Reliable(duration(milliseconds=100)),
+        Policy.Reliability.BestEffort,
         Policy.Durability.Volatile,
         Policy.History.KeepLast(1),
     )
