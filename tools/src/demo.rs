@@ -621,6 +621,7 @@ fn judge(
                 foot_width: options.node.controller.foot.width,
                 planned: &planned,
                 executed: Some(&report.executed),
+                feet: &[],
             };
             plot_walk(path, &walk)?;
             report.plot = Some(path.clone());

@@ -23,9 +23,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::{Parser, Subcommand};
 
 use dcm_walking::core::analysis::{AnalysisParams, GainAnalysis};
+use dcm_walking::core::contact::FootGeometry;
 use dcm_walking::core::plan::Plan;
 use dcm_walking::core::planner::Trajectory;
-use dcm_walking::core::{FootContact, TrajectorySample, Vec3};
+use dcm_walking::core::swing::{FootMotion, SwingParams, SwingPlan};
+use dcm_walking::core::{Feet, FootContact, TrajectorySample, Vec3};
 use dcm_walking::ros::context::DdsConfig;
 use dcm_walking::ros::msg::PlanStatus;
 use dcm_walking_tools::bench::{self, BenchOptions};
@@ -473,6 +475,12 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
         .with_context(|| format!("invalid plan file {}", plan_path.display()))?;
     let trajectory =
         Trajectory::new(&plan).with_context(|| format!("cannot plan {}", plan_path.display()))?;
+    // The swing feet with the node's defaults (swing_height 0.05 m, touchdown at rest, 0.02 m
+    // lateral clearance) and the example biped's soles.
+    let mut swings = SwingPlan::default();
+    swings
+        .rebuild(&trajectory, &SwingParams::default(), &PLAN_FOOT)
+        .with_context(|| format!("cannot plan the swing feet of {}", plan_path.display()))?;
 
     let duration = trajectory.duration();
     let rows = (duration / dt).floor() as usize + 1;
@@ -490,8 +498,12 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
     let mut csv = String::with_capacity(rows * 256);
     csv.push_str(CSV_HEADER);
     csv.push('\n');
-    for s in &samples {
-        write_csv_row(&mut csv, s);
+    let feet: Vec<_> = samples
+        .iter()
+        .map(|s| swings.sample(s.time, &s.feet()))
+        .collect();
+    for (s, f) in samples.iter().zip(&feet) {
+        write_csv_row(&mut csv, s, f);
     }
     // Everything is computed before any file is touched; each file is written to a temporary
     // name and renamed, so an error leaves no partial output.
@@ -507,10 +519,11 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
         let walk = WalkPlot {
             title: &title,
             footprints: &footprints,
-            foot_length: 0.22,
-            foot_width: 0.12,
+            foot_length: PLAN_FOOT.length,
+            foot_width: PLAN_FOOT.width,
             planned: &samples,
             executed: None,
+            feet: &feet,
         };
         if let Err(error) = plot_walk(plot_path, &walk) {
             let _ = std::fs::remove_file(csv_path);
@@ -530,13 +543,24 @@ fn run_plan(plan_path: &Path, csv_path: &Path, plot_path: Option<&Path>, dt: f64
     Ok(())
 }
 
+/// The soles `plan` draws and checks the swing feet with: the example biped's, 0.22 × 0.12 m.
+const PLAN_FOOT: FootGeometry = FootGeometry {
+    length: 0.22,
+    width: 0.12,
+};
+
 /// CSV columns: time \[s\]; CoM, DCM, VRP positions \[m\] and velocities \[m/s\] in the world frame;
-/// contact state per foot; DS load-transfer progress (empty outside DS); footstep index.
+/// contact state per foot; DS load-transfer progress (empty outside DS); footstep index; then per
+/// foot (left, right) the sole centre \[m\], yaw \[rad\], velocity \[m/s\], acceleration \[m/s²\]
+/// and swing phase (0 in stance), world frame (docs/theory.md §2.6).
 const CSV_HEADER: &str = "t,com_x,com_y,com_z,dcm_x,dcm_y,dcm_z,vrp_x,vrp_y,vrp_z,\
 com_vx,com_vy,com_vz,dcm_vx,dcm_vy,dcm_vz,left_contact,right_contact,transfer_from,\
-transfer_progress,footstep_index";
+transfer_progress,footstep_index,\
+left_x,left_y,left_z,left_yaw,left_vx,left_vy,left_vz,left_ax,left_ay,left_az,left_swing_phase,\
+right_x,right_y,right_z,right_yaw,right_vx,right_vy,right_vz,right_ax,right_ay,right_az,\
+right_swing_phase";
 
-fn write_csv_row(out: &mut String, s: &TrajectorySample) {
+fn write_csv_row(out: &mut String, s: &TrajectorySample, feet: &Feet<FootMotion>) {
     use std::fmt::Write as _;
     let v = |out: &mut String, x: &nalgebra::Vector3<f64>| {
         let _ = write!(out, "{:.9},{:.9},{:.9},", x.x, x.y, x.z);
@@ -559,7 +583,16 @@ fn write_csv_row(out: &mut String, s: &TrajectorySample) {
         }
         None => out.push_str(",,"),
     }
-    let _ = writeln!(out, "{}", s.footstep_index);
+    let _ = write!(out, "{}", s.footstep_index);
+    for (_, m) in feet {
+        out.push(',');
+        v(out, &m.position);
+        let _ = write!(out, "{:.9},", m.yaw);
+        v(out, &m.velocity);
+        v(out, &m.acceleration);
+        let _ = write!(out, "{:.6}", m.swing_phase);
+    }
+    out.push('\n');
 }
 
 /// Writes `bytes` to `path` (creating its directory) through a temporary file and a rename.

@@ -21,7 +21,8 @@ use plotters::style::FontStyle;
 use thiserror::Error;
 
 use crate::core::check::{positive, InvalidValue};
-use crate::core::types::{FootPose, Side, TrajectorySample, Vec3};
+use crate::core::swing::FootMotion;
+use crate::core::types::{Feet, FootPose, Side, TrajectorySample, Vec3};
 use crate::fsutil::{write_atomically, AtomicWriteError};
 
 /// Picture size \[px\] (width, height).
@@ -55,6 +56,9 @@ pub struct WalkPlot<'a> {
     pub planned: &'a [TrajectorySample],
     /// The measured walk, in time order, if there is one.
     pub executed: Option<&'a [ExecutedSample]>,
+    /// The feet's planned motion at the times of `planned` (world frame); empty: no foot-height
+    /// panel.
+    pub feet: &'a [Feet<FootMotion>],
 }
 
 /// Why a walk could not be drawn. Nothing is written when this is returned.
@@ -241,9 +245,13 @@ fn render(tmp: &Path, walk: &WalkPlot<'_>) -> Result<(), PlotError> {
     let (top_view, rest) = body.split_horizontally(TOP_VIEW_WIDTH);
     let (time_plots, legend) = rest.split_horizontally(PLOT_SIZE.0 - TOP_VIEW_WIDTH - LEGEND_WIDTH);
     draw_top_view(&top_view, walk)?;
-    let rows = time_plots.split_evenly((3, 1));
-    for (axis, area) in rows.iter().enumerate() {
+    let with_feet = !walk.feet.is_empty();
+    let rows = time_plots.split_evenly((if with_feet { 4 } else { 3 }, 1));
+    for (axis, area) in rows.iter().enumerate().take(3) {
         draw_time_plot(area, walk, axis)?;
+    }
+    if let Some(area) = rows.get(3).filter(|_| with_feet) {
+        draw_foot_heights(area, walk)?;
     }
     draw_legend(&legend, walk.executed.is_some_and(|e| !e.is_empty()))?;
     root.present()?;
@@ -444,6 +452,47 @@ fn draw_time_plot(
     draw_paths(&mut chart, walk, |t, v| (t, component(v)))
 }
 
+/// The height \[m\] of each sole centre against time: the swings (docs/theory.md §2.6).
+fn draw_foot_heights(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    walk: &WalkPlot<'_>,
+) -> Result<(), PlotError> {
+    let times = walk.planned.iter().map(|s| s.time);
+    let (t0, t1) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+        (lo.min(t), hi.max(t))
+    });
+    let (t0, t1) = if t1 > t0 { (t0, t1) } else { (t0, t0 + 1.0) };
+    let heights = walk
+        .feet
+        .iter()
+        .flat_map(|f| [f.left.position.z, f.right.position.z]);
+    let (z0, z1) = padded_range(heights, 0.02);
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .margin_right(20)
+        .x_label_area_size(42)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t0..t1, z0..z1)?;
+    chart
+        .configure_mesh()
+        .x_desc("time [s]")
+        .y_desc("sole z [m]")
+        .y_label_formatter(&tick)
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    for (side, colour) in [(Side::Left, LEFT_FOOT), (Side::Right, RIGHT_FOOT)] {
+        let line = walk
+            .planned
+            .iter()
+            .zip(walk.feet)
+            .map(|(s, f)| (s.time, f[side].position.z));
+        chart.draw_series(LineSeries::new(line, colour.stroke_width(2)))?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -526,6 +575,7 @@ mod tests {
             foot_width: 0.12,
             planned: &planned,
             executed: Some(&executed),
+            feet: &[],
         };
         plot_walk(&path, &walk).expect("plot succeeds");
         let img = image::open(&path).expect("PNG decodes").to_rgb8();
@@ -574,6 +624,7 @@ mod tests {
             foot_width: 0.12,
             planned,
             executed: None,
+            feet: &[],
         };
         if let Some(s) = planned.get_mut(7) {
             s.dcm.y = f64::NAN;

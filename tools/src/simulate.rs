@@ -538,6 +538,7 @@ impl Simulation {
                 foot_width: self.foot_size.1,
                 planned: &planned,
                 executed: Some(&executed),
+                feet: &[],
             },
         )
     }

@@ -146,6 +146,10 @@ fn quick_bench_prints_one_json_object_with_every_figure() {
     assert!(number(&json, "tick_us.ticks") > 10_000.0);
     assert!(number(&json, "tick_us.single_support.samples") > 0.0);
     assert!(number(&json, "tick_us.double_support.samples") > 0.0);
+    // The feet: sampled on every walking tick, a part of the tick.
+    assert!(number(&json, "tick_us.feet.samples") > 1000.0);
+    let share = number(&json, "tick_us.feet_share");
+    assert!(share > 0.0 && share < 1.0, "feet share {share}");
     assert!(number(&json, "qp_us.calls") > 0.0);
     assert!(number(&json, "replan_us.samples") > 0.0);
     assert!(number(&json, "tick_allocations.clarabel_forced.ticks") > 0.0);

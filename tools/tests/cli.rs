@@ -64,6 +64,19 @@ fn plan_writes_csv_sampled_every_dt_and_a_png() {
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert!(rows.iter().all(|r| r.len() == header.len()));
+    // The feet: both in stance at the start, each lifted to at most swing_height (0.05 m) and
+    // at the apex at least once (rows every 10 ms: within 0.5 mm of it).
+    let col = |name: &str| header.iter().position(|c| *c == name).expect(name);
+    for side in ["left", "right"] {
+        let (z, phase) = (
+            col(&format!("{side}_z")),
+            col(&format!("{side}_swing_phase")),
+        );
+        let heights: Vec<f64> = rows.iter().map(|r| r[z].parse().unwrap()).collect();
+        let top = heights.iter().copied().fold(0.0, f64::max);
+        assert!(top <= 0.05 + 1e-9 && top > 0.0495, "{side}: highest {top}");
+        assert_eq!(rows[0][phase], "0.000000");
+    }
     // walk.yaml lasts 7.2 s: rows at 0, 0.01, …, 7.2.
     assert_eq!(rows.len(), 721);
     let t_last: f64 = rows.last().unwrap()[0].parse().unwrap();

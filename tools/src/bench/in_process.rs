@@ -14,10 +14,14 @@ use super::common::{
 use super::report::{AllocationCount, DistributionPaths, QpReport, ReplanReport, TickReport};
 use crate::core::contact::{ContactDistributor, ContactRequest, DistributionMethod};
 use crate::core::controller::{
-    ComEstimate, Controller, ControllerConfig, ControllerState, PlanBuilder,
+    ComEstimate, Controller, ControllerConfig, ControllerState, PlanBuilder, Walk,
 };
 use crate::core::guard::FeedbackMode;
 use crate::core::Vec3;
+
+/// Calls of `Walk::feet` per walking tick timed together (one alone is near the clock's
+/// resolution); the report gives their mean.
+pub(super) const FEET_REPEATS: u32 = 8;
 
 /// Footsteps of the plan whose preparation `replan_us` times.
 pub(super) const REPLAN_FOOTSTEPS: usize = 100;
@@ -42,7 +46,7 @@ pub(super) fn tick_walk(footsteps: usize, allocations: Option<fn() -> u64>) -> R
     let plan = straight_plan(footsteps);
     let mut walk = ClosedLoop::start(config.clone(), &plan)?;
     let max_ticks = walk_ticks(&plan, 1.0);
-    let mut samples = WalkSamples::new(&config, max_ticks)?;
+    let mut samples = WalkSamples::new(&config, max_ticks, walk.controller.walk().clone())?;
     let finished = walk.walk(max_ticks, allocations, |t| {
         samples.record(t);
         Ok(())
@@ -68,6 +72,8 @@ struct WalkSamples {
     single: Vec<f64>,
     double: Vec<f64>,
     qp: Vec<f64>,
+    feet: Vec<f64>,
+    walk: Walk,
     fast_path: AllocationCount,
     clarabel: AllocationCount,
     mismatches: u64,
@@ -75,13 +81,15 @@ struct WalkSamples {
 
 impl WalkSamples {
     /// Room for `ticks` ticks; the replaying distributor of `config`'s distribution.
-    fn new(config: &ControllerConfig, ticks: usize) -> Result<WalkSamples> {
+    fn new(config: &ControllerConfig, ticks: usize, walk: Walk) -> Result<WalkSamples> {
         Ok(WalkSamples {
             replay: ContactDistributor::new(config.distribution, config.foot, config.foot)?,
             all: Vec::with_capacity(ticks),
             single: Vec::with_capacity(ticks),
             double: Vec::with_capacity(ticks),
             qp: Vec::with_capacity(ticks),
+            feet: Vec::with_capacity(ticks),
+            walk,
             fast_path: AllocationCount::default(),
             clarabel: AllocationCount::default(),
             mismatches: 0,
@@ -91,6 +99,16 @@ impl WalkSamples {
     fn record(&mut self, t: &TimedTick) {
         let us = t.tick_us();
         self.all.push(us);
+        if t.setpoint.state == ControllerState::Walking {
+            let sp = &t.setpoint;
+            let stance = sp.desired.feet();
+            let t1 = Instant::now();
+            for _ in 0..FEET_REPEATS {
+                black_box(self.walk.feet(black_box(sp.time), &stance));
+            }
+            self.feet
+                .push(t1.elapsed().as_secs_f64() * 1e6 / f64::from(FEET_REPEATS));
+        }
         let method = t.setpoint.distribution.method;
         if matches!(method, DistributionMethod::Qp { .. }) {
             self.clarabel.add(t.allocations);
@@ -137,6 +155,7 @@ impl WalkSamples {
         let stats = *self.replay.stats();
         let t = Quantiles::of(&mut self.all);
         let q = Quantiles::of(&mut self.qp);
+        let feet = Quantiles::of(&mut self.feet);
         WalkFigures {
             tick: TickReport {
                 p50: t.p50,
@@ -147,6 +166,12 @@ impl WalkSamples {
                 footsteps,
                 single_support: Quantiles::of(&mut self.single),
                 double_support: Quantiles::of(&mut self.double),
+                feet_share: if t.mean > 0.0 {
+                    feet.mean / t.mean
+                } else {
+                    0.0
+                },
+                feet,
             },
             qp: QpReport {
                 p50: q.p50,

@@ -40,6 +40,11 @@ pub struct TickReport {
     pub single_support: Quantiles,
     /// Double-support ticks \[µs\].
     pub double_support: Quantiles,
+    /// The feet's part of a walking tick, `Walk::feet` replayed at the tick's time (mean of
+    /// [`FEET_REPEATS`](super::in_process::FEET_REPEATS) calls) \[µs\].
+    pub feet: Quantiles,
+    /// The feet's share of the tick: mean feet time / mean tick time (dimensionless).
+    pub feet_share: f64,
 }
 
 /// Allocations of a set of ticks.
@@ -495,6 +500,15 @@ impl BenchReport {
                 q.p50, q.p99, q.max, q.samples
             )?;
         }
+        writeln!(
+            f,
+            "  feet (Walk::feet) p50 {:>5.3} µs  p99 {:>5.3} µs  max {:>6.2} µs  ({} walking ticks): {:.1} % of the mean tick",
+            t.feet.p50,
+            t.feet.p99,
+            t.feet.max,
+            t.feet.samples,
+            100.0 * t.feet_share
+        )?;
         self.write_allocations(f)?;
         let q = &self.qp_us;
         writeln!(
