@@ -4,7 +4,7 @@
 //!
 //! # What is drawn
 //!
-//! Every array holds the same seven markers, in this order, so that RViz replaces each one in
+//! Every array holds the same ten markers, in this order, so that RViz replaces each one in
 //! place (stable `ns`/`id`, `action` ADD, `lifetime` 0 = forever, `frame_locked` false, identity
 //! pose unless said otherwise, every point in the node's world frame):
 //!
@@ -16,6 +16,7 @@
 //! | `com_path` | 0 | `LINE_STRIP` | the planned CoM, same span |
 //! | `vrp` | 0 | `SPHERE` | the commanded VRP (2.17a), at `pose.position` |
 //! | `contact_force` | 0 / 1 | `ARROW` | the force the ground applies to the left / right foot, from its CoP to CoP + F · [`FORCE_SCALE`] (1 mm per newton); zero length for an unloaded foot |
+//! | `swing_path` | 0 / 1 | `LINE_STRIP` | the left / right sole centre from now to [`PATH_HORIZON`] ahead (its swings, docs/theory.md §2.6), same sampling |
 //!
 //! A path has at least two points (the current desired point twice while standing). The
 //! support polygon of no loaded foot has no point.
@@ -37,6 +38,7 @@ use std::collections::VecDeque;
 use crate::core::contact::{FootGeometry, SupportPolygon};
 use crate::core::controller::{ControllerState, PreparedPlan, Setpoint};
 use crate::core::planner::Trajectory;
+use crate::core::swing::{SwingParams, SwingPlan};
 use crate::core::types::{Feet, FootPose, Side, TrajectorySample, Vec3};
 
 use super::msg::{
@@ -78,6 +80,8 @@ pub mod ns {
     pub const VRP: &str = "vrp";
     /// Per-foot contact forces (`ARROW`, id 0 left, 1 right).
     pub const CONTACT_FORCE: &str = "contact_force";
+    /// The soles' paths ahead (ids 0 / 1: left / right).
+    pub const SWING_PATH: &str = "swing_path";
 }
 
 /// Id of a per-foot marker: 0 for the left foot, 1 for the right.
@@ -89,7 +93,7 @@ pub fn foot_id(side: Side) -> i32 {
 }
 
 /// The markers of every array, in order: namespace, id, type.
-pub const LAYOUT: [(&str, i32, i32); 8] = [
+pub const LAYOUT: [(&str, i32, i32); 10] = [
     (ns::FOOTHOLDS, 0, Marker::LINE_LIST),
     (ns::FOOTHOLDS, 1, Marker::LINE_LIST),
     (ns::SUPPORT_POLYGON, 0, Marker::LINE_STRIP),
@@ -98,6 +102,8 @@ pub const LAYOUT: [(&str, i32, i32); 8] = [
     (ns::VRP, 0, Marker::SPHERE),
     (ns::CONTACT_FORCE, 0, Marker::ARROW),
     (ns::CONTACT_FORCE, 1, Marker::ARROW),
+    (ns::SWING_PATH, 0, Marker::LINE_STRIP),
+    (ns::SWING_PATH, 1, Marker::LINE_STRIP),
 ];
 
 /// Number of markers in every array.
@@ -155,6 +161,8 @@ pub struct PathSample {
     pub dcm: Vec3,
     /// Desired CoM x_d \[m\].
     pub com: Vec3,
+    /// Each sole centre \[m\] (on its foothold, or on its swing).
+    pub feet: Feet<Vec3>,
 }
 
 /// What the markers show of a plan: its footholds and its DCM and CoM paths, sampled every
@@ -172,8 +180,21 @@ pub struct PlanPreview {
 }
 
 impl PlanPreview {
-    /// The preview of `trajectory`, walked as plan `plan_id`.
+    /// The preview of `trajectory`, walked as plan `plan_id`, its feet swinging as the node's
+    /// defaults plan them ([`SwingParams::default`], soles of the example biped; none if they
+    /// refuse the plan).
     pub fn of_trajectory(plan_id: u32, trajectory: &Trajectory) -> PlanPreview {
+        let mut swings = SwingPlan::default();
+        let foot = FootGeometry {
+            length: 0.22,
+            width: 0.12,
+        };
+        let _ = swings.rebuild(trajectory, &SwingParams::default(), &foot);
+        PlanPreview::of_parts(plan_id, trajectory, &swings)
+    }
+
+    /// The preview of `trajectory` with the feet of `swings`.
+    fn of_parts(plan_id: u32, trajectory: &Trajectory, swings: &SwingPlan) -> PlanPreview {
         let duration = trajectory.duration().max(0.0);
         // Whole steps, and the end itself; coarser beyond MAX_PREVIEW_SAMPLES.
         let limit = (MAX_PREVIEW_SAMPLES - 1) as f64;
@@ -187,6 +208,7 @@ impl PlanPreview {
                     time: t,
                     dcm: s.dcm,
                     com: s.com_position,
+                    feet: swings.sample(t, &s.feet()).map(|m| m.position),
                 }
             })
             .collect();
@@ -205,7 +227,7 @@ impl PlanPreview {
     /// The preview of a prepared plan (before [`crate::core::controller::Controller::accept`]:
     /// after it, the plan holds the trajectory it replaced).
     pub fn of_prepared(plan: &PreparedPlan) -> PlanPreview {
-        PlanPreview::of_trajectory(plan.plan_id(), plan.trajectory())
+        PlanPreview::of_parts(plan.plan_id(), plan.trajectory(), plan.walk().swings())
     }
 
     /// The preview while standing in `desired` (its two feet, no path), for plan `plan_id`.
@@ -293,6 +315,18 @@ pub fn markers(
         style.sphere(LAYOUT[5], colors::VRP, setpoint.command.vrp, VRP_DIAMETER),
         style.force_arrow(setpoint, Side::Left, colors::LEFT_FOOT),
         style.force_arrow(setpoint, Side::Right, colors::RIGHT_FOOT),
+        style.line(
+            LAYOUT[8],
+            colors::LEFT_FOOT,
+            FOOTHOLD_LINE_WIDTH,
+            path_points(setpoint.feet.left.position, ahead, |s| s.feet.left),
+        ),
+        style.line(
+            LAYOUT[9],
+            colors::RIGHT_FOOT,
+            FOOTHOLD_LINE_WIDTH,
+            path_points(setpoint.feet.right.position, ahead, |s| s.feet.right),
+        ),
     ];
     debug_assert_eq!(markers.len(), MARKER_COUNT);
     MarkerArray { markers }
@@ -734,6 +768,25 @@ footsteps:
         let p = &find(&b, ns::DCM_PATH, 0).points;
         assert_eq!(p.len(), 2);
         assert_eq!((v(&p[0]), v(&p[1])), (s.desired.dcm, s.desired.dcm));
+    }
+
+    #[test]
+    fn the_sole_paths_ahead_start_at_the_feet_and_follow_their_swings() {
+        // At 1.0 s the left foot swings (single support on footsteps[1] after PLAN's 0.8 s
+        // transfer); the right foot's swing follows within the horizon.
+        let (preview, s, config) = walk_until(1.0);
+        let a = markers(&s, &preview, "world", Time::default(), &config.foot);
+        for (side, colour) in [
+            (Side::Left, colors::LEFT_FOOT),
+            (Side::Right, colors::RIGHT_FOOT),
+        ] {
+            let path = find(&a, ns::SWING_PATH, foot_id(side));
+            assert_eq!(path.color, colour);
+            assert_eq!(v(&path.points[0]), s.feet[side].position);
+            let top = path.points.iter().map(|p| p.z).fold(0.0, f64::max);
+            // Each foot swings within the 1.5 s ahead; never above swing_height.
+            assert!(top > 0.04 && top <= 0.05 + 1e-9, "{side:?}: {top}");
+        }
     }
 
     #[test]

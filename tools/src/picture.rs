@@ -270,6 +270,7 @@ fn label(m: &Marker) -> String {
         ns::COM_PATH => "CoM path ahead".to_owned(),
         ns::VRP => "commanded VRP".to_owned(),
         ns::CONTACT_FORCE => format!("{side} foot force"),
+        ns::SWING_PATH => format!("{side} sole path ahead"),
         other => format!("{other}/{}", m.id),
     }
 }
