@@ -418,10 +418,7 @@ fn draw_time_plot(
         .iter()
         .map(|s| s.time)
         .chain(executed.iter().map(|s| s.time));
-    let (t0, t1) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
-        (lo.min(t), hi.max(t))
-    });
-    let (t0, t1) = if t1 > t0 { (t0, t1) } else { (t0, t0 + 1.0) };
+    let span = time_span(times);
     let values = walk
         .planned
         .iter()
@@ -432,8 +429,34 @@ fn draw_time_plot(
                 .flat_map(|s| [s.commanded_vrp, s.dcm, s.com_position]),
         )
         .map(component);
-    let (v0, v1) = padded_range(values, 0.1);
+    let mut chart = time_chart(
+        area,
+        span,
+        padded_range(values, 0.1),
+        &format!("{name} [m]"),
+    )?;
+    draw_paths(&mut chart, walk, |t, v| (t, component(v)))
+}
 
+/// The first and last of `times` \[s\] (one second from the first when they are equal).
+fn time_span(times: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (t0, t1) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+        (lo.min(t), hi.max(t))
+    });
+    if t1 > t0 {
+        (t0, t1)
+    } else {
+        (t0, t0 + 1.0)
+    }
+}
+
+/// A chart of time `(t0, t1)` \[s\] against values `(v0, v1)` labelled `y_desc`, its mesh drawn.
+fn time_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    (t0, t1): (f64, f64),
+    (v0, v1): (f64, f64),
+    y_desc: &str,
+) -> Result<Chart<'a, 'b>, PlotError> {
     let mut chart = ChartBuilder::on(area)
         .margin(10)
         .margin_right(20)
@@ -443,13 +466,13 @@ fn draw_time_plot(
     chart
         .configure_mesh()
         .x_desc("time [s]")
-        .y_desc(format!("{name} [m]"))
+        .y_desc(y_desc)
         .y_label_formatter(&tick)
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
-    draw_paths(&mut chart, walk, |t, v| (t, component(v)))
+    Ok(chart)
 }
 
 /// The height \[m\] of each sole centre against time: the swings (docs/theory.md §2.6).
@@ -457,31 +480,12 @@ fn draw_foot_heights(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     walk: &WalkPlot<'_>,
 ) -> Result<(), PlotError> {
-    let times = walk.planned.iter().map(|s| s.time);
-    let (t0, t1) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
-        (lo.min(t), hi.max(t))
-    });
-    let (t0, t1) = if t1 > t0 { (t0, t1) } else { (t0, t0 + 1.0) };
+    let span = time_span(walk.planned.iter().map(|s| s.time));
     let heights = walk
         .feet
         .iter()
         .flat_map(|f| [f.left.position.z, f.right.position.z]);
-    let (z0, z1) = padded_range(heights, 0.02);
-    let mut chart = ChartBuilder::on(area)
-        .margin(10)
-        .margin_right(20)
-        .x_label_area_size(42)
-        .y_label_area_size(70)
-        .build_cartesian_2d(t0..t1, z0..z1)?;
-    chart
-        .configure_mesh()
-        .x_desc("time [s]")
-        .y_desc("sole z [m]")
-        .y_label_formatter(&tick)
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17))
-        .light_line_style(WHITE.mix(0.0))
-        .draw()?;
+    let mut chart = time_chart(area, span, padded_range(heights, 0.02), "sole z [m]")?;
     for (side, colour) in [(Side::Left, LEFT_FOOT), (Side::Right, RIGHT_FOOT)] {
         let line = walk
             .planned

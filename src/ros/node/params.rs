@@ -305,6 +305,33 @@ pub const MAX_ESTIMATE_AGE: Param<NodeConfig> = Param {
 pub const USE_SIM_TIME: Param<NodeConfig> =
     param_decl::use_sim_time("accepted for launch files; the node runs on the system clock");
 
+/// A read-only `double` parameter of the swing feet (docs/theory.md §2.6): `name`, `unit`,
+/// `default`, range `(min, max)`, `description` and its place in the configuration.
+#[allow(clippy::type_complexity)]
+const fn swing_param(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    (min, max): (f64, f64),
+    description: &'static str,
+    (get, set): (fn(&NodeConfig) -> f64, fn(&mut NodeConfig, f64)),
+) -> Param<NodeConfig> {
+    Param {
+        decl: ParamDecl {
+            name,
+            kind: ParamKind::Double,
+            unit,
+            default: DefaultValue::Double(default),
+            range: Range::Double { min, max },
+            length: Length::Any,
+            description,
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double { get, set },
+    }
+}
+
 /// Every parameter of the node: the one table that `from_parameters`, the parameter services
 /// (`ros2 param describe/set`), `--help`, the tables of docs/interfaces.md and `config/dcm_walking.yaml` come from.
 /// Parameters that are not read-only may be set while the node runs; they take effect at the
@@ -575,66 +602,36 @@ pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
             set: |c, x| c.controller.distribution.min_normal_force = x,
         },
     },
-    Param {
-        decl: ParamDecl {
-            name: "swing_height",
-            kind: ParamKind::Double,
-            unit: "m",
-            default: DefaultValue::Double(0.05),
-            range: Range::Double {
-                min: 0.001,
-                max: 0.5,
-            },
-            length: Length::Any,
-            description: "swing apex above the higher of its two footholds (a footstep's swing_height overrides it)",
-            read_only: true,
-            from_robot: false,
-        },
-        access: Access::Double {
-            get: |c| c.controller.swing.height,
-            set: |c, x| c.controller.swing.height = x,
-        },
-    },
-    Param {
-        decl: ParamDecl {
-            name: "swing_touchdown_velocity",
-            kind: ParamKind::Double,
-            unit: "m/s",
-            default: DefaultValue::Double(0.0),
-            range: Range::Double {
-                min: -1.0,
-                max: 0.0,
-            },
-            length: Length::Any,
-            description: "vertical sole velocity at touchdown (≤ 0: downwards)",
-            read_only: true,
-            from_robot: false,
-        },
-        access: Access::Double {
-            get: |c| c.controller.swing.touchdown_velocity,
-            set: |c, x| c.controller.swing.touchdown_velocity = x,
-        },
-    },
-    Param {
-        decl: ParamDecl {
-            name: "swing_lateral_clearance",
-            kind: ParamKind::Double,
-            unit: "m",
-            default: DefaultValue::Double(0.02),
-            range: Range::Double {
-                min: 0.0,
-                max: 0.3,
-            },
-            length: Length::Any,
-            description: "least gap between the swing and the stance sole across the stance foot; closer plans are refused",
-            read_only: true,
-            from_robot: false,
-        },
-        access: Access::Double {
-            get: |c| c.controller.swing.lateral_clearance,
-            set: |c, x| c.controller.swing.lateral_clearance = x,
-        },
-    },
+    swing_param(
+        "swing_height",
+        "m",
+        0.05,
+        (0.001, 0.5),
+        "swing apex above the higher of its two footholds (a footstep's swing_height overrides it)",
+        (|c| c.controller.swing.height, |c, x| c.controller.swing.height = x),
+    ),
+    swing_param(
+        "swing_touchdown_velocity",
+        "m/s",
+        0.0,
+        (-1.0, 0.0),
+        "vertical sole velocity at touchdown (≤ 0: downwards)",
+        (
+            |c| c.controller.swing.touchdown_velocity,
+            |c, x| c.controller.swing.touchdown_velocity = x,
+        ),
+    ),
+    swing_param(
+        "swing_lateral_clearance",
+        "m",
+        0.02,
+        (0.0, 0.3),
+        "least gap between the swing and the stance sole across the stance foot; closer plans are refused",
+        (
+            |c| c.controller.swing.lateral_clearance,
+            |c, x| c.controller.swing.lateral_clearance = x,
+        ),
+    ),
     STANCE_POSITION_TOLERANCE,
     STANCE_YAW_TOLERANCE,
     MAX_ESTIMATE_AGE,
