@@ -459,6 +459,29 @@ fn replanning_keeps_the_swing_in_progress() {
     assert_eq!(now.touchdown, kept.touchdown + shift);
 }
 
+/// The lateral gap of docs/theory.md §2.6 evaluated on the sampled swing (400 instants), each
+/// instant with its own relative yaw: the reference the closed form bounds from below.
+fn sampled_gap(s: &Swing, stance: &FootPose, clearance: f64) -> f64 {
+    let (x, y) = (0.5 * FOOT.length, 0.5 * FOOT.width);
+    let outward = if s.side == Side::Left { 1.0 } else { -1.0 };
+    (0..=400u32)
+        .map(|k| {
+            let m = s.eval(s.lift_off + (s.touchdown - s.lift_off) * f64::from(k) / 400.0);
+            let (sin, cos) = (m.yaw - stance.yaw).sin_cos();
+            let offset = m.position - stance.position;
+            let centre = outward * offset.dot(&stance.leftward());
+            let along = offset.dot(&stance.forward()).abs();
+            if centre < 0.0 {
+                centre
+            } else if along >= x + x * cos.abs() + y * sin.abs() + clearance {
+                f64::INFINITY
+            } else {
+                centre - x * sin.abs() - y * cos.abs() - y
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn random_plan() -> impl Strategy<Value = Plan> {
     (
         0usize..3,
@@ -529,7 +552,13 @@ proptest! {
                 for side in Side::BOTH {
                     for s in swings.swings(side) {
                         let stance = trajectory.sample(s.lift_off).feet()[side.opposite()];
-                        prop_assert!(s.lateral_gap(&stance, &FOOT, params.lateral_clearance) >= params.lateral_clearance);
+                        let clearance = params.lateral_clearance;
+                        let gap = s.lateral_gap(&stance, &FOOT, clearance);
+                        prop_assert!(gap >= clearance);
+                        // The closed form is conservative: never above the gap of the sampled
+                        // swing (the exact rectangles' rule at 400 instants).
+                        let sampled = sampled_gap(s, &stance, clearance);
+                        prop_assert!(gap <= sampled + 1e-12, "closed form {gap} > sampled {sampled}");
                     }
                 }
                 // Continuity through the whole walk, sampled: no step beyond what the

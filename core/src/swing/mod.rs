@@ -41,10 +41,6 @@ pub const MAX_SWING_HEIGHT: f64 = 0.5;
 /// Most negative touchdown velocity \[m/s\] (IHMC uses −0.3 m/s).
 pub const MIN_TOUCHDOWN_VELOCITY: f64 = -1.0;
 
-/// Points of a swing at which the lateral clearance is checked (evenly in time, both ends
-/// included).
-const CLEARANCE_CHECKS: usize = 33;
-
 /// A re-target leaves at least this long \[s\] before the apex to rise to it; closer to (or
 /// after) the apex the swing goes straight to touchdown.
 const MIN_RISE: f64 = 0.02;
@@ -190,8 +186,29 @@ impl Swing {
             vertical: Vertical::default(),
             touchdown_velocity,
         };
-        let start = FootMotion::stance(&from);
-        swing.plan_from(lift_off, &start, 0.5 * (lift_off + touchdown));
+        // From rest: the horizontal quintics are rest-to-rest, (S1) with its closed-form
+        // coefficients; the vertical profile (S3)–(S4).
+        let duration = touchdown - lift_off;
+        let yaw_end = from.yaw + heading_difference(from.yaw, to.yaw);
+        swing.horizontal = [
+            (from.position.x, to.position.x),
+            (from.position.y, to.position.y),
+            (from.yaw, yaw_end),
+        ]
+        .map(|(p0, p1)| Quintic::rest_to_rest(lift_off, duration, p0, p1));
+        let to_z = State1 {
+            p: to.position.z,
+            v: touchdown_velocity,
+            a: 0.0,
+        };
+        swing.vertical = Vertical::through_apex(
+            lift_off,
+            State1::rest(from.position.z),
+            lift_off + 0.5 * duration,
+            apex,
+            touchdown,
+            to_z,
+        );
         swing
     }
 
@@ -289,38 +306,64 @@ impl Swing {
         }
     }
 
-    /// The smallest gap \[m\] along `stance`'s lateral axis between this swing's sole and the
-    /// stance sole (both rectangles `foot`), at [`CLEARANCE_CHECKS`] instants (docs/theory.md
-    /// §2.6): where the soles' extents along the stance foot's forward axis come within
-    /// `clearance` \[m\] of each other, the swing sole's innermost corner minus the stance
-    /// sole's half width, on the side of the swing foot; at every instant, the swing sole
-    /// centre's lateral distance from the stance sole centre line, on that side (negative: the
-    /// feet cross). +∞ when no instant constrains.
+    /// The smallest gap \[m\] along `stance`'s lateral axis between this swing's sole, as
+    /// planned from `from` to `to`, and the stance sole (both rectangles `foot`), in closed
+    /// form (docs/theory.md §2.6): the sole centre moves along the segment from → to and the
+    /// relative yaw monotonically between its ends, both by the same profile σ = s(τ) of (S1),
+    /// so the centre's coordinates in the stance frame are linear in σ and the sole's reach is
+    /// bounded by the largest |sin| and |cos| of the relative yaw over the turn. Where the soles
+    /// come within `clearance` \[m\] of overlapping along the stance foot's forward axis, the
+    /// gap is the swing sole's innermost reach minus the stance sole's half width; a swing sole
+    /// centre on the other side of the stance sole's centre line (the feet cross) gives that
+    /// (negative) lateral distance. +∞ when the soles never come side by side.
     pub fn lateral_gap(&self, stance: &FootPose, foot: &FootGeometry, clearance: f64) -> f64 {
+        use std::f64::consts::{FRAC_PI_2, PI};
         let (x_half, y_half) = (0.5 * foot.length, 0.5 * foot.width);
         let outward = match self.side {
             Side::Left => 1.0,
             Side::Right => -1.0,
         };
         let (forward, lateral) = (stance.forward(), stance.leftward());
-        (0..CLEARANCE_CHECKS)
-            .map(|k| {
-                let s = k as f64 / (CLEARANCE_CHECKS - 1) as f64;
-                let m = self.eval(self.lift_off + s * (self.touchdown - self.lift_off));
-                let (sin, cos) = (m.yaw - stance.yaw).sin_cos();
-                let offset = m.position - stance.position;
-                let centre = outward * offset.dot(&lateral);
-                let reach = x_half * cos.abs() + y_half * sin.abs();
-                let side_by_side = offset.dot(&forward).abs() < x_half + reach + clearance;
-                if centre < 0.0 {
-                    centre
-                } else if !side_by_side {
-                    f64::INFINITY
-                } else {
-                    centre - x_half * sin.abs() - y_half * cos.abs() - y_half
-                }
-            })
-            .fold(f64::INFINITY, f64::min)
+        let (d0, d1) = (
+            self.from.position - stance.position,
+            self.to.position - stance.position,
+        );
+        let (a0, a1) = (d0.dot(&forward), d1.dot(&forward));
+        let (c0, c1) = (outward * d0.dot(&lateral), outward * d1.dot(&lateral));
+        if c0.min(c1) < 0.0 || c0.is_nan() || c1.is_nan() {
+            return c0.min(c1);
+        }
+        // The relative yaw runs over [lo, hi]; bounds of |sin| and |cos| on it.
+        let theta0 = heading_difference(stance.yaw, self.from.yaw);
+        let theta1 = theta0 + heading_difference(self.from.yaw, self.to.yaw);
+        let (lo, hi) = (theta0.min(theta1), theta0.max(theta1));
+        let reaches = |offset: f64| ((lo - offset) / PI).ceil() * PI + offset <= hi;
+        let sin_max = if reaches(FRAC_PI_2) {
+            1.0
+        } else {
+            lo.sin().abs().max(hi.sin().abs())
+        };
+        let cos_max = if reaches(0.0) {
+            1.0
+        } else {
+            lo.cos().abs().max(hi.cos().abs())
+        };
+        let band = x_half + x_half * cos_max + y_half * sin_max + clearance;
+        // The part of σ ∈ [0, 1] where |a0 + (a1 − a0) σ| < band.
+        let (s_lo, s_hi) = if a1 == a0 {
+            if a0.abs() >= band {
+                return f64::INFINITY;
+            }
+            (0.0, 1.0)
+        } else {
+            let (sa, sb) = ((-band - a0) / (a1 - a0), (band - a0) / (a1 - a0));
+            (sa.min(sb).max(0.0), sa.max(sb).min(1.0))
+        };
+        if s_lo > s_hi {
+            return f64::INFINITY;
+        }
+        let centre = |s: f64| c0 + (c1 - c0) * s;
+        centre(s_lo).min(centre(s_hi)) - x_half * sin_max - y_half * cos_max - y_half
     }
 
     /// The same swing with every time moved by `shift` \[s\].

@@ -51,6 +51,24 @@ impl Quintic {
         }
     }
 
+    /// The rest-to-rest quintic (S1) from `p0` at `start` to `p1` at `start + duration`:
+    /// p0 + (p1 − p0)(10τ³ − 15τ⁴ + 6τ⁵), τ = (t − start)/T, as coefficients; `duration` > 0.
+    pub fn rest_to_rest(start: f64, duration: f64, p0: f64, p1: f64) -> Quintic {
+        let inv = 1.0 / duration;
+        let d3 = (p1 - p0) * inv * inv * inv;
+        Quintic {
+            start,
+            c: [
+                p0,
+                0.0,
+                0.0,
+                10.0 * d3,
+                -15.0 * d3 * inv,
+                6.0 * d3 * inv * inv,
+            ],
+        }
+    }
+
     /// Constant `p` from `start` on.
     pub fn constant(start: f64, p: f64) -> Quintic {
         Quintic {
@@ -200,6 +218,15 @@ mod tests {
             (b.a, to.a),
         ] {
             assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn the_rest_to_rest_quintic_is_the_general_one_from_rest() {
+        let general = Quintic::between(0.5, 0.6, State1::rest(0.1), State1::rest(-0.35));
+        let fast = Quintic::rest_to_rest(0.5, 0.6, 0.1, -0.35);
+        for (a, b) in general.c.iter().zip(fast.c) {
+            assert!((a - b).abs() < 1e-12 * a.abs().max(1.0), "{a} vs {b}");
         }
     }
 
