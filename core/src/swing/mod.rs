@@ -334,19 +334,23 @@ impl Swing {
             return c0.min(c1);
         }
         // The relative yaw runs over [lo, hi]; bounds of |sin| and |cos| on it.
+        // The turn of the swing as planned is its yaw quintic's travel (the shortest turn).
+        let [_, _, yaw] = &self.horizontal;
+        let turn = yaw.eval(self.touchdown).p - yaw.c[0];
         let theta0 = heading_difference(stance.yaw, self.from.yaw);
-        let theta1 = theta0 + heading_difference(self.from.yaw, self.to.yaw);
+        let theta1 = theta0 + turn;
         let (lo, hi) = (theta0.min(theta1), theta0.max(theta1));
         let reaches = |offset: f64| ((lo - offset) / PI).ceil() * PI + offset <= hi;
+        let ((sin_lo, cos_lo), (sin_hi, cos_hi)) = (lo.sin_cos(), hi.sin_cos());
         let sin_max = if reaches(FRAC_PI_2) {
             1.0
         } else {
-            lo.sin().abs().max(hi.sin().abs())
+            sin_lo.abs().max(sin_hi.abs())
         };
         let cos_max = if reaches(0.0) {
             1.0
         } else {
-            lo.cos().abs().max(hi.cos().abs())
+            cos_lo.abs().max(cos_hi.abs())
         };
         let band = x_half + x_half * cos_max + y_half * sin_max + clearance;
         // The part of σ ∈ [0, 1] where |a0 + (a1 − a0) σ| < band.
