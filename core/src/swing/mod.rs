@@ -256,7 +256,7 @@ impl Swing {
     /// `t` (so position, velocity and acceleration are continuous at `t`): horizontally and in
     /// yaw quintics to rest on `to`; vertically through the apex (`swing_height` kept above the
     /// higher of the two footholds) at the middle of the new swing time if that is still
-    /// [`MIN_RISE`] ahead, otherwise one quintic straight to touchdown. `t` outside
+    /// 20 ms ahead, otherwise one quintic straight to touchdown. `t` outside
     /// [lift-off, touchdown) or `touchdown` ≤ `t` gives [`RetargetError`] and changes nothing.
     pub fn retarget(&mut self, t: f64, to: FootPose, touchdown: f64) -> Result<(), RetargetError> {
         if !(t >= self.lift_off && t < self.touchdown) {

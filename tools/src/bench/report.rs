@@ -41,7 +41,7 @@ pub struct TickReport {
     /// Double-support ticks \[µs\].
     pub double_support: Quantiles,
     /// The feet's part of a walking tick, `Walk::feet` replayed at the tick's time (mean of
-    /// [`FEET_REPEATS`](super::in_process::FEET_REPEATS) calls) \[µs\].
+    /// 8 calls timed together) \[µs\].
     pub feet: Quantiles,
     /// The feet's share of the tick: mean feet time / mean tick time (dimensionless).
     pub feet_share: f64,
