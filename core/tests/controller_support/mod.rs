@@ -151,5 +151,6 @@ pub fn foot(side: Side, x: f64, y: f64, yaw: f64, duration: f64) -> Footstep {
         position: Vec3::new(x, y, 0.0),
         yaw,
         duration,
+        swing_height: None,
     }
 }

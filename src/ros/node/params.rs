@@ -39,6 +39,10 @@ pub struct NodeTopics {
     pub contact_wrench_left: String,
     /// Right foot wrench out.
     pub contact_wrench_right: String,
+    /// Left sole pose out.
+    pub foot_left: String,
+    /// Right sole pose out.
+    pub foot_right: String,
     /// Setpoint bundle out.
     pub setpoint: String,
     /// Plan status out.
@@ -64,6 +68,8 @@ impl Default for NodeTopics {
             contact_wrench: topics::CONTACT_WRENCH.into(),
             contact_wrench_left: topics::CONTACT_WRENCH_LEFT.into(),
             contact_wrench_right: topics::CONTACT_WRENCH_RIGHT.into(),
+            foot_left: topics::FOOT_LEFT.into(),
+            foot_right: topics::FOOT_RIGHT.into(),
             setpoint: topics::SETPOINT.into(),
             plan_status: topics::PLAN_STATUS.into(),
             diagnostics: topics::DIAGNOSTICS.into(),
@@ -87,6 +93,8 @@ impl NodeTopics {
             contact_wrench: r(&d.contact_wrench),
             contact_wrench_left: r(&d.contact_wrench_left),
             contact_wrench_right: r(&d.contact_wrench_right),
+            foot_left: r(&d.foot_left),
+            foot_right: r(&d.foot_right),
             setpoint: r(&d.setpoint),
             plan_status: r(&d.plan_status),
             diagnostics: r(&d.diagnostics),
@@ -296,6 +304,33 @@ pub const MAX_ESTIMATE_AGE: Param<NodeConfig> = Param {
 /// `use_sim_time`: `true` is refused ([`NodeError::SimTime`]) before any other check.
 pub const USE_SIM_TIME: Param<NodeConfig> =
     param_decl::use_sim_time("accepted for launch files; the node runs on the system clock");
+
+/// A read-only `double` parameter of the swing feet (docs/theory.md §2.6): `name`, `unit`,
+/// `default`, range `(min, max)`, `description` and its place in the configuration.
+#[allow(clippy::type_complexity)]
+const fn swing_param(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    (min, max): (f64, f64),
+    description: &'static str,
+    (get, set): (fn(&NodeConfig) -> f64, fn(&mut NodeConfig, f64)),
+) -> Param<NodeConfig> {
+    Param {
+        decl: ParamDecl {
+            name,
+            kind: ParamKind::Double,
+            unit,
+            default: DefaultValue::Double(default),
+            range: Range::Double { min, max },
+            length: Length::Any,
+            description,
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double { get, set },
+    }
+}
 
 /// Every parameter of the node: the one table that `from_parameters`, the parameter services
 /// (`ros2 param describe/set`), `--help`, the tables of docs/interfaces.md and `config/dcm_walking.yaml` come from.
@@ -567,6 +602,36 @@ pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
             set: |c, x| c.controller.distribution.min_normal_force = x,
         },
     },
+    swing_param(
+        "swing_height",
+        "m",
+        0.05,
+        (0.001, 0.5),
+        "swing apex above the higher of its two footholds (a footstep's swing_height overrides it)",
+        (|c| c.controller.swing.height, |c, x| c.controller.swing.height = x),
+    ),
+    swing_param(
+        "swing_touchdown_velocity",
+        "m/s",
+        0.0,
+        (-1.0, 0.0),
+        "vertical sole velocity at touchdown (≤ 0: downwards)",
+        (
+            |c| c.controller.swing.touchdown_velocity,
+            |c, x| c.controller.swing.touchdown_velocity = x,
+        ),
+    ),
+    swing_param(
+        "swing_lateral_clearance",
+        "m",
+        0.02,
+        (0.0, 0.3),
+        "least gap between the swing and the stance sole across the stance foot; closer plans are refused",
+        (
+            |c| c.controller.swing.lateral_clearance,
+            |c, x| c.controller.swing.lateral_clearance = x,
+        ),
+    ),
     STANCE_POSITION_TOLERANCE,
     STANCE_YAW_TOLERANCE,
     MAX_ESTIMATE_AGE,
