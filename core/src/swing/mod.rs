@@ -33,7 +33,7 @@ use crate::check::{self, InvalidValue};
 use crate::contact::FootGeometry;
 use crate::plan::PlanError;
 use crate::planner::Trajectory;
-use crate::types::{heading_difference, Feet, FootContact, FootPose, Side, Vec3};
+use crate::types::{heading_difference, turn_between, Feet, FootContact, FootPose, Side, Vec3};
 
 /// Largest swing apex height \[m\] a parameter or a footstep may ask for.
 pub const MAX_SWING_HEIGHT: f64 = 0.5;
@@ -323,7 +323,10 @@ impl Swing {
             Side::Left => 1.0,
             Side::Right => -1.0,
         };
-        let (forward, lateral) = (stance.forward(), stance.leftward());
+        // Each yaw's sine and cosine once: the relative yaws' follow by the angle-sum identities.
+        let (ss, cs) = stance.yaw.sin_cos();
+        let (sf, cf) = self.from.yaw.sin_cos();
+        let (forward, lateral) = (Vec3::new(cs, ss, 0.0), Vec3::new(-ss, cs, 0.0));
         let (d0, d1) = (
             self.from.position - stance.position,
             self.to.position - stance.position,
@@ -337,11 +340,19 @@ impl Swing {
         // The turn of the swing as planned is its yaw quintic's travel (the shortest turn).
         let [_, _, yaw] = &self.horizontal;
         let turn = yaw.eval(self.touchdown).p - yaw.c[0];
-        let theta0 = heading_difference(stance.yaw, self.from.yaw);
+        let theta0 = turn_between((ss, cs), (sf, cf));
         let theta1 = theta0 + turn;
         let (lo, hi) = (theta0.min(theta1), theta0.max(theta1));
         let reaches = |offset: f64| ((lo - offset) / PI).ceil() * PI + offset <= hi;
-        let ((sin_lo, cos_lo), (sin_hi, cos_hi)) = (lo.sin_cos(), hi.sin_cos());
+        // sin, cos of θ₀ ≡ ψ_from − ψ_stance and of θ₁ = θ₀ + turn.
+        let sc0 = (sf * cs - cf * ss, cf * cs + sf * ss);
+        let (st, ct) = turn.sin_cos();
+        let sc1 = (sc0.0 * ct + sc0.1 * st, sc0.1 * ct - sc0.0 * st);
+        let ((sin_lo, cos_lo), (sin_hi, cos_hi)) = if theta0 <= theta1 {
+            (sc0, sc1)
+        } else {
+            (sc1, sc0)
+        };
         let sin_max = if reaches(FRAC_PI_2) {
             1.0
         } else {
