@@ -589,33 +589,7 @@ impl Controller {
         )
         .unwrap_or(EMPTY_POLYGON);
 
-        let mut far = None;
-        if let Some(e) = estimate {
-            let at = EstimateContext {
-                now,
-                last_used: self.estimate.map(|e| e.time),
-                desired_com: &desired.com_position,
-                support: &support,
-            };
-            match self
-                .config
-                .estimate_limits
-                .check(e.time, &e.com_position, &e.com_velocity, &at)
-            {
-                Ok(()) => self.estimate = Some(*e),
-                Err(rejection) => {
-                    self.stats.estimate_rejections.record(&rejection);
-                    self.last_rejection = Some(rejection);
-                    if matches!(
-                        rejection,
-                        EstimateRejection::FarFromDesired { .. }
-                            | EstimateRejection::FarFromSupport { .. }
-                    ) {
-                        far = Some(*e);
-                    }
-                }
-            }
-        }
+        let far = estimate.and_then(|e| self.take_estimate(now, e, &desired, &support));
         let Some(estimate) = self.estimate else {
             self.setpoint.time = now;
             self.setpoint.state = ControllerState::WaitingForEstimate;
@@ -683,6 +657,46 @@ impl Controller {
         }
         self.setpoint = setpoint;
         &self.setpoint
+    }
+
+    /// Step 2 of [`Controller::tick`]: the input guard on `estimate` at `now` \[s\] against the
+    /// `desired` state and its `support`; an accepted estimate becomes the one used, a refused
+    /// one is counted. Returns a refused estimate that is too far from the plan or the support,
+    /// for the beyond-support check (F6).
+    fn take_estimate(
+        &mut self,
+        now: f64,
+        estimate: &ComEstimate,
+        desired: &TrajectorySample,
+        support: &SupportPolygon,
+    ) -> Option<ComEstimate> {
+        let at = EstimateContext {
+            now,
+            last_used: self.estimate.map(|e| e.time),
+            desired_com: &desired.com_position,
+            support,
+        };
+        let e = estimate;
+        match self
+            .config
+            .estimate_limits
+            .check(e.time, &e.com_position, &e.com_velocity, &at)
+        {
+            Ok(()) => {
+                self.estimate = Some(*e);
+                None
+            }
+            Err(rejection) => {
+                self.stats.estimate_rejections.record(&rejection);
+                self.last_rejection = Some(rejection);
+                matches!(
+                    rejection,
+                    EstimateRejection::FarFromDesired { .. }
+                        | EstimateRejection::FarFromSupport { .. }
+                )
+                .then_some(*e)
+            }
+        }
     }
 
     /// The desired state while walking at `now` \[s\] (`time`: since the walk began, at
