@@ -513,6 +513,32 @@ fn system_clock<C>(_: &C) -> bool {
 
 fn refuse_sim_time<C>(_: &mut C, _: bool) {}
 
+/// A read-only `double` parameter: `name`, `unit`, `default`, range `(min, max)`,
+/// `description` and how it reads and writes its value in the configuration `C`.
+#[allow(clippy::type_complexity)]
+pub const fn read_only_double<C>(
+    name: &'static str,
+    unit: &'static str,
+    default: f64,
+    (min, max): (f64, f64),
+    description: &'static str,
+    (get, set): (fn(&C) -> f64, fn(&mut C, f64)),
+) -> Param<C> {
+    Param {
+        decl: ParamDecl {
+            name,
+            kind: ParamKind::Double,
+            unit,
+            default: DefaultValue::Double(default),
+            range: Range::Double { min, max },
+            length: Length::Any,
+            description,
+            read_only: true,
+            from_robot: false,
+        },
+        access: Access::Double { get, set },
+    }
+}
 /// The `use_sim_time` row of an executable that runs on the system clock: accepted for
 /// launch files, `false` only (the executable refuses `true` first), not stored in `C`.
 pub const fn use_sim_time<C>(description: &'static str) -> Param<C> {

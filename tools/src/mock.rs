@@ -55,34 +55,8 @@ use ros2_client::{NodeOptions, Subscription};
 /// Default node base name of the mock estimator.
 pub const DEFAULT_NODE_NAME: &str = "mock_estimator";
 
-/// How a `double` row reads and writes its value in [`MockConfig`].
-type ScalarAccess = (fn(&MockConfig) -> f64, fn(&mut MockConfig, f64));
 /// How a `double[]` row reads and writes its value in [`MockConfig`].
 type VectorAccess = (fn(&MockConfig) -> Vec<f64>, fn(&mut MockConfig, &[f64]));
-
-const fn scalar(
-    name: &'static str,
-    unit: &'static str,
-    default: f64,
-    (min, max): (f64, f64),
-    description: &'static str,
-    (get, set): ScalarAccess,
-) -> Param<MockConfig> {
-    Param {
-        decl: ParamDecl {
-            name,
-            kind: ParamKind::Double,
-            unit,
-            default: DefaultValue::Double(default),
-            range: Range::Double { min, max },
-            length: Length::Any,
-            description,
-            read_only: true,
-            from_robot: false,
-        },
-        access: Access::Double { get, set },
-    }
-}
 
 const fn vector(
     name: &'static str,
@@ -211,7 +185,7 @@ pub const USE_SIM_TIME: Param<MockConfig> =
 /// `--help`, the tables of docs/interfaces.md and `config/dcm_walking.yaml` come from. All are read-only: the plant
 /// is built once at start.
 pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
-    scalar(
+    param_decl::read_only_double(
         "rate",
         "Hz",
         1000.0,
@@ -220,7 +194,7 @@ pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
         (|c| c.rate, MockConfig::set_rate),
     ),
     WORLD_FRAME,
-    scalar(
+    param_decl::read_only_double(
         "mass",
         "kg",
         36.0,
@@ -291,7 +265,7 @@ pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
             |c, v| set_components(&mut c.plant.velocity_bias, v),
         ),
     ),
-    scalar(
+    param_decl::read_only_double(
         "noise_std_position",
         "m",
         0.0,
@@ -302,7 +276,7 @@ pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
             |c, x| c.plant.noise_std_position = x,
         ),
     ),
-    scalar(
+    param_decl::read_only_double(
         "noise_std_velocity",
         "m/s",
         0.0,
@@ -333,7 +307,7 @@ pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
             set: |c, i| c.plant.seed = u64::try_from(i).unwrap_or(0),
         },
     },
-    scalar(
+    param_decl::read_only_double(
         "force_lag",
         "1/s",
         0.0,
@@ -345,7 +319,7 @@ pub const MOCK_PARAMETERS: &[Param<MockConfig>] = &[
             |c, x| c.plant.force_lag = (x != 0.0).then_some(x),
         ),
     ),
-    scalar(
+    param_decl::read_only_double(
         "delay",
         "s",
         0.0,

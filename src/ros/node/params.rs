@@ -305,33 +305,6 @@ pub const MAX_ESTIMATE_AGE: Param<NodeConfig> = Param {
 pub const USE_SIM_TIME: Param<NodeConfig> =
     param_decl::use_sim_time("accepted for launch files; the node runs on the system clock");
 
-/// A read-only `double` parameter of the swing feet (docs/theory.md §2.6): `name`, `unit`,
-/// `default`, range `(min, max)`, `description` and its place in the configuration.
-#[allow(clippy::type_complexity)]
-const fn swing_param(
-    name: &'static str,
-    unit: &'static str,
-    default: f64,
-    (min, max): (f64, f64),
-    description: &'static str,
-    (get, set): (fn(&NodeConfig) -> f64, fn(&mut NodeConfig, f64)),
-) -> Param<NodeConfig> {
-    Param {
-        decl: ParamDecl {
-            name,
-            kind: ParamKind::Double,
-            unit,
-            default: DefaultValue::Double(default),
-            range: Range::Double { min, max },
-            length: Length::Any,
-            description,
-            read_only: true,
-            from_robot: false,
-        },
-        access: Access::Double { get, set },
-    }
-}
-
 /// Every parameter of the node: the one table that `from_parameters`, the parameter services
 /// (`ros2 param describe/set`), `--help`, the tables of docs/interfaces.md and `config/dcm_walking.yaml` come from.
 /// Parameters that are not read-only may be set while the node runs; they take effect at the
@@ -602,7 +575,7 @@ pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
             set: |c, x| c.controller.distribution.min_normal_force = x,
         },
     },
-    swing_param(
+    param_decl::read_only_double(
         "swing_height",
         "m",
         0.05,
@@ -610,7 +583,7 @@ pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
         "swing apex above the higher of its two footholds (a footstep's swing_height overrides it)",
         (|c| c.controller.swing.height, |c, x| c.controller.swing.height = x),
     ),
-    swing_param(
+    param_decl::read_only_double(
         "swing_touchdown_velocity",
         "m/s",
         0.0,
@@ -621,7 +594,7 @@ pub const NODE_PARAMETERS: &[Param<NodeConfig>] = &[
             |c, x| c.controller.swing.touchdown_velocity = x,
         ),
     ),
-    swing_param(
+    param_decl::read_only_double(
         "swing_lateral_clearance",
         "m",
         0.02,
